@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(ocp VERSION 0.1.0 LANGUAGES CXX)
+
+# One build for the framework, the components, the simulator, tests and benchmarks.
+# Every dependency is a Debian 12 package found with find_package (scripts/install_deps.sh).
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(OCP_BUILD_TESTS "Build the tests" ON)
+option(OCP_BUILD_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(OcpWarnings)
+include(OcpIdl)
+include(OcpComponent)
+
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost REQUIRED)
+find_package(Threads REQUIRED)
+
+if(OCP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# The shared contract: every idl/*.idl becomes the library ocp_msgs.
+ocp_add_idl(ocp_msgs
+  DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/idl
+  FILES header.idl signal.idl vehicle.idl estimation.idl planning.idl ground.idl health.idl clock.idl)
+
+add_subdirectory(ocp_core)
+add_subdirectory(components)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+  add_subdirectory(sim)
+endif()
+add_subdirectory(ocp_core/cli)
+
+if(OCP_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(OCP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,25 @@
+# ocp_types: the run-time type registry the generated IDL code registers into.
+add_library(ocp_types STATIC src/type_registry.cpp)
+target_include_directories(ocp_types PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ocp_types PUBLIC fastrtps fastcdr)
+ocp_set_warnings(ocp_types)
+
+# ocp_api: what a component author compiles against (no DDS entity is created here).
+add_library(ocp_api STATIC
+  src/error.cpp
+  src/config_node.cpp
+  src/params.cpp
+  src/component.cpp
+  src/deployment.cpp)
+target_include_directories(ocp_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types PRIVATE yaml-cpp)
+ocp_set_warnings(ocp_api)
+
+# ocp_core: the container (DDS binding, executor) on top of the API.
+add_library(ocp_core STATIC src/dds.cpp src/container.cpp)
+target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs fastrtps fastcdr Threads::Threads)
+ocp_set_warnings(ocp_core)
+
+if(OCP_BUILD_TESTS)
+  add_subdirectory(test)
+endif()

@@ -1,0 +1,233 @@
+// The `ocp` command line: launch, validate, list, describe.
+#include <ocp/container.hpp>
+#include <ocp/deployment.hpp>
+#include <ocp/type_registry.hpp>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cinttypes>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <random>
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+void on_signal(int) { g_interrupted = true; }
+
+constexpr int kExitConfig = 2;
+
+struct LoadArgs {
+  std::string file;
+  std::vector<std::string> sets;
+  int domain = -1;
+};
+
+void add_load_args(CLI::App* cmd, LoadArgs& a) {
+  cmd->add_option("file", a.file, "deployment descriptor (YAML)")->required();
+  cmd->add_option("--set", a.sets,
+                  "override a value: comp.params.key=value, or a top-level path like "
+                  "clock.tick_hz=200 (repeatable)");
+  cmd->add_option("--domain", a.domain, "DDS domain id (overrides domain:)")
+      ->check(CLI::Range(0, 232));
+}
+
+/// Loads and validates; prints every problem and returns nullptr on any.
+std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* out_cfg = nullptr) {
+  ocp::Diagnostics diags;
+  ocp::ConfigNode tree = ocp::load_descriptor_tree(a.file, a.sets, diags);
+  std::unique_ptr<ocp::Assembly> assembly;
+  if (diags.empty()) {
+    ocp::DeploymentConfig cfg = ocp::parse_deployment(tree, a.file, diags);
+    if (a.domain >= 0) cfg.domain = a.domain;
+    if (diags.empty()) assembly = ocp::Assembly::build(cfg, diags);
+    if (out_cfg) *out_cfg = cfg;
+  }
+  if (!diags.empty()) {
+    std::fputs(diags.str().c_str(), stderr);
+    std::fprintf(stderr, "%zu error%s in %s; nothing was started\n", diags.size(),
+                 diags.size() == 1 ? "" : "s", a.file.c_str());
+    return nullptr;
+  }
+  return assembly;
+}
+
+int cmd_validate(const LoadArgs& a, bool print) {
+  auto assembly = load(a);
+  if (!assembly) return kExitConfig;
+  const auto& cfg = assembly->config();
+  if (print) std::fputs(cfg.tree.to_yaml().c_str(), stdout);
+  std::printf("%s: deployment %s is valid: %zu components, %zu topics, tick %g Hz\n",
+              a.file.c_str(), cfg.name.c_str(), assembly->instances().size(),
+              assembly->topics().size(), cfg.clock.tick_hz);
+  return 0;
+}
+
+int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, bool quiet) {
+  auto assembly = load(a);
+  if (!assembly) return kExitConfig;
+  const auto& cfg = assembly->config();
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  ocp::RunOptions opts;
+  opts.trace_path = trace;
+  opts.stop_after_s = stop_after;
+  opts.interrupted = &g_interrupted;
+  std::random_device rd;
+  opts.run_id = "ocp-" + std::to_string(rd());
+  const double stop_s = stop_after > 0 ? stop_after : cfg.stop.after_s;
+  const bool tty = isatty(STDERR_FILENO) && !quiet;
+  if (tty) {
+    opts.progress = [&](std::uint64_t k, ocp::TimeNs t) {
+      std::fprintf(stderr, "\r%s: t = %.1f s%s%.1f s, tick %" PRIu64 "   ", cfg.name.c_str(),
+                   ocp::to_seconds(t), stop_s > 0 ? " / " : "", stop_s, k);
+      std::fflush(stderr);
+    };
+  }
+  if (!quiet) {
+    std::fprintf(stderr, "%s: %zu components in one process, lockstep at %g Hz, domain %d%s\n",
+                 cfg.name.c_str(), assembly->instances().size(), cfg.clock.tick_hz, cfg.domain,
+                 cfg.processes.empty() ? "" : " (processes: placement not used in single-process mode)");
+  }
+  ocp::Container container(*assembly, opts);
+  ocp::RunSummary sum;
+  try {
+    container.connect();
+    sum = container.run_lockstep();
+  } catch (const std::exception& e) {
+    if (tty) std::fputc('\n', stderr);
+    std::fprintf(stderr, "%s: error: %s\n", cfg.name.c_str(), e.what());
+    return 1;
+  }
+  if (tty) std::fputc('\n', stderr);
+  const double logical_s = ocp::to_seconds(sum.logical_ns);
+  std::printf("%s: %" PRIu64 " ticks, %.3f s logical in %.3f s wall (%.1fx real time); %s\n",
+              cfg.name.c_str(), sum.ticks, logical_s, sum.wall_s,
+              sum.wall_s > 0 ? logical_s / sum.wall_s : 0.0, sum.stop_reason.c_str());
+  if (!quiet) std::fputs(container.health_table().c_str(), stdout);
+  if (sum.warnings.empty()) {
+    std::printf("health: no warnings\n");
+  } else {
+    std::printf("health warnings:\n");
+    for (const auto& w : sum.warnings) std::printf("  %s\n", w.c_str());
+  }
+  return sum.failed ? 1 : 0;
+}
+
+int cmd_list() {
+  for (const auto& t : ocp::ComponentRegistry::instance().types()) {
+    std::printf("%-32s %s\n", t.c_str(), ocp::ComponentRegistry::instance().find(t)->summary.c_str());
+  }
+  return 0;
+}
+
+std::string range_of(const ocp::ParamInfo& p) {
+  char buf[96] = "";
+  if (p.min && p.max) std::snprintf(buf, sizeof buf, "[%g, %g]", *p.min, *p.max);
+  else if (p.min) std::snprintf(buf, sizeof buf, ">= %g", *p.min);
+  else if (p.max) std::snprintf(buf, sizeof buf, "<= %g", *p.max);
+  std::string s = buf;
+  if (p.size) s += (s.empty() ? "" : ", ") + std::string("size ") + std::to_string(*p.size);
+  if (!p.choices.empty()) {
+    s += s.empty() ? "one of " : ", one of ";
+    for (std::size_t i = 0; i < p.choices.size(); ++i) s += (i ? "|" : "") + p.choices[i];
+  }
+  return s;
+}
+
+int cmd_describe(const std::string& type) {
+  const auto* info = ocp::ComponentRegistry::instance().find(type);
+  if (info == nullptr) {
+    std::string known;
+    for (const auto& t : ocp::ComponentRegistry::instance().types()) known += " " + t;
+    std::fprintf(stderr, "ocp describe: unknown component type '%s'; known types:%s\n",
+                 type.c_str(), known.c_str());
+    return kExitConfig;
+  }
+  ocp::Diagnostics diags;
+  ocp::Instance inst = ocp::describe_instance(type, diags);
+  const auto& slot = *inst.slot;
+  std::printf("%s: %s\n", type.c_str(), info->summary.c_str());
+  std::printf("ports:\n");
+  for (const auto& p : slot.inputs) {
+    const auto& i = p->info();
+    std::printf("  in   %-16s %-28s %s%s%s\n", i.name.c_str(), i.type_name.c_str(),
+                i.policy == ocp::InputPolicy::kQueue ? "queue" : "latest",
+                std::isinf(i.max_age_s) ? "" : (", max age " + std::to_string(i.max_age_s) + " s").c_str(),
+                i.required ? "" : ", optional");
+    if (!i.description.empty()) std::printf("       %s\n", i.description.c_str());
+  }
+  for (const auto& p : slot.outputs) {
+    const auto& i = p->info();
+    std::printf("  out  %-16s %-28s%s\n", i.name.c_str(), i.type_name.c_str(),
+                i.required ? "" : " optional");
+    if (!i.description.empty()) std::printf("       %s\n", i.description.c_str());
+  }
+  std::printf("tasks:\n");
+  for (const auto& t : slot.tasks) {
+    if (t->kind == ocp::detail::TaskKind::kPeriodic) {
+      if (t->default_rate_hz > 0) std::printf("  %-16s periodic, default %g Hz\n", t->name.c_str(), t->default_rate_hz);
+      else std::printf("  %-16s periodic, rate set by the descriptor\n", t->name.c_str());
+    } else {
+      std::printf("  %-16s on message from '%s'\n", t->name.c_str(), t->trigger->info().name.c_str());
+    }
+  }
+  std::printf("parameters:\n");
+  if (slot.param_schema.empty()) std::printf("  (none)\n");
+  for (const auto& p : slot.param_schema) {
+    std::printf("  %-20s %-9s %-8s %-18s %s\n", p.key.c_str(), p.type.c_str(),
+                p.unit.empty() ? "-" : p.unit.c_str(),
+                p.required ? "(required)" : ("= " + p.default_text).c_str(), range_of(p).c_str());
+    if (!p.description.empty()) std::printf("  %20s %s\n", "", p.description.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  spdlog::set_pattern("[%n] %^%l%$: %v");
+  CLI::App app{"ocp: run and inspect OCP-style component deployments"};
+  app.require_subcommand(1);
+
+  LoadArgs launch_args;
+  std::string trace;
+  double stop_after = 0;
+  bool quiet = false;
+  auto* launch = app.add_subcommand("launch", "run a deployment (all components in this process)");
+  add_load_args(launch, launch_args);
+  launch->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
+  launch->add_option("--stop-after", stop_after, "stop after this many logical seconds")
+      ->check(CLI::PositiveNumber);
+  launch->add_flag("-q,--quiet", quiet, "print only the one-line summary and warnings");
+  launch->add_flag("--single-process", "run every component in this process (the only mode so far)");
+
+  LoadArgs validate_args;
+  bool print = false;
+  auto* validate = app.add_subcommand("validate", "check a descriptor without starting anything");
+  add_load_args(validate, validate_args);
+  validate->add_flag("-p,--print", print, "print the descriptor after extends: and --set");
+
+  auto* list = app.add_subcommand("list", "list the registered component types");
+  std::string type;
+  auto* describe = app.add_subcommand("describe", "print a component type's ports, tasks and parameters");
+  describe->add_option("type", type, "component type, e.g. ocp.demo.PiController")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitConfig;
+  }
+  if (*launch) return cmd_launch(launch_args, trace, stop_after, quiet);
+  if (*validate) return cmd_validate(validate_args, print);
+  if (*list) return cmd_list();
+  if (*describe) return cmd_describe(type);
+  return 0;
+}

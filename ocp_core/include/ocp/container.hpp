@@ -1,0 +1,61 @@
+// A container hosts the components a descriptor places in one process: it owns the process's
+// single DomainParticipant, one DataWriter per bound output port and one DataReader per bound
+// input port, and runs the tasks with an executor. Components never see any of it.
+#pragma once
+
+#include <ocp/deployment.hpp>
+#include <ocp/time.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ocp {
+
+struct RunOptions {
+  std::string process = "main";   ///< process name, shown in health and logs
+  std::string run_id;             ///< DDS partition isolating this run; "" = "ocp"
+  std::string trace_path;         ///< if set: every published sample, one line each
+  double stop_after_s = 0.0;      ///< overrides stop.after_s when > 0
+  double match_timeout_s = 10.0;  ///< how long to wait for every port to match
+  double delivery_timeout_s = 5.0;
+  const std::atomic<bool>* interrupted = nullptr;  ///< set by SIGINT/SIGTERM handlers
+  /// Called about every 0.2 s of wall time with (tick, logical time).
+  std::function<void(std::uint64_t, TimeNs)> progress;
+};
+
+struct RunSummary {
+  std::uint64_t ticks = 0;
+  TimeNs logical_ns = 0;
+  double wall_s = 0.0;
+  std::string stop_reason;
+  std::vector<std::string> warnings;  ///< health problems worth a line each
+  bool failed = false;                ///< a component failed (its task threw)
+};
+
+class Container {
+ public:
+  Container(Assembly& assembly, RunOptions options);
+  ~Container();
+  Container(const Container&) = delete;
+  Container& operator=(const Container&) = delete;
+
+  /// Creates the participant, topics, writers and readers and binds every port; then waits
+  /// until every port matched its peers. Throws std::runtime_error naming unmatched ports.
+  void connect();
+
+  /// Runs in lockstep until the stop condition, an interrupt or a stop request.
+  RunSummary run_lockstep();
+
+  /// A per-task table (rate, count, p50/p99/max, overruns, stale inputs).
+  std::string health_table() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ocp

@@ -1,0 +1,118 @@
+// Deployment descriptors: loading (YAML, `extends:`, `--set`), the typed configuration, and
+// the assembly of component instances with every check done before anything starts.
+// docs/descriptor.md documents every key.
+#pragma once
+
+#include <ocp/component.hpp>
+#include <ocp/config_node.hpp>
+#include <ocp/error.hpp>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ocp {
+
+struct ClockConfig {
+  enum class Mode { kLockstep, kRealtime };
+  Mode mode = Mode::kLockstep;
+  double tick_hz = 100.0;
+  double speed = 0.0;  ///< real-time factor; 0 = as fast as possible ("max")
+};
+
+struct StopConfig {
+  double after_s = 0.0;  ///< logical seconds; 0 = until a component asks to stop or SIGINT
+};
+
+struct TaskConfig {
+  std::string name;
+  double rate_hz = 0.0;
+  SourceLoc loc;
+};
+
+struct PortBinding {
+  std::string port;
+  std::string topic;
+  std::optional<double> max_age_s;
+  SourceLoc loc;
+};
+
+struct ComponentConfig {
+  std::string name;
+  std::string type;
+  SourceLoc loc;         ///< the component's key
+  SourceLoc type_loc;
+  std::vector<TaskConfig> tasks;
+  ConfigNode params;
+  SourceLoc params_loc;
+  std::vector<PortBinding> ports;
+};
+
+struct DeploymentConfig {
+  std::string name;
+  std::string description;
+  std::string file;
+  int domain = 0;
+  std::uint64_t seed = 1;
+  ClockConfig clock;
+  StopConfig stop;
+  double health_rate_hz = 1.0;
+  /// Process name -> component names, in descriptor order; empty: one process "main".
+  std::vector<std::pair<std::string, std::vector<std::string>>> processes;
+  std::vector<ComponentConfig> components;
+  ConfigNode tree;  ///< the descriptor after `extends:` and `--set` were applied
+};
+
+/// Reads a descriptor file, resolves `extends:` (relative to the file, recursively) and applies
+/// `--set path=value` overrides ("comp.params.gain=2", or a top-level path like
+/// "clock.tick_hz=200"). Problems go to `diags`.
+ConfigNode load_descriptor_tree(const std::string& path, const std::vector<std::string>& sets,
+                                Diagnostics& diags);
+
+/// Checks the descriptor's shape and fills the typed configuration.
+DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& file,
+                                  Diagnostics& diags);
+
+/// One component instance, constructed but not yet connected to DDS.
+struct Instance {
+  std::unique_ptr<detail::ComponentSlot> slot;
+  std::unique_ptr<Component> component;
+};
+
+struct TopicInfo {
+  std::string name;
+  std::string type_name;
+  std::vector<std::pair<std::string, std::string>> writers;  ///< (component, port)
+  std::vector<std::pair<std::string, std::string>> readers;
+  std::vector<std::string> processes;  ///< processes with an endpoint on it, sorted, unique
+};
+
+/// The deployment's components, constructed (ports, tasks, parameters declared and checked)
+/// and wired (every binding checked), with no DDS entity created.
+class Assembly {
+ public:
+  /// Constructs every component of `cfg` (or only those placed in `process`, when given),
+  /// checking the whole deployment. Returns nullptr if `diags` got any error.
+  static std::unique_ptr<Assembly> build(const DeploymentConfig& cfg, Diagnostics& diags,
+                                         const std::string& process = "");
+
+  const DeploymentConfig& config() const { return cfg_; }
+  std::vector<Instance>& instances() { return instances_; }
+  const std::vector<Instance>& instances() const { return instances_; }
+  const std::map<std::string, TopicInfo>& topics() const { return topics_; }
+  std::uint64_t tick_period_ns() const { return tick_period_ns_; }
+
+ private:
+  DeploymentConfig cfg_;
+  std::vector<Instance> instances_;
+  std::map<std::string, TopicInfo> topics_;
+  std::uint64_t tick_period_ns_ = 0;
+};
+
+/// Constructs one component with default parameters, for `ocp describe`.
+Instance describe_instance(const std::string& type, Diagnostics& diags);
+
+}  // namespace ocp

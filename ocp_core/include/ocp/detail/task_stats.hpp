@@ -1,0 +1,30 @@
+// Per-task execution statistics, reported on the health topic.
+#pragma once
+
+#include <ocp/time.hpp>
+
+#include <array>
+#include <cstdint>
+
+namespace ocp::detail {
+
+struct TaskStats {
+  static constexpr std::size_t kWindow = 1024;  ///< executions the percentiles are taken over
+
+  std::uint64_t count = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t stale_inputs = 0;
+  TimeNs exec_max_ns = 0;
+  std::array<TimeNs, kWindow> window{};
+
+  void record(TimeNs exec_ns, TimeNs period_ns) {
+    window[count % kWindow] = exec_ns;
+    ++count;
+    if (exec_ns > exec_max_ns) exec_max_ns = exec_ns;
+    if (period_ns > 0 && exec_ns > period_ns) ++overruns;
+  }
+  /// q in [0, 1] over the last min(count, kWindow) executions.
+  TimeNs percentile(double q) const;
+};
+
+}  // namespace ocp::detail

@@ -1,0 +1,310 @@
+// Typed ports. A component declares them in its constructor (ctx.input<T>, ctx.output<T>);
+// the descriptor binds each to a topic; the container creates one DataReader / DataWriter per
+// bound port. Components never see DDS: they read Input<T> and publish on Output<T>.
+//
+// Reading semantics (the same in every clock mode): a task running at time t sees only
+// samples stamped strictly before t. In lockstep this is the logical-execution-time rule:
+// a sample produced at tick k is visible from tick k+1 on, whatever the execution order and
+// wherever the producer runs.
+#pragma once
+
+#include <ocp/error.hpp>
+#include <ocp/time.hpp>
+#include <ocp/type_support.hpp>
+#include <ocp/detail/task_stats.hpp>
+
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ocp {
+
+enum class InputPolicy {
+  kLatest,  ///< keep only the newest sample: state-like data
+  kQueue,   ///< keep every sample until the task takes it: events, commands
+};
+
+struct InputOptions {
+  InputPolicy policy = InputPolicy::kLatest;
+  /// A sample older than this is stale (fresh() is false, health counts it). Infinity: never.
+  double max_age_s = std::numeric_limits<double>::infinity();
+  /// Queue policy: samples kept at most; the oldest is dropped (and counted) beyond it.
+  std::size_t depth = 64;
+  /// A required input must be bound to a topic in the descriptor.
+  bool required = true;
+  std::string description;
+};
+
+struct OutputOptions {
+  /// An optional output may be left unbound; publishing on it then does nothing.
+  bool required = true;
+  std::string description;
+};
+
+namespace detail {
+
+/// Ordering key of a sample: (stamp, source, seq). Samples from several writers on one topic
+/// sort the same way in every run and every placement.
+struct SampleKey {
+  TimeNs stamp_ns = 0;
+  std::uint32_t source_id = 0;
+  std::uint64_t seq = 0;
+  bool operator<(const SampleKey& o) const {
+    if (stamp_ns != o.stamp_ns) return stamp_ns < o.stamp_ns;
+    if (source_id != o.source_id) return source_id < o.source_id;
+    return seq < o.seq;
+  }
+};
+
+/// Implemented by the container: takes the next sample from the port's DataReader.
+class ReaderBackend {
+ public:
+  virtual ~ReaderBackend() = default;
+  /// Deserializes the next sample into `sample`; false when none is left.
+  virtual bool take(void* sample) = 0;
+};
+
+/// Implemented by the container: writes a sample on the port's DataWriter.
+class WriterBackend {
+ public:
+  virtual ~WriterBackend() = default;
+  virtual bool write(const void* sample) = 0;
+};
+
+struct PortInfo {
+  std::string name;
+  std::string type_name;   ///< IDL type, "ocp::msg::SensorReport"
+  bool is_input = true;
+  bool required = true;
+  InputPolicy policy = InputPolicy::kLatest;
+  double max_age_s = std::numeric_limits<double>::infinity();
+  std::size_t depth = 64;
+  std::string description;
+  std::string topic;       ///< bound topic; "" while unbound
+};
+
+/// State shared by a component's ports and the executor that runs its tasks.
+struct PortClock {
+  TimeNs now_ns = 0;                 ///< cutoff for reads and stamp for writes
+  TaskStats* current_task = nullptr; ///< the task running now, for stale-input accounting
+};
+
+class InputPortBase {
+ public:
+  InputPortBase(PortInfo info, PortClock* clock) : info_(std::move(info)), clock_(clock) {}
+  virtual ~InputPortBase() = default;
+  const PortInfo& info() const { return info_; }
+  PortInfo& info() { return info_; }
+
+  /// Moves every sample the reader has into the port's buffer; returns how many.
+  virtual std::size_t drain() = 0;
+  /// Number of samples stamped before now that no task has been triggered by yet.
+  virtual std::size_t unseen() const = 0;
+  /// Marks everything stamped before now as seen (after a message-triggered task ran).
+  virtual void mark_seen() = 0;
+
+  void bind(std::unique_ptr<ReaderBackend> backend) { backend_ = std::move(backend); }
+  bool bound() const { return backend_ != nullptr; }
+  std::uint64_t received() const { return received_; }
+  std::uint64_t dropped() const { return dropped_; }
+
+ protected:
+  PortInfo info_;
+  PortClock* clock_;
+  std::unique_ptr<ReaderBackend> backend_;
+  std::uint64_t received_ = 0;
+  std::uint64_t dropped_ = 0;
+};
+
+template <class T>
+class InputPort final : public InputPortBase {
+ public:
+  using InputPortBase::InputPortBase;
+
+  struct EntryT {
+    SampleKey key;
+    T value;
+  };
+
+  std::size_t drain() override {
+    if (!backend_) return 0;
+    std::size_t n = 0;
+    T sample;
+    while (backend_->take(&sample)) {
+      insert(std::move(sample));
+      ++n;
+    }
+    received_ += n;
+    trim();
+    return n;
+  }
+
+  std::size_t unseen() const override {
+    std::size_t n = 0;
+    for (const auto& e : buffer_) {
+      if (!(e.key.stamp_ns < clock_->now_ns)) break;
+      if (seen_ < e.key || !any_seen_) ++n;
+    }
+    return n;
+  }
+
+  void mark_seen() override {
+    for (const auto& e : buffer_) {
+      if (!(e.key.stamp_ns < clock_->now_ns)) break;
+      seen_ = e.key;
+      any_seen_ = true;
+    }
+  }
+
+  const EntryT* latest() const {
+    const EntryT* best = nullptr;
+    for (const auto& e : buffer_) {
+      if (!(e.key.stamp_ns < clock_->now_ns)) break;
+      best = &e;
+    }
+    return best;
+  }
+
+  std::vector<T> take() {
+    std::vector<T> out;
+    while (!buffer_.empty() && buffer_.front().key.stamp_ns < clock_->now_ns) {
+      out.push_back(std::move(buffer_.front().value));
+      buffer_.pop_front();
+    }
+    return out;
+  }
+
+  void count_stale() {
+    if (clock_->current_task != nullptr) ++clock_->current_task->stale_inputs;
+  }
+  TimeNs now_ns() const { return clock_->now_ns; }
+
+ private:
+  void insert(T&& sample) {
+    const auto& h = sample.header();
+    SampleKey key{h.stamp_ns(), h.source_id(), h.seq()};
+    auto it = buffer_.end();
+    while (it != buffer_.begin() && key < std::prev(it)->key) --it;
+    buffer_.insert(it, EntryT{key, std::move(sample)});
+  }
+
+  // Latest policy: reads only ever move forward in time, so everything older than the newest
+  // sample visible now can never be read again; samples not yet visible all stay.
+  // Queue policy: everything until taken, bounded by depth.
+  void trim() {
+    if (info_.policy == InputPolicy::kLatest) {
+      std::size_t newest_visible = 0;
+      for (std::size_t i = 0; i < buffer_.size(); ++i) {
+        if (buffer_[i].key.stamp_ns < clock_->now_ns) newest_visible = i;
+      }
+      for (std::size_t i = 0; i < newest_visible; ++i) buffer_.pop_front();
+    } else {
+      while (buffer_.size() > info_.depth) {
+        buffer_.pop_front();
+        ++dropped_;
+      }
+    }
+  }
+
+  std::deque<EntryT> buffer_;
+  SampleKey seen_{};
+  bool any_seen_ = false;
+};
+
+class OutputPortBase {
+ public:
+  OutputPortBase(PortInfo info, PortClock* clock, std::uint32_t source_id)
+      : info_(std::move(info)), clock_(clock), source_id_(source_id) {}
+  virtual ~OutputPortBase() = default;
+  const PortInfo& info() const { return info_; }
+  PortInfo& info() { return info_; }
+  void bind(std::unique_ptr<WriterBackend> backend) { backend_ = std::move(backend); }
+  bool bound() const { return backend_ != nullptr; }
+  std::uint64_t published() const { return seq_; }
+  std::uint64_t failed_writes() const { return failed_; }
+
+ protected:
+  PortInfo info_;
+  PortClock* clock_;
+  std::uint32_t source_id_;
+  std::unique_ptr<WriterBackend> backend_;
+  std::uint64_t seq_ = 0;
+  std::uint64_t failed_ = 0;
+};
+
+template <class T>
+class OutputPort final : public OutputPortBase {
+ public:
+  using OutputPortBase::OutputPortBase;
+  void publish(T& msg) {
+    auto& h = msg.header();
+    h.stamp_ns(clock_->now_ns);
+    h.seq(seq_++);
+    h.source_id(source_id_);
+    if (backend_ && !backend_->write(&msg)) ++failed_;
+  }
+};
+
+}  // namespace detail
+
+/// A typed input port handle (cheap to copy; the port lives in the container).
+template <class T>
+class Input {
+ public:
+  Input() = default;
+  explicit Input(detail::InputPort<T>* port) : port_(port) {}
+
+  /// The newest sample stamped before now, or nullptr if none arrived yet.
+  const T* latest() const {
+    const auto* e = port_->latest();
+    return e ? &e->value : nullptr;
+  }
+  /// True if a sample stamped before now exists and is no older than the port's max age.
+  /// A false answer inside a task counts as a stale input in the task's health.
+  bool fresh() const {
+    const auto* e = port_->latest();
+    const bool ok = e != nullptr &&
+                    to_seconds(port_->now_ns() - e->key.stamp_ns) <= port_->info().max_age_s;
+    if (!ok) port_->count_stale();
+    return ok;
+  }
+  /// Age of the newest visible sample in seconds; infinity if none.
+  double age_s() const {
+    const auto* e = port_->latest();
+    return e ? to_seconds(port_->now_ns() - e->key.stamp_ns)
+             : std::numeric_limits<double>::infinity();
+  }
+  /// Queue policy: removes and returns every sample stamped before now, oldest first.
+  std::vector<T> take() {
+    OCP_DEMAND(port_->info().policy == InputPolicy::kQueue,
+               "Input::take() needs the queue policy on port " + port_->info().name);
+    return port_->take();
+  }
+  bool bound() const { return port_->bound(); }
+  const std::string& name() const { return port_->info().name; }
+  detail::InputPortBase* base() const { return port_; }
+
+ private:
+  detail::InputPort<T>* port_ = nullptr;
+};
+
+/// A typed output port handle.
+template <class T>
+class Output {
+ public:
+  Output() = default;
+  explicit Output(detail::OutputPort<T>* port) : port_(port) {}
+  /// Stamps the header (logical time, sequence, source) and writes the sample.
+  void publish(T& msg) { port_->publish(msg); }
+  bool bound() const { return port_->bound(); }
+  const std::string& name() const { return port_->info().name; }
+  std::uint64_t published() const { return port_->published(); }
+
+ private:
+  detail::OutputPort<T>* port_ = nullptr;
+};
+
+}  // namespace ocp

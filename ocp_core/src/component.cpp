@@ -1,0 +1,116 @@
+#include <ocp/component.hpp>
+
+#include <algorithm>
+#include <regex>
+
+namespace ocp {
+
+namespace {
+bool valid_identifier(const std::string& s) {
+  static const std::regex re("[a-z][a-z0-9_]*");
+  return std::regex_match(s, re);
+}
+}  // namespace
+
+void ComponentContext::check_port_name(const std::string& port) {
+  OCP_DEMAND(valid_identifier(port), "port name '" + port + "' of " + slot_.type +
+                                         " must be lower_snake_case");
+  int n = 0;
+  for (const auto& p : slot_.inputs) n += p->info().name == port;
+  for (const auto& p : slot_.outputs) n += p->info().name == port;
+  OCP_DEMAND(n == 0, "port '" + port + "' of " + slot_.type + " is declared twice");
+}
+
+void ComponentContext::periodic(const std::string& task, std::function<void(const Tick&)> fn,
+                                PeriodicOptions opts) {
+  OCP_DEMAND(valid_identifier(task), "task name '" + task + "' must be lower_snake_case");
+  for (const auto& t : slot_.tasks)
+    OCP_DEMAND(t->name != task, "task '" + task + "' of " + slot_.type + " is declared twice");
+  auto t = std::make_unique<detail::TaskDecl>();
+  t->name = task;
+  t->kind = detail::TaskKind::kPeriodic;
+  t->default_rate_hz = opts.default_rate_hz;
+  t->description = std::move(opts.description);
+  t->fn = std::move(fn);
+  slot_.tasks.push_back(std::move(t));
+}
+
+void ComponentContext::add_message_task(const std::string& task, detail::InputPortBase* trigger,
+                                        std::function<void(const Tick&)> fn,
+                                        std::string description) {
+  OCP_DEMAND(valid_identifier(task), "task name '" + task + "' must be lower_snake_case");
+  OCP_DEMAND(trigger != nullptr, "task '" + task + "': trigger input is not declared");
+  auto t = std::make_unique<detail::TaskDecl>();
+  t->name = task;
+  t->kind = detail::TaskKind::kMessage;
+  t->trigger = trigger;
+  t->description = std::move(description);
+  t->fn = std::move(fn);
+  slot_.tasks.push_back(std::move(t));
+}
+
+const ConfigNode* ComponentContext::param_table(const std::string& key, std::string description) {
+  ParamInfo info;
+  info.key = key;
+  info.type = "table";
+  info.description = std::move(description);
+  info.default_text = "[]";
+  slot_.param_schema.push_back(std::move(info));
+  slot_.params_used.push_back(key);
+  return detail::find_param(slot_.params, key);
+}
+
+Counter ComponentContext::counter(const std::string& name) {
+  return Counter(&slot_.counters[name]);  // std::map nodes are stable
+}
+
+void ComponentContext::report_anomaly(const std::string& message) {
+  slot_.degraded = true;
+  slot_.anomaly = message;
+  slot_.logger->warn("{}", message);
+}
+
+void ComponentContext::request_stop(const std::string& reason) {
+  if (slot_.request_stop) slot_.request_stop(slot_.name + ": " + reason);
+}
+
+void ComponentContext::config_error(const std::string& key, const std::string& expected,
+                                    const std::string& found, const SourceLoc* where) {
+  slot_.diagnostics->add(where ? *where : slot_.params_loc,
+                         "components." + slot_.name + ".params." + key, expected, found);
+}
+
+ComponentRegistry& ComponentRegistry::instance() {
+  static ComponentRegistry r;
+  return r;
+}
+
+void ComponentRegistry::add(ComponentTypeInfo info) {
+  OCP_DEMAND(types_.count(info.type) == 0, "component type registered twice: " + info.type);
+  types_.emplace(info.type, std::move(info));
+}
+
+const ComponentTypeInfo* ComponentRegistry::find(const std::string& type) const {
+  auto it = types_.find(type);
+  return it == types_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> ComponentRegistry::types() const {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : types_) out.push_back(k);
+  return out;
+}
+
+namespace detail {
+TimeNs TaskStats::percentile(double q) const {
+  const std::size_t n = std::min<std::size_t>(count, kWindow);
+  if (n == 0) return 0;
+  std::array<TimeNs, kWindow> tmp;
+  std::copy(window.begin(), window.begin() + n, tmp.begin());
+  const std::size_t k = std::min(n - 1, static_cast<std::size_t>(q * static_cast<double>(n - 1) + 0.5));
+  std::nth_element(tmp.begin(), tmp.begin() + k, tmp.begin() + n);
+  return tmp[k];
+}
+}  // namespace detail
+
+}  // namespace ocp

@@ -1,0 +1,483 @@
+#include <ocp/container.hpp>
+
+#include <ocp/dds.hpp>
+#include <ocp/type_registry.hpp>
+
+#include <ocp/msg/health_traits.hpp>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+#include <thread>
+
+namespace ocp {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr const char* kHealthTopic = "/ocp/health";
+
+/// Every published sample as one line: topic, then the CDR bytes in hex (header included). The
+/// payload is what Fast DDS puts on the wire, so two traces are equal iff the data were.
+class TraceSink {
+ public:
+  explicit TraceSink(const std::string& path) : f_(std::fopen(path.c_str(), "w")) {
+    if (f_ == nullptr) throw std::runtime_error("cannot write the trace file " + path);
+  }
+  ~TraceSink() {
+    if (f_) std::fclose(f_);
+  }
+  void write(const std::string& topic, dds::TopicDataType* type, const void* sample) {
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(
+        type->getSerializedSizeProvider(const_cast<void*>(sample))());
+    if (!type->serialize(const_cast<void*>(sample), &payload)) return;
+    std::fprintf(f_, "%s", topic.c_str());
+    std::fputc(' ', f_);
+    static const char* hex = "0123456789abcdef";
+    for (std::uint32_t i = 0; i < payload.length; ++i) {
+      std::fputc(hex[payload.data[i] >> 4], f_);
+      std::fputc(hex[payload.data[i] & 15], f_);
+    }
+    std::fputc('\n', f_);
+  }
+
+ private:
+  FILE* f_;
+};
+
+struct TopicState {
+  dds::Topic* topic = nullptr;
+  dds::TopicDataType* type = nullptr;  // owned by the TypeSupport registered on the participant
+  std::uint64_t written = 0;           // samples written by this process's writers
+  bool local_writers_only = true;      // single process: every writer is here
+};
+
+class WriterImpl final : public detail::WriterBackend {
+ public:
+  WriterImpl(dds::DataWriter* w, TopicState* t, std::string topic, TraceSink* trace)
+      : writer_(w), topic_(t), name_(std::move(topic)), trace_(trace) {}
+  bool write(const void* sample) override {
+    if (trace_) trace_->write(name_, topic_->type, sample);
+    const bool ok = writer_->write(const_cast<void*>(sample)) == ReturnCode_t::RETCODE_OK;
+    if (ok) ++topic_->written;
+    return ok;
+  }
+  dds::DataWriter* writer() const { return writer_; }
+
+ private:
+  dds::DataWriter* writer_;
+  TopicState* topic_;
+  std::string name_;
+  TraceSink* trace_;
+};
+
+class ReaderImpl final : public detail::ReaderBackend {
+ public:
+  explicit ReaderImpl(dds::DataReader* r) : reader_(r) {}
+  bool take(void* sample) override {
+    dds::SampleInfo info;
+    while (reader_->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) return true;
+    }
+    return false;
+  }
+
+ private:
+  dds::DataReader* reader_;
+};
+
+std::string ns_text(TimeNs ns) {
+  char buf[32];
+  if (ns < 10'000) {
+    std::snprintf(buf, sizeof buf, "%" PRId64 " ns", ns);
+  } else if (ns < 10'000'000) {
+    std::snprintf(buf, sizeof buf, "%.1f us", static_cast<double>(ns) * 1e-3);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.1f ms", static_cast<double>(ns) * 1e-6);
+  }
+  return buf;
+}
+
+}  // namespace
+
+struct Container::Impl {
+  Assembly& assembly;
+  RunOptions opts;
+  std::unique_ptr<TraceSink> trace;
+  dds::DomainParticipant* participant = nullptr;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+  std::map<std::string, TopicState> topics;
+  std::vector<dds::DataWriter*> writers;
+  std::vector<dds::DataReader*> readers;
+  struct Expect {
+    std::string who;      // "component.port"
+    std::string topic;
+    bool is_writer;
+    dds::DataWriter* w = nullptr;
+    dds::DataReader* r = nullptr;
+    int peers = 0;        // matched endpoints expected
+  };
+  std::vector<Expect> expects;
+  // Readers checked at the end of each tick: (port, its topic's state).
+  std::vector<std::pair<detail::InputPortBase*, TopicState*>> delivery;
+  // The framework's health output, one sample per component at health.rate_hz.
+  detail::PortClock health_clock;
+  std::unique_ptr<detail::OutputPort<msg::Health>> health_port;
+  std::string stop_request;
+
+  Impl(Assembly& a, RunOptions o) : assembly(a), opts(std::move(o)) {}
+
+  ~Impl() {
+    if (participant != nullptr) {
+      participant->delete_contained_entities();
+      dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    }
+  }
+
+  /// True if every endpoint of the topic is one of this container's ports.
+  bool topic_is_local(const std::string& name) const {
+    const auto& ti = assembly.topics().at(name);
+    std::size_t local = 0;
+    for (const auto& inst : assembly.instances()) {
+      for (const auto& p : inst.slot->inputs) local += p->info().topic == name;
+      for (const auto& p : inst.slot->outputs) local += p->info().topic == name;
+    }
+    return local == ti.readers.size() + ti.writers.size();
+  }
+
+  TopicState& topic_state(const std::string& name, const std::string& type_name) {
+    auto it = topics.find(name);
+    if (it != topics.end()) return it->second;
+    const TypeInfo* ti = TypeRegistry::instance().find(type_name);
+    if (ti == nullptr) throw std::runtime_error("type " + type_name + " is not linked into this program");
+    dds::TypeSupport ts(ti->make_type_support());
+    if (participant->find_type(type_name).empty()) {
+      if (ts.register_type(participant, type_name) != ReturnCode_t::RETCODE_OK)
+        throw std::runtime_error("cannot register type " + type_name);
+    }
+    TopicState st;
+    st.type = participant->find_type(type_name).get();
+    st.topic = participant->create_topic(name, type_name, dds::TOPIC_QOS_DEFAULT);
+    if (st.topic == nullptr) throw std::runtime_error("cannot create topic " + name);
+    return topics.emplace(name, st).first->second;
+  }
+
+  void connect() {
+    const auto& cfg = assembly.config();
+    if (!opts.trace_path.empty()) trace = std::make_unique<TraceSink>(opts.trace_path);
+    DdsOptions dopts;
+    dopts.participant_name = cfg.name + "/" + opts.process;
+    participant = dds::DomainParticipantFactory::get_instance()->create_participant(
+        cfg.domain, participant_qos(dopts));
+    if (participant == nullptr)
+      throw std::runtime_error("cannot create a DomainParticipant on domain " +
+                               std::to_string(cfg.domain));
+    log_entity_created("participant " + dopts.participant_name + " domain " +
+                       std::to_string(cfg.domain));
+    dds::PublisherQos pq = dds::PUBLISHER_QOS_DEFAULT;
+    dds::SubscriberQos sq = dds::SUBSCRIBER_QOS_DEFAULT;
+    const std::string partition = opts.run_id.empty() ? "ocp" : opts.run_id;
+    pq.partition().push_back(partition.c_str());
+    sq.partition().push_back(partition.c_str());
+    publisher = participant->create_publisher(pq);
+    subscriber = participant->create_subscriber(sq);
+    if (publisher == nullptr || subscriber == nullptr)
+      throw std::runtime_error("cannot create the publisher or subscriber");
+
+    const auto& topic_infos = assembly.topics();
+    for (auto& inst : assembly.instances()) {
+      auto& slot = *inst.slot;
+      for (auto& out : slot.outputs) {
+        const auto& info = out->info();
+        if (info.topic.empty()) continue;
+        TopicState& ts = topic_state(info.topic, info.type_name);
+        dds::DataWriter* w =
+            publisher->create_datawriter(ts.topic, writer_qos(16, !topic_is_local(info.topic)));
+        if (w == nullptr) throw std::runtime_error("cannot create a writer for " + info.topic);
+        writers.push_back(w);
+        out->bind(std::make_unique<WriterImpl>(w, &ts, info.topic, trace.get()));
+        const auto& ti = topic_infos.at(info.topic);
+        expects.push_back({slot.name + "." + info.name, info.topic, true, w, nullptr,
+                           static_cast<int>(ti.readers.size())});
+      }
+      for (auto& in : slot.inputs) {
+        const auto& info = in->info();
+        if (info.topic.empty()) continue;
+        TopicState& ts = topic_state(info.topic, info.type_name);
+        const std::int32_t depth = info.policy == InputPolicy::kQueue
+                                       ? static_cast<std::int32_t>(std::max<std::size_t>(info.depth, 64))
+                                       : 64;
+        dds::DataReader* r =
+            subscriber->create_datareader(ts.topic, reader_qos(depth, !topic_is_local(info.topic)));
+        if (r == nullptr) throw std::runtime_error("cannot create a reader for " + info.topic);
+        readers.push_back(r);
+        in->bind(std::make_unique<ReaderImpl>(r));
+        const auto& ti = topic_infos.at(info.topic);
+        expects.push_back({slot.name + "." + info.name, info.topic, false, nullptr, r,
+                           static_cast<int>(ti.writers.size())});
+        delivery.emplace_back(in.get(), &ts);
+      }
+    }
+    // Health: one framework-owned writer per process.
+    {
+      TopicState& ts = topic_state(kHealthTopic, TypeSupport<msg::Health>::kName);
+      // Health is for monitors in other processes (ocp topics, a ground station): reliable.
+      dds::DataWriter* w = publisher->create_datawriter(ts.topic, writer_qos(64, true));
+      if (w == nullptr) throw std::runtime_error("cannot create the health writer");
+      writers.push_back(w);
+      detail::PortInfo hi{"health", TypeSupport<msg::Health>::kName, false, false,
+                          InputPolicy::kLatest, 0.0, 0, "framework health", kHealthTopic};
+      health_port = std::make_unique<detail::OutputPort<msg::Health>>(
+          hi, &health_clock, detail::fnv1a32(opts.process + "/health"));
+      // Health is not traced: its execution times differ from run to run by design.
+      health_port->bind(std::make_unique<WriterImpl>(w, &ts, kHealthTopic, nullptr));
+    }
+    wait_matched();
+  }
+
+  void wait_matched() {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(opts.match_timeout_s);
+    while (true) {
+      std::vector<std::string> missing;
+      for (const Expect& e : expects) {
+        int have = 0;
+        if (e.is_writer) {
+          dds::PublicationMatchedStatus s;
+          e.w->get_publication_matched_status(s);
+          have = s.current_count;
+        } else {
+          dds::SubscriptionMatchedStatus s;
+          e.r->get_subscription_matched_status(s);
+          have = s.current_count;
+        }
+        if (have < e.peers)
+          missing.push_back(e.who + " on " + e.topic + " (" + std::to_string(have) + " of " +
+                            std::to_string(e.peers) + (e.is_writer ? " readers" : " writers") +
+                            ")");
+      }
+      if (missing.empty()) return;
+      if (Clock::now() > deadline) {
+        std::string msg = "ports not matched after " + std::to_string(opts.match_timeout_s) +
+                          " s in process " + opts.process + ":";
+        for (const auto& m : missing) msg += "\n  " + m;
+        throw std::runtime_error(msg);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+
+  /// The end of a tick: every sample written during it is in its readers' buffers.
+  void deliver(std::uint64_t tick) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(opts.delivery_timeout_s);
+    for (int spin = 0;; ++spin) {
+      bool all = true;
+      for (auto& [port, ts] : delivery) {
+        port->drain();
+        if (port->received() < ts->written) all = false;
+      }
+      if (all) return;
+      if (Clock::now() > deadline) {
+        std::string msg = "tick " + std::to_string(tick) + ": samples not delivered within " +
+                          std::to_string(opts.delivery_timeout_s) + " s:";
+        for (auto& [port, ts] : delivery)
+          if (port->received() < ts->written)
+            msg += "\n  " + port->info().name + " on " + port->info().topic + ": " +
+                   std::to_string(port->received()) + " of " + std::to_string(ts->written);
+        throw std::runtime_error(msg);
+      }
+      if (spin > 64) std::this_thread::sleep_for(std::chrono::microseconds(20));
+      else std::this_thread::yield();
+    }
+  }
+
+  void publish_health(TimeNs now) {
+    health_clock.now_ns = now;
+    for (auto& inst : assembly.instances()) {
+      const auto& slot = *inst.slot;
+      msg::Health h;
+      h.component_name(slot.name);
+      h.process_name(opts.process);
+      h.status(slot.failed ? msg::kHealthFailed : (slot.degraded ? msg::kHealthDegraded : msg::kHealthOk));
+      for (const auto& t : slot.tasks) {
+        if (h.tasks().size() >= 16) break;
+        msg::TaskHealth th;
+        th.name(t->name);
+        th.rate_hz(t->rate_hz);
+        th.count(t->stats.count);
+        th.exec_p50_ns(t->stats.percentile(0.5));
+        th.exec_p99_ns(t->stats.percentile(0.99));
+        th.exec_max_ns(t->stats.exec_max_ns);
+        th.overruns(t->stats.overruns);
+        th.stale_inputs(t->stats.stale_inputs);
+        h.tasks().push_back(th);
+      }
+      for (const auto& [name, value] : slot.counters) {
+        if (h.counter_names().size() >= 16) break;
+        h.counter_names().push_back(name);
+        h.counter_values().push_back(value);
+      }
+      h.message(slot.anomaly.substr(0, 160));
+      health_port->publish(h);
+    }
+  }
+
+  RunSummary run_lockstep() {
+    RunSummary sum;
+    const auto& cfg = assembly.config();
+    const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
+    const double stop_s = opts.stop_after_s > 0 ? opts.stop_after_s : cfg.stop.after_s;
+    const std::uint64_t last_tick =
+        stop_s > 0 ? static_cast<std::uint64_t>(std::ceil(stop_s * cfg.clock.tick_hz - 1e-9))
+                   : UINT64_MAX;
+    const std::uint64_t health_div = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(cfg.clock.tick_hz / cfg.health_rate_hz)));
+
+    for (auto& inst : assembly.instances()) {
+      inst.slot->request_stop = [this](const std::string& why) {
+        if (stop_request.empty()) stop_request = why;
+      };
+      try {
+        inst.component->start();
+      } catch (const std::exception& e) {
+        inst.slot->failed = true;
+        inst.slot->anomaly = std::string("start() threw: ") + e.what();
+        inst.slot->logger->error("{}", inst.slot->anomaly);
+      }
+    }
+
+    const auto wall0 = Clock::now();
+    auto next_progress = wall0;
+    std::uint64_t k = 0;
+    for (; k < last_tick; ++k) {
+      const TimeNs t = static_cast<TimeNs>(k) * period;
+      if (cfg.clock.speed > 0) {
+        std::this_thread::sleep_until(
+            wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / cfg.clock.speed)));
+      }
+      for (auto& inst : assembly.instances()) {
+        auto& slot = *inst.slot;
+        if (slot.failed) continue;
+        slot.clock.now_ns = t;
+        for (auto& task : slot.tasks) {
+          const bool due = task->kind == detail::TaskKind::kPeriodic
+                               ? (k % task->divisor == 0)
+                               : task->trigger->unseen() > 0;
+          if (!due) continue;
+          Tick tick{k, t, task->period_ns};
+          slot.clock.current_task = &task->stats;
+          const auto t0 = Clock::now();
+          try {
+            task->fn(tick);
+          } catch (const std::exception& e) {
+            slot.failed = true;
+            slot.anomaly = "task " + task->name + " threw at t=" + std::to_string(to_seconds(t)) +
+                           " s: " + e.what();
+            slot.logger->error("{}", slot.anomaly);
+          }
+          const TimeNs exec = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+          task->stats.record(exec, task->period_ns);
+          slot.clock.current_task = nullptr;
+          if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
+          if (slot.failed) break;
+        }
+      }
+      if (k % health_div == 0) publish_health(t);
+      deliver(k);
+      if (opts.progress && (k & 255) == 0 && Clock::now() >= next_progress) {
+        opts.progress(k, t);
+        next_progress = Clock::now() + std::chrono::milliseconds(200);
+      }
+      if (!stop_request.empty()) {
+        sum.stop_reason = "stop requested by " + stop_request;
+        ++k;
+        break;
+      }
+      if (opts.interrupted && opts.interrupted->load()) {
+        sum.stop_reason = "interrupted";
+        ++k;
+        break;
+      }
+    }
+    if (sum.stop_reason.empty()) sum.stop_reason = "stop.after_s reached";
+    sum.ticks = k;
+    sum.logical_ns = static_cast<TimeNs>(k) * period;
+    sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+    for (auto& inst : assembly.instances()) {
+      try {
+        inst.component->stop();
+      } catch (const std::exception& e) {
+        inst.slot->logger->error("stop() threw: {}", e.what());
+      }
+      const auto& slot = *inst.slot;
+      if (slot.failed) {
+        sum.failed = true;
+        sum.warnings.push_back(slot.name + ": FAILED: " + slot.anomaly);
+      } else if (slot.degraded) {
+        sum.warnings.push_back(slot.name + ": degraded: " + slot.anomaly);
+      }
+      for (const auto& task : slot.tasks) {
+        if (task->stats.stale_inputs > 0)
+          sum.warnings.push_back(slot.name + "." + task->name + ": " +
+                                 std::to_string(task->stats.stale_inputs) + " stale inputs");
+        if (task->kind == detail::TaskKind::kPeriodic && task->stats.count == 0)
+          sum.warnings.push_back(slot.name + "." + task->name + ": never ran");
+      }
+      for (const auto& in : slot.inputs)
+        if (in->dropped() > 0)
+          sum.warnings.push_back(slot.name + "." + in->info().name + ": " +
+                                 std::to_string(in->dropped()) + " samples dropped (queue full)");
+    }
+    return sum;
+  }
+
+  std::string health_table() const {
+    std::string s;
+    char line[256];
+    std::snprintf(line, sizeof line, "  %-28s %8s %9s %10s %10s %10s %8s %6s\n", "task", "rate",
+                  "count", "p50", "p99", "max", "overrun", "stale");
+    s += line;
+    for (const auto& inst : assembly.instances()) {
+      for (const auto& t : inst.slot->tasks) {
+        const std::string rate = t->kind == detail::TaskKind::kPeriodic
+                                     ? (std::to_string(static_cast<int>(std::lround(t->rate_hz))) + " Hz")
+                                     : "on msg";
+        std::snprintf(line, sizeof line, "  %-28s %8s %9" PRIu64 " %10s %10s %10s %8" PRIu64 " %6" PRIu64 "\n",
+                      (inst.slot->name + "." + t->name).c_str(), rate.c_str(), t->stats.count,
+                      ns_text(t->stats.percentile(0.5)).c_str(),
+                      ns_text(t->stats.percentile(0.99)).c_str(),
+                      ns_text(t->stats.exec_max_ns).c_str(), t->stats.overruns,
+                      t->stats.stale_inputs);
+        s += line;
+      }
+    }
+    return s;
+  }
+};
+
+Container::Container(Assembly& assembly, RunOptions options)
+    : impl_(std::make_unique<Impl>(assembly, std::move(options))) {}
+Container::~Container() = default;
+void Container::connect() { impl_->connect(); }
+RunSummary Container::run_lockstep() { return impl_->run_lockstep(); }
+std::string Container::health_table() const { return impl_->health_table(); }
+
+}  // namespace ocp

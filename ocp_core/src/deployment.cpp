@@ -1,0 +1,606 @@
+// Descriptor loading and validation. Every check runs before anything starts; every problem is
+// reported with the file:line:column of the text that causes it.
+#include <ocp/deployment.hpp>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <regex>
+#include <set>
+
+namespace ocp {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
+                                           "seed",       "clock",       "stop",    "health",
+                                           "processes",  "components"};
+
+std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+/// Reports keys of `map` not in `allowed`.
+void check_keys(const ConfigNode& map, const std::string& path,
+                const std::vector<std::string>& allowed, Diagnostics& d) {
+  for (const auto& e : map.entries()) {
+    if (std::find(allowed.begin(), allowed.end(), e.key) == allowed.end()) {
+      d.add(e.key_loc, path.empty() ? e.key : path + "." + e.key,
+            "one of the keys " + join(allowed), "the unknown key '" + e.key + "'");
+    }
+  }
+}
+
+bool expect_map(const ConfigNode& n, const std::string& key, Diagnostics& d) {
+  if (n.is_map()) return true;
+  d.add(n.loc(), key, "a map", n.describe());
+  return false;
+}
+
+std::optional<double> get_number(const ConfigNode& n, const std::string& key, Diagnostics& d) {
+  try {
+    return detail::convert_param<double>(n, key, ParamSpec<double>{});
+  } catch (const ConfigError& e) {
+    d.add(e.diagnostic());
+    return std::nullopt;
+  }
+}
+
+std::optional<double> get_positive(const ConfigNode& n, const std::string& key, Diagnostics& d) {
+  auto v = get_number(n, key, d);
+  if (v && !(*v > 0)) {
+    d.add(n.loc(), key, "a positive number", n.describe());
+    return std::nullopt;
+  }
+  return v;
+}
+
+std::optional<std::string> get_string(const ConfigNode& n, const std::string& key, Diagnostics& d) {
+  if (!n.is_scalar() || n.text().empty()) {
+    d.add(n.loc(), key, "a string", n.describe());
+    return std::nullopt;
+  }
+  return n.text();
+}
+
+bool valid_name(const std::string& s) {
+  static const std::regex re("[a-z][a-z0-9_]*");
+  return std::regex_match(s, re);
+}
+
+bool valid_topic(const std::string& s) {
+  static const std::regex re("(/[A-Za-z0-9_]+)+");
+  return std::regex_match(s, re);
+}
+
+ConfigNode load_tree(const fs::path& path, const std::string& shown, std::vector<std::string>& chain,
+                     Diagnostics& d) {
+  const std::string canon = fs::weakly_canonical(path).string();
+  if (std::find(chain.begin(), chain.end(), canon) != chain.end()) {
+    d.add(SourceLoc{std::make_shared<const std::string>(shown), 0, 0}, "extends",
+          "a chain of descriptors without cycles", "a cycle through " + shown);
+    return ConfigNode();
+  }
+  ConfigNode tree;
+  try {
+    tree = parse_yaml_file(shown);
+  } catch (const ConfigError& e) {
+    d.add(e.diagnostic());
+    return ConfigNode();
+  }
+  if (!tree.is_map()) {
+    d.add(tree.loc(), "", "a descriptor (a map with the key 'deployment')", tree.describe());
+    return ConfigNode();
+  }
+  const ConfigNode::Entry* ext = tree.find_entry("extends");
+  if (ext == nullptr) return tree;
+  if (!ext->value.is_scalar()) {
+    d.add(ext->value.loc(), "extends", "the path of a base descriptor", ext->value.describe());
+    return tree;
+  }
+  const fs::path base_path = path.parent_path() / ext->value.text();
+  std::string base_shown = base_path.lexically_normal().string();
+  if (!fs::exists(base_path)) {
+    d.add(ext->value.loc(), "extends", "the path of a base descriptor (relative to this file)",
+          "'" + ext->value.text() + "', which does not exist");
+    return tree;
+  }
+  chain.push_back(canon);
+  ConfigNode base = load_tree(base_path, base_shown, chain, d);
+  chain.pop_back();
+  if (!base.is_map()) return tree;
+  ConfigNode own = tree;
+  own.erase("extends");
+  base.merge(own);
+  return base;
+}
+
+}  // namespace
+
+ConfigNode load_descriptor_tree(const std::string& path, const std::vector<std::string>& sets,
+                                Diagnostics& d) {
+  std::vector<std::string> chain;
+  ConfigNode tree = load_tree(fs::path(path), path, chain, d);
+  if (!tree.is_map()) return tree;
+  for (const std::string& s : sets) {
+    const std::string origin = "--set " + s;
+    const SourceLoc loc{std::make_shared<const std::string>(origin), 0, 0};
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      d.add(loc, "", "--set path=value", "no '=' or no path");
+      continue;
+    }
+    std::string dotted = s.substr(0, eq);
+    const std::string value = s.substr(eq + 1);
+    const std::string first = dotted.substr(0, dotted.find('.'));
+    if (std::find(kTopKeys.begin(), kTopKeys.end(), first) == kTopKeys.end())
+      dotted = "components." + dotted;
+    ConfigNode v;
+    try {
+      v = parse_yaml_text(value, origin);
+    } catch (const ConfigError& e) {
+      d.add(e.diagnostic());
+      continue;
+    }
+    // Build {a: {b: {c: value}}} and merge it, so that maps are merged, not replaced.
+    std::vector<std::string> parts;
+    for (std::size_t start = 0;;) {
+      const auto dot = dotted.find('.', start);
+      parts.push_back(dotted.substr(start, dot == std::string::npos ? dot : dot - start));
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    if (v.is_null()) v = ConfigNode::scalar("", loc);  // "--set a=" sets an empty string
+    ConfigNode nested = v;
+    for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
+      ConfigNode m = ConfigNode::map(loc);
+      m.set(*it, loc, nested);
+      nested = m;
+    }
+    tree.merge(nested);
+  }
+  return tree;
+}
+
+DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& file, Diagnostics& d) {
+  DeploymentConfig cfg;
+  cfg.file = file;
+  cfg.tree = tree;
+  if (!tree.is_map()) return cfg;
+  check_keys(tree, "", kTopKeys, d);
+
+  if (const auto* n = tree.find("deployment")) {
+    if (auto s = get_string(*n, "deployment", d)) {
+      if (!valid_name(*s))
+        d.add(n->loc(), "deployment", "a lower_snake_case name", n->describe());
+      cfg.name = *s;
+    }
+  } else {
+    d.add(tree.loc(), "deployment", "the deployment's name (key 'deployment')", "nothing");
+  }
+  if (const auto* n = tree.find("description")) cfg.description = n->text();
+  if (const auto* n = tree.find("domain")) {
+    try {
+      cfg.domain = static_cast<int>(detail::convert_param<std::int64_t>(
+          *n, "domain", ParamSpec<std::int64_t>{.min = 0.0, .max = 232.0}));
+    } catch (const ConfigError& e) {
+      d.add(e.diagnostic());
+    }
+  }
+  if (const auto* n = tree.find("seed")) {
+    try {
+      cfg.seed = static_cast<std::uint64_t>(
+          detail::convert_param<std::int64_t>(*n, "seed", ParamSpec<std::int64_t>{.min = 0.0}));
+    } catch (const ConfigError& e) {
+      d.add(e.diagnostic());
+    }
+  }
+  if (const auto* n = tree.find("clock"); n && expect_map(*n, "clock", d)) {
+    check_keys(*n, "clock", {"mode", "tick_hz", "speed"}, d);
+    if (const auto* m = n->find("mode")) {
+      if (m->is_scalar() && m->text() == "lockstep") {
+        cfg.clock.mode = ClockConfig::Mode::kLockstep;
+      } else if (m->is_scalar() && m->text() == "realtime") {
+        d.add(m->loc(), "clock.mode",
+              "lockstep (the realtime executor is not part of this build yet)", m->describe());
+      } else {
+        d.add(m->loc(), "clock.mode", "lockstep or realtime", m->describe());
+      }
+    }
+    if (const auto* t = n->find("tick_hz")) {
+      if (auto v = get_positive(*t, "clock.tick_hz", d)) cfg.clock.tick_hz = *v;
+    }
+    if (const auto* s = n->find("speed")) {
+      if (s->is_scalar() && s->text() == "max") {
+        cfg.clock.speed = 0;
+      } else {
+        auto v = get_number(*s, "clock.speed", d);
+        if (v && *v > 0) {
+          cfg.clock.speed = *v;
+        } else if (v) {
+          d.add(s->loc(), "clock.speed", "max or a positive real-time factor", s->describe());
+        }
+      }
+    }
+  }
+  if (const auto* n = tree.find("stop"); n && expect_map(*n, "stop", d)) {
+    check_keys(*n, "stop", {"after_s"}, d);
+    if (const auto* a = n->find("after_s")) {
+      if (auto v = get_positive(*a, "stop.after_s", d)) cfg.stop.after_s = *v;
+    }
+  }
+  if (const auto* n = tree.find("health"); n && expect_map(*n, "health", d)) {
+    check_keys(*n, "health", {"rate_hz"}, d);
+    if (const auto* r = n->find("rate_hz")) {
+      if (auto v = get_positive(*r, "health.rate_hz", d)) cfg.health_rate_hz = *v;
+    }
+  }
+
+  const ConfigNode* comps = tree.find("components");
+  if (comps == nullptr) {
+    d.add(tree.loc(), "components", "a map of component instances", "nothing");
+  } else if (expect_map(*comps, "components", d)) {
+    if (comps->entries().empty())
+      d.add(comps->loc(), "components", "at least one component", "an empty map");
+    for (const auto& e : comps->entries()) {
+      const std::string path = "components." + e.key;
+      ComponentConfig c;
+      c.name = e.key;
+      c.loc = e.key_loc;
+      if (!valid_name(e.key))
+        d.add(e.key_loc, path, "a lower_snake_case instance name", "'" + e.key + "'");
+      if (!expect_map(e.value, path, d)) continue;
+      check_keys(e.value, path, {"type", "tasks", "params", "ports"}, d);
+      if (const auto* t = e.value.find("type")) {
+        if (auto s = get_string(*t, path + ".type", d)) c.type = *s;
+        c.type_loc = t->loc();
+      } else {
+        d.add(e.key_loc, path + ".type", "the component type (key 'type')", "nothing");
+      }
+      if (const auto* ts = e.value.find("tasks"); ts && expect_map(*ts, path + ".tasks", d)) {
+        for (const auto& te : ts->entries()) {
+          const std::string tpath = path + ".tasks." + te.key;
+          TaskConfig tc;
+          tc.name = te.key;
+          tc.loc = te.key_loc;
+          if (expect_map(te.value, tpath, d)) {
+            check_keys(te.value, tpath, {"rate_hz"}, d);
+            if (const auto* r = te.value.find("rate_hz")) {
+              if (auto v = get_positive(*r, tpath + ".rate_hz", d)) tc.rate_hz = *v;
+              tc.loc = r->loc();
+            }
+          }
+          c.tasks.push_back(tc);
+        }
+      }
+      if (const auto* p = e.value.find("params")) {
+        if (p->is_map() || p->is_null()) {
+          c.params = *p;
+          c.params_loc = p->loc();
+        } else {
+          d.add(p->loc(), path + ".params", "a map", p->describe());
+        }
+      } else {
+        c.params_loc = e.key_loc;
+      }
+      if (const auto* ps = e.value.find("ports"); ps && expect_map(*ps, path + ".ports", d)) {
+        for (const auto& pe : ps->entries()) {
+          const std::string ppath = path + ".ports." + pe.key;
+          PortBinding b;
+          b.port = pe.key;
+          b.loc = pe.value.loc();
+          const ConfigNode* topic = nullptr;
+          if (pe.value.is_scalar()) {
+            topic = &pe.value;
+          } else if (pe.value.is_map()) {
+            check_keys(pe.value, ppath, {"topic", "max_age_s"}, d);
+            topic = pe.value.find("topic");
+            if (topic == nullptr) d.add(pe.value.loc(), ppath + ".topic", "a topic", "nothing");
+            if (const auto* a = pe.value.find("max_age_s")) {
+              if (auto v = get_positive(*a, ppath + ".max_age_s", d)) b.max_age_s = *v;
+            }
+          } else {
+            d.add(pe.value.loc(), ppath, "a topic name or {topic: ..., max_age_s: ...}",
+                  pe.value.describe());
+          }
+          if (topic != nullptr) {
+            if (!topic->is_scalar() || !valid_topic(topic->text())) {
+              d.add(topic->loc(), ppath, "a topic name like /vehicle/sensors", topic->describe());
+            } else {
+              b.topic = topic->text();
+            }
+          }
+          c.ports.push_back(b);
+        }
+      }
+      cfg.components.push_back(std::move(c));
+    }
+  }
+
+  if (const auto* n = tree.find("processes"); n && expect_map(*n, "processes", d)) {
+    std::map<std::string, std::string> placed;  // component -> process
+    std::map<std::string, SourceLoc> placed_at;
+    for (const auto& pe : n->entries()) {
+      if (!valid_name(pe.key))
+        d.add(pe.key_loc, "processes." + pe.key, "a lower_snake_case process name",
+              "'" + pe.key + "'");
+      std::vector<std::string> names;
+      if (!pe.value.is_sequence()) {
+        d.add(pe.value.loc(), "processes." + pe.key, "a list of component names",
+              pe.value.describe());
+        continue;
+      }
+      for (const auto& item : pe.value.items()) {
+        const std::string& cname = item.text();
+        const bool known = std::any_of(cfg.components.begin(), cfg.components.end(),
+                                       [&](const ComponentConfig& c) { return c.name == cname; });
+        if (!known) {
+          d.add(item.loc(), "processes." + pe.key, "the name of a component of this deployment",
+                item.describe());
+          continue;
+        }
+        if (auto it = placed.find(cname); it != placed.end()) {
+          d.add(item.loc(), "processes." + pe.key,
+                "each component in exactly one process",
+                "'" + cname + "' placed in '" + it->second + "' too (at " +
+                    placed_at[cname].str() + ")");
+          continue;
+        }
+        placed[cname] = pe.key;
+        placed_at[cname] = item.loc();
+        names.push_back(cname);
+      }
+      cfg.processes.emplace_back(pe.key, names);
+    }
+    for (const auto& c : cfg.components) {
+      if (placed.count(c.name) == 0)
+        d.add(c.loc, "processes", "each component in exactly one process",
+              "'" + c.name + "' in none");
+    }
+  }
+  return cfg;
+}
+
+namespace {
+
+std::shared_ptr<spdlog::logger> component_logger(const std::string& name) {
+  if (auto l = spdlog::get(name)) return l;
+  auto sinks = spdlog::default_logger()->sinks();
+  auto l = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  l->set_level(spdlog::default_logger()->level());
+  return l;
+}
+
+/// Leaf keys of the params tree that no ctx.param() call asked for.
+void unused_params(const ConfigNode& n, const std::string& prefix, const SourceLoc& at,
+                   const std::set<std::string>& used, const std::string& comp,
+                   const std::vector<std::string>& known, Diagnostics& d) {
+  if (!prefix.empty() && used.count(prefix)) return;
+  if (n.is_map()) {
+    for (const auto& e : n.entries()) {
+      unused_params(e.value, prefix.empty() ? e.key : prefix + "." + e.key, e.key_loc, used,
+                    comp, known, d);
+    }
+    return;
+  }
+  d.add(at, "components." + comp + ".params." + prefix,
+        known.empty() ? "no parameters (this type has none)"
+                      : "one of the parameters " + join(known),
+        "the unknown parameter '" + prefix + "'");
+}
+
+std::uint64_t mix_seed(std::uint64_t seed, const std::string& name) {
+  // splitmix64 of the deployment seed and the instance name's hash.
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + detail::fnv1a32(name);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+Instance describe_instance(const std::string& type, Diagnostics& diags) {
+  Instance inst;
+  const ComponentTypeInfo* info = ComponentRegistry::instance().find(type);
+  if (info == nullptr) return inst;
+  inst.slot = std::make_unique<detail::ComponentSlot>();
+  inst.slot->name = "describe";
+  inst.slot->type = type;
+  inst.slot->logger = component_logger("describe");
+  inst.slot->diagnostics = &diags;
+  inst.slot->params = ConfigNode::map(SourceLoc{});
+  ComponentContext ctx(*inst.slot);
+  inst.component = info->factory(ctx);
+  return inst;
+}
+
+std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnostics& d,
+                                          const std::string& process) {
+  auto a = std::unique_ptr<Assembly>(new Assembly());
+  a->cfg_ = cfg;
+  const double ticks = 1e9 / cfg.clock.tick_hz;
+  a->tick_period_ns_ = static_cast<std::uint64_t>(std::llround(ticks));
+  if (std::abs(ticks - static_cast<double>(a->tick_period_ns_)) > 1e-6 * ticks) {
+    d.add(SourceLoc{}, "clock.tick_hz", "a rate whose period is a whole number of ns",
+          fmt(cfg.clock.tick_hz));
+  }
+
+  auto process_of = [&](const std::string& comp) -> std::string {
+    for (const auto& [p, names] : cfg.processes)
+      if (std::find(names.begin(), names.end(), comp) != names.end()) return p;
+    return "main";
+  };
+
+  // Topic -> (type, where it was first bound): every binding to a topic must agree on the type.
+  struct FirstBinding {
+    std::string type;
+    std::string who;
+    SourceLoc loc;
+  };
+  std::map<std::string, FirstBinding> topic_types;
+
+  for (const ComponentConfig& c : cfg.components) {
+    const std::string path = "components." + c.name;
+    const ComponentTypeInfo* info = ComponentRegistry::instance().find(c.type);
+    if (info == nullptr) {
+      if (!c.type.empty())
+        d.add(c.type_loc, path + ".type",
+              "a registered component type (" + join(ComponentRegistry::instance().types()) + ")",
+              "'" + c.type + "'");
+      continue;
+    }
+    Instance inst;
+    inst.slot = std::make_unique<detail::ComponentSlot>();
+    auto& slot = *inst.slot;
+    slot.name = c.name;
+    slot.type = c.type;
+    slot.process = process_of(c.name);
+    slot.params = c.params.is_map() ? c.params : ConfigNode::map(c.params_loc);
+    slot.params_loc = c.params_loc;
+    slot.seed = mix_seed(cfg.seed, c.name);
+    slot.logger = component_logger(c.name);
+    slot.diagnostics = &d;
+    const std::size_t errors_before = d.size();
+    try {
+      ComponentContext ctx(slot);
+      inst.component = info->factory(ctx);
+    } catch (const ConfigError& e) {
+      d.add(e.diagnostic());
+      continue;
+    } catch (const std::exception& e) {
+      d.add(c.params_loc, path, "a configuration the component accepts",
+            std::string("an error from its constructor: ") + e.what());
+      continue;
+    }
+    (void)errors_before;
+
+    // Parameters nobody asked for.
+    std::set<std::string> used(slot.params_used.begin(), slot.params_used.end());
+    std::vector<std::string> known(slot.params_used.begin(), slot.params_used.end());
+    if (c.params.is_map()) unused_params(c.params, "", c.params_loc, used, c.name, known, d);
+
+    // Ports: every binding names a declared port; every required port is bound.
+    std::vector<std::string> port_names;
+    for (const auto& p : slot.inputs) port_names.push_back(p->info().name);
+    for (const auto& p : slot.outputs) port_names.push_back(p->info().name);
+    for (const PortBinding& b : c.ports) {
+      detail::PortInfo* info_p = nullptr;
+      for (auto& p : slot.inputs)
+        if (p->info().name == b.port) info_p = &p->info();
+      for (auto& p : slot.outputs)
+        if (p->info().name == b.port) info_p = &p->info();
+      if (info_p == nullptr) {
+        d.add(b.loc, path + ".ports." + b.port,
+              port_names.empty() ? "no ports (" + c.type + " has none)"
+                                 : "a port of " + c.type + " (" + join(port_names) + ")",
+              "the unknown port '" + b.port + "'");
+        continue;
+      }
+      if (b.topic.empty()) continue;
+      info_p->topic = b.topic;
+      if (b.max_age_s) {
+        if (info_p->is_input) {
+          info_p->max_age_s = *b.max_age_s;
+        } else {
+          d.add(b.loc, path + ".ports." + b.port, "max_age_s on input ports only",
+                "max_age_s on the output '" + b.port + "'");
+        }
+      }
+      auto [it, inserted] = topic_types.emplace(
+          b.topic, FirstBinding{info_p->type_name, c.name + "." + b.port, b.loc});
+      if (!inserted && it->second.type != info_p->type_name) {
+        d.add(b.loc, path + ".ports." + b.port,
+              "type " + it->second.type + " on " + b.topic + " (as bound by " + it->second.who +
+                  " at " + it->second.loc.str() + ")",
+              "port type " + info_p->type_name);
+        continue;
+      }
+      TopicInfo& t = a->topics_[b.topic];
+      t.name = b.topic;
+      t.type_name = info_p->type_name;
+      (info_p->is_input ? t.readers : t.writers).emplace_back(c.name, b.port);
+      if (std::find(t.processes.begin(), t.processes.end(), slot.process) == t.processes.end()) {
+        t.processes.push_back(slot.process);
+        std::sort(t.processes.begin(), t.processes.end());
+      }
+    }
+    for (const auto& p : slot.inputs) {
+      if (p->info().required && p->info().topic.empty())
+        d.add(c.loc, path + ".ports." + p->info().name,
+              "a topic for the required input '" + p->info().name + "' (" + p->info().type_name +
+                  ")",
+              "no binding");
+    }
+    for (const auto& p : slot.outputs) {
+      if (p->info().required && p->info().topic.empty())
+        d.add(c.loc, path + ".ports." + p->info().name,
+              "a topic for the output '" + p->info().name + "' (" + p->info().type_name + ")",
+              "no binding");
+    }
+
+    // Tasks: rates from the descriptor (or the declared default), dividing the tick rate.
+    std::vector<std::string> task_names;
+    for (const auto& t : slot.tasks) task_names.push_back(t->name);
+    for (const TaskConfig& tc : c.tasks) {
+      auto it = std::find_if(slot.tasks.begin(), slot.tasks.end(),
+                             [&](const auto& t) { return t->name == tc.name; });
+      if (it == slot.tasks.end()) {
+        d.add(tc.loc, path + ".tasks." + tc.name,
+              task_names.empty() ? "no tasks (" + c.type + " has none)"
+                                 : "a task of " + c.type + " (" + join(task_names) + ")",
+              "the unknown task '" + tc.name + "'");
+        continue;
+      }
+      if ((*it)->kind == detail::TaskKind::kMessage) {
+        d.add(tc.loc, path + ".tasks." + tc.name,
+              "no rate (the task runs when its input '" + (*it)->trigger->info().name +
+                  "' receives a sample)",
+              "rate_hz " + fmt(tc.rate_hz));
+        continue;
+      }
+      (*it)->rate_hz = tc.rate_hz;
+    }
+    for (auto& t : slot.tasks) {
+      if (t->kind != detail::TaskKind::kPeriodic) continue;
+      if (t->rate_hz == 0) t->rate_hz = t->default_rate_hz;
+      const std::string tpath = path + ".tasks." + t->name + ".rate_hz";
+      SourceLoc where = c.loc;
+      for (const TaskConfig& tc : c.tasks)
+        if (tc.name == t->name) where = tc.loc;
+      if (t->rate_hz <= 0) {
+        d.add(where, tpath, "a rate for the periodic task '" + t->name + "'", "none");
+        continue;
+      }
+      const double div = cfg.clock.tick_hz / t->rate_hz;
+      const double rounded = std::round(div);
+      if (rounded < 1 || std::abs(div - rounded) > 1e-9 * div) {
+        d.add(where, tpath,
+              "a rate that divides clock.tick_hz " + fmt(cfg.clock.tick_hz) +
+                  " (tick_hz / n for a whole n >= 1)",
+              fmt(t->rate_hz));
+        continue;
+      }
+      t->divisor = static_cast<std::uint64_t>(rounded);
+      t->period_ns = static_cast<TimeNs>(t->divisor * a->tick_period_ns_);
+    }
+
+    if (process.empty() || slot.process == process) a->instances_.push_back(std::move(inst));
+  }
+  if (!d.empty()) return nullptr;
+  return a;
+}
+
+}  // namespace ocp
