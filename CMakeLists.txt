@@ -4,7 +4,7 @@ project(ocp VERSION 0.1.0 LANGUAGES CXX)
 # One build for the framework, the components, the simulator, tests and benchmarks.
 # Every dependency is a Debian 12 package found with find_package (scripts/install_deps.sh).
 
-set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
@@ -53,6 +53,7 @@ endif()
 add_subdirectory(ocp_core/cli)
 
 if(OCP_BUILD_TESTS)
+  add_subdirectory(ocp_core/test)
   add_subdirectory(tests)
 endif()
 if(OCP_BUILD_BENCH)

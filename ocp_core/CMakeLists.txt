@@ -19,7 +19,4 @@ ocp_set_warnings(ocp_api)
 add_library(ocp_core STATIC src/dds.cpp src/container.cpp)
 target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs fastrtps fastcdr Threads::Threads)
 ocp_set_warnings(ocp_core)
-
-if(OCP_BUILD_TESTS)
-  add_subdirectory(test)
-endif()
+# ocp_core/test is added by the top level after components/, so its tests can link them.

@@ -1,1 +1,9 @@
-
+# Integration tests: the `ocp` executable run as a user runs it.
+add_executable(cli_test cli_test.cpp)
+target_link_libraries(cli_test PRIVATE GTest::gtest_main)
+target_compile_definitions(cli_test PRIVATE
+  OCP_EXE="$<TARGET_FILE:ocp>"
+  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(cli_test ocp)
+ocp_set_warnings(cli_test)
+gtest_discover_tests(cli_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

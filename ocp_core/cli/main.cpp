@@ -207,7 +207,8 @@ int main(int argc, char** argv) {
   launch->add_option("--stop-after", stop_after, "stop after this many logical seconds")
       ->check(CLI::PositiveNumber);
   launch->add_flag("-q,--quiet", quiet, "print only the one-line summary and warnings");
-  launch->add_flag("--single-process", "run every component in this process (the only mode so far)");
+  bool single = false;
+  launch->add_flag("--single-process", single, "run every component in this process (the only mode so far)");
 
   LoadArgs validate_args;
   bool print = false;

@@ -100,6 +100,15 @@ void ConfigNode::merge(const ConfigNode& over) {
   *this = over;
 }
 
+void ConfigNode::relocate(const SourceLoc& loc) {
+  loc_ = loc;
+  for (auto& i : items_) i.relocate(loc);
+  for (auto& e : entries_) {
+    e.key_loc = loc;
+    e.value.relocate(loc);
+  }
+}
+
 namespace {
 
 void emit(YAML::Emitter& out, const ConfigNode& n) {

@@ -76,7 +76,7 @@ class WriterImpl final : public detail::WriterBackend {
       : writer_(w), topic_(t), name_(std::move(topic)), trace_(trace) {}
   bool write(const void* sample) override {
     if (trace_) trace_->write(name_, topic_->type, sample);
-    const bool ok = writer_->write(const_cast<void*>(sample)) == ReturnCode_t::RETCODE_OK;
+    const bool ok = writer_->write(const_cast<void*>(sample));
     if (ok) ++topic_->written;
     return ok;
   }
@@ -155,6 +155,7 @@ struct Container::Impl {
 
   /// True if every endpoint of the topic is one of this container's ports.
   bool topic_is_local(const std::string& name) const {
+    if (name == kHealthTopic) return false;  // every process writes it
     const auto& ti = assembly.topics().at(name);
     std::size_t local = 0;
     for (const auto& inst : assembly.instances()) {
@@ -232,8 +233,10 @@ struct Container::Impl {
         readers.push_back(r);
         in->bind(std::make_unique<ReaderImpl>(r));
         const auto& ti = topic_infos.at(info.topic);
+        const int writers_expected =
+            info.topic == kHealthTopic ? 1 : static_cast<int>(ti.writers.size());
         expects.push_back({slot.name + "." + info.name, info.topic, false, nullptr, r,
-                           static_cast<int>(ti.writers.size())});
+                           writers_expected});
         delivery.emplace_back(in.get(), &ts);
       }
     }

@@ -163,7 +163,7 @@ ConfigNode load_descriptor_tree(const std::string& path, const std::vector<std::
       if (dot == std::string::npos) break;
       start = dot + 1;
     }
-    if (v.is_null()) v = ConfigNode::scalar("", loc);  // "--set a=" sets an empty string
+    v.relocate(loc);
     ConfigNode nested = v;
     for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
       ConfigNode m = ConfigNode::map(loc);
@@ -451,6 +451,8 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     SourceLoc loc;
   };
   std::map<std::string, FirstBinding> topic_types;
+  // The framework writes health on /ocp/health; components may read it (monitors, ground).
+  topic_types.emplace("/ocp/health", FirstBinding{"ocp::msg::Health", "the framework", SourceLoc{}});
 
   for (const ComponentConfig& c : cfg.components) {
     const std::string path = "components." + c.name;
@@ -524,7 +526,7 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
       if (!inserted && it->second.type != info_p->type_name) {
         d.add(b.loc, path + ".ports." + b.port,
               "type " + it->second.type + " on " + b.topic + " (as bound by " + it->second.who +
-                  " at " + it->second.loc.str() + ")",
+                  (it->second.loc.known() ? " at " + it->second.loc.str() : std::string()) + ")",
               "port type " + info_p->type_name);
         continue;
       }

@@ -55,6 +55,10 @@ class ConfigNode {
   /// anything else is replaced. This is what `extends:` and `--set` do.
   void merge(const ConfigNode& over);
 
+  /// Gives this node and everything below it the location `loc` (values set on the command
+  /// line are located at their --set argument).
+  void relocate(const SourceLoc& loc);
+
   /// YAML text of the tree (block style), for the recorder's metadata and `ocp validate -p`.
   std::string to_yaml() const;
 

@@ -1,0 +1,133 @@
+// Descriptor loading: locations survive parsing, extends: and --set; parameters are checked
+// against their specs.
+#include "test_util.hpp"
+
+#include <ocp/component.hpp>
+#include <ocp/config_node.hpp>
+#include <ocp/deployment.hpp>
+
+#include <gtest/gtest.h>
+
+namespace ocp::test {
+namespace {
+
+TEST(ConfigNode, RemembersLineAndColumnOfKeysAndValues) {
+  const ConfigNode n = parse_yaml_text("a: 1\nb:\n  c: [x, y]\n", "f.yaml");
+  const auto* b = n.find_entry("b");
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->key_loc.str(), "f.yaml:2:1");
+  const ConfigNode* c = b->value.find("c");
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->loc().str(), "f.yaml:3:6");
+  EXPECT_EQ(c->items()[1].loc().str(), "f.yaml:3:10");
+}
+
+TEST(ConfigNode, SyntaxErrorNamesTheLocation) {
+  try {
+    parse_yaml_text("a: [1, 2\nb: 3\n", "bad.yaml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.diagnostic().loc.file->c_str(), std::string("bad.yaml"));
+    EXPECT_GT(e.diagnostic().loc.line, 0);
+  }
+}
+
+TEST(ConfigNode, DuplicateKeysAreErrors) {
+  EXPECT_THROW(parse_yaml_text("a: 1\na: 2\n", "d.yaml"), ConfigError);
+}
+
+TEST(ConfigNode, MergeMergesMapsReplacesTheRestAndNullDeletes) {
+  ConfigNode base = parse_yaml_text("a: {x: 1, y: 2}\nl: [1, 2]\nz: 5\n", "base.yaml");
+  const ConfigNode over = parse_yaml_text("a: {y: 3}\nl: [9]\nz: ~\n", "over.yaml");
+  base.merge(over);
+  EXPECT_EQ(base.find("a")->find("x")->text(), "1");
+  EXPECT_EQ(base.find("a")->find("y")->text(), "3");
+  EXPECT_EQ(base.find("a")->find("y")->loc().file->c_str(), std::string("over.yaml"));
+  EXPECT_EQ(base.find("l")->items().size(), 1u);
+  EXPECT_EQ(base.find("z"), nullptr);
+}
+
+TEST(Descriptor, ExtendsAndSetOverrideKeepTheirOwnLocations) {
+  write_file("base.yaml", R"(deployment: base
+clock: {tick_hz: 100}
+components:
+  plant: {type: ocp.demo.FirstOrderPlant, params: {gain: 1.0}, ports: {command: /c, measurement: /m}}
+)");
+  const std::string child = write_file("child.yaml", R"(extends: base.yaml
+deployment: child
+components:
+  plant: {params: {pole_radps: 3.0}}
+)");
+  Diagnostics d;
+  const ConfigNode tree = load_descriptor_tree(child, {"plant.params.gain=2.5", "clock.tick_hz=200"}, d);
+  ASSERT_TRUE(d.empty()) << d.str();
+  const DeploymentConfig cfg = parse_deployment(tree, child, d);
+  ASSERT_TRUE(d.empty()) << d.str();
+  EXPECT_EQ(cfg.name, "child");
+  EXPECT_EQ(cfg.clock.tick_hz, 200.0);
+  ASSERT_EQ(cfg.components.size(), 1u);
+  const ConfigNode& p = cfg.components[0].params;
+  EXPECT_EQ(p.find("gain")->text(), "2.5");
+  EXPECT_EQ(p.find("gain")->loc().str(), "--set plant.params.gain=2.5");
+  EXPECT_EQ(p.find("pole_radps")->loc().str(), child + ":4:32");
+  EXPECT_EQ(cfg.components[0].type, "ocp.demo.FirstOrderPlant");
+}
+
+TEST(Descriptor, ExtendsCycleIsAnError) {
+  write_file("cyc_a.yaml", "extends: cyc_b.yaml\ndeployment: a\n");
+  const std::string b = write_file("cyc_b.yaml", "extends: cyc_a.yaml\ndeployment: b\n");
+  Diagnostics d;
+  load_descriptor_tree(b, {}, d);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_NE(d.str().find("a chain of descriptors without cycles"), std::string::npos) << d.str();
+}
+
+template <class T>
+std::string conversion_error(const std::string& yaml, const ParamSpec<T>& spec) {
+  const ConfigNode n = parse_yaml_text(yaml, "p.yaml");
+  try {
+    detail::convert_param<T>(n, "k", spec);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Params, ValuesAreCheckedAgainstTheirSpec) {
+  EXPECT_EQ(conversion_error<double>("abc", {}), "p.yaml:1:1: error: k: expected a number, found 'abc'");
+  EXPECT_EQ(conversion_error<double>("12", {.min = 0.0, .max = 10.0}),
+            "p.yaml:1:1: error: k: expected a number in [0, 10], found '12'");
+  EXPECT_EQ(conversion_error<double>("\"5\"", {}), "p.yaml:1:1: error: k: expected a number, found '5'");
+  EXPECT_EQ(conversion_error<std::int64_t>("2.5", {}), "p.yaml:1:1: error: k: expected an integer, found '2.5'");
+  EXPECT_EQ(conversion_error<bool>("yes", {}), "p.yaml:1:1: error: k: expected true or false, found 'yes'");
+  EXPECT_EQ(conversion_error<std::vector<double>>("[1, 2]", {.size = 3}),
+            "p.yaml:1:1: error: k: expected a list of 3, found a list of 2");
+  EXPECT_EQ(conversion_error<std::vector<double>>("[1, x, 2]", {}),
+            "p.yaml:1:5: error: k[1]: expected a number, found 'x'");
+  EXPECT_EQ(conversion_error<std::string>("c", {.choices = {"a", "b"}}),
+            "p.yaml:1:1: error: k: expected one of: a, b, found 'c'");
+  EXPECT_EQ(conversion_error<double>("3.5", {.min = 0.0}), "");
+}
+
+TEST(Params, DottedKeysReachIntoNestedMaps) {
+  const ConfigNode n = parse_yaml_text("wind: {mean_mps: [0, 5, 0]}\n", "w.yaml");
+  const ConfigNode* v = detail::find_param(n, "wind.mean_mps");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(detail::convert_param<std::vector<double>>(*v, "wind.mean_mps", {}),
+            (std::vector<double>{0, 5, 0}));
+  EXPECT_EQ(detail::find_param(n, "wind.gust"), nullptr);
+}
+
+TEST(Describe, EveryRegisteredTypeDeclaresPortsAndDescribesItsParameters) {
+  for (const auto& type : ComponentRegistry::instance().types()) {
+    Diagnostics d;
+    Instance inst = describe_instance(type, d);
+    ASSERT_NE(inst.component, nullptr) << type;
+    EXPECT_FALSE(inst.slot->inputs.empty() && inst.slot->outputs.empty()) << type << " has no ports";
+    EXPECT_FALSE(inst.slot->tasks.empty()) << type << " has no tasks";
+    for (const auto& p : inst.slot->param_schema) EXPECT_FALSE(p.type.empty()) << type << "." << p.key;
+  }
+}
+
+}  // namespace
+}  // namespace ocp::test

@@ -1,0 +1,151 @@
+// The `ocp` command line, run as a user runs it: bad descriptors are rejected with the exact
+// error, exit status 2 and nothing started; describe prints every registered type.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args, const std::string& cwd = ".", const std::string& env = "") {
+  const std::string cmd = "cd '" + cwd + "' && " + env + " '" + OCP_EXE + "' " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::vector<std::string> lines(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+bool has_line(const std::string& output, const std::string& line) {
+  const auto ls = lines(output);
+  return std::find(ls.begin(), ls.end(), line) != ls.end();
+}
+
+const fs::path kBadDir = fs::path(OCP_SOURCE_DIR) / "tests/data/bad_descriptors";
+
+std::vector<fs::path> bad_descriptors() {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(kBadDir))
+    if (e.path().extension() == ".yaml" && e.path().filename().string()[0] != '_') files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+TEST(BadDescriptors, ThereAreAtLeastTwenty) { EXPECT_GE(bad_descriptors().size(), 20u); }
+
+// Each file says what it must produce in lines "# expect: <line>" ({file} is its name).
+TEST(BadDescriptors, EachIsRejectedWithItsExactErrorExitStatus2AndNothingStarted) {
+  const std::string entity_log = (fs::temp_directory_path() / ("ocp_entities_" + std::to_string(getpid()))).string();
+  for (const fs::path& f : bad_descriptors()) {
+    SCOPED_TRACE(f.filename().string());
+    std::vector<std::string> expected;
+    std::string extra_args;
+    std::ifstream in(f);
+    for (std::string l; std::getline(in, l);) {
+      if (l.rfind("# expect: ", 0) == 0) {
+        std::string e = l.substr(10);
+        for (std::size_t p; (p = e.find("{file}")) != std::string::npos;) e.replace(p, 6, f.filename().string());
+        expected.push_back(e);
+      } else if (l.rfind("# args: ", 0) == 0) {
+        extra_args = l.substr(8);
+      }
+    }
+    ASSERT_FALSE(expected.empty()) << "no '# expect:' line";
+    for (const std::string cmd : {"validate", "launch"}) {
+      fs::remove(entity_log);
+      const Result r = run(cmd + " " + f.filename().string() + " " + extra_args +
+                            (std::string(cmd) == "launch" ? " --domain 41" : ""),
+                        kBadDir.string(), "OCP_ENTITY_LOG='" + entity_log + "'");
+      EXPECT_EQ(r.status, 2) << cmd << ":\n" << r.output;
+      for (const auto& e : expected) EXPECT_TRUE(has_line(r.output, e)) << cmd << ": missing\n  " << e << "\nin:\n" << r.output;
+      EXPECT_NE(r.output.find("nothing was started"), std::string::npos) << r.output;
+      EXPECT_FALSE(fs::exists(entity_log)) << cmd << " created a DDS participant";
+    }
+  }
+  fs::remove(entity_log);
+}
+
+TEST(Cli, DescribePrintsPortsTasksAndParametersOfEveryRegisteredType) {
+  const Result list = run("list");
+  ASSERT_EQ(list.status, 0) << list.output;
+  const auto types = lines(list.output);
+  ASSERT_GE(types.size(), 3u);
+  for (const auto& l : types) {
+    const std::string type = l.substr(0, l.find(' '));
+    const Result d = run("describe " + type);
+    EXPECT_EQ(d.status, 0) << type << "\n" << d.output;
+    EXPECT_NE(d.output.find("ports:\n"), std::string::npos) << type;
+    EXPECT_NE(d.output.find("tasks:\n"), std::string::npos) << type;
+    EXPECT_NE(d.output.find("parameters:\n"), std::string::npos) << type;
+    EXPECT_TRUE(d.output.find("\n  in   ") != std::string::npos ||
+                d.output.find("\n  out  ") != std::string::npos)
+        << type << " shows no port:\n" << d.output;
+  }
+}
+
+TEST(Cli, DescribeShowsIdlTypesUnitsDefaultsAndRanges) {
+  const Result d = run("describe ocp.demo.PiController");
+  ASSERT_EQ(d.status, 0);
+  EXPECT_NE(d.output.find("in   measurement      ocp::msg::Signal"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("out  command          ocp::msg::Signal"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("step             periodic, default 50 Hz"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("ki                   double    1/s      = 0                >= 0"), std::string::npos) << d.output;
+}
+
+TEST(Cli, DescribeOfAnUnknownTypeListsTheKnownOnes) {
+  const Result d = run("describe ocp.nope");
+  EXPECT_EQ(d.status, 2);
+  EXPECT_NE(d.output.find("known types: "), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("ocp.demo.PiController"), std::string::npos) << d.output;
+}
+
+TEST(Cli, LaunchRunsTheDemoAndPrintsASummary) {
+  const Result r = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 2", OCP_SOURCE_DIR);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("demo_feedback: 200 ticks, 2.000 s logical"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("controller.step"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("health warnings:\n  controller.step: 2 stale inputs"), std::string::npos) << r.output;
+}
+
+TEST(Cli, SetOverridesAreValidatedLikeTheFile) {
+  const Result r = run("validate deployments/demo_feedback.yaml --set controller.params.kp=-1", OCP_SOURCE_DIR);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(has_line(r.output, "--set controller.params.kp=-1: error: components.controller.params.kp: "
+                                 "expected a number >= 0, found '-1'"))
+      << r.output;
+}
+
+TEST(Cli, ValidatePrintsTheMergedDescriptor) {
+  const Result r = run("validate -p deployments/demo_feedback.yaml --set plant.params.gain=3", OCP_SOURCE_DIR);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("gain: 3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("deployment demo_feedback is valid: 3 components, 3 topics"), std::string::npos);
+}
+
+}  // namespace
