@@ -3,6 +3,8 @@
 // functions of their state; no middleware. The components in demo_component.cpp wrap them.
 #pragma once
 
+#include <cstdint>
+
 namespace ocp::demo {
 
 /// Square wave: offset + amplitude for the first half of each period, offset for the second.
@@ -41,6 +43,20 @@ class FirstOrderPlant {
 
  private:
   double pole_, gain_, x_;
+};
+
+/// Count, mean (Welford's update, stable for long runs), min and max.
+struct RunningStats {
+  std::uint64_t count = 0;
+  double mean = 0.0;
+  double min = 0.0;
+  double max = 0.0;
+  void add(double v) {
+    ++count;
+    mean += (v - mean) / static_cast<double>(count);
+    min = count == 1 ? v : (v < min ? v : min);
+    max = count == 1 ? v : (v > max ? v : max);
+  }
 };
 
 }  // namespace ocp::demo

@@ -25,7 +25,8 @@ class SetPointComponent final : public Component {
     wave_.period_s = ctx.param<double>(
         "period_s", {.unit = "s", .default_value = 2.0, .min = 1e-3, .description = "square-wave period"});
     wave_.offset = ctx.param<double>("offset", {.default_value = 0.0, .description = "low level"});
-    ctx.periodic("step", this, &SetPointComponent::step, {.default_rate_hz = 10.0});
+    // No default rate: the descriptor says how often the set point is published.
+    ctx.periodic("step", this, &SetPointComponent::step);
   }
 
  private:
@@ -104,6 +105,32 @@ class PlantComponent final : public Component {
   FirstOrderPlant plant_;
 };
 
+/// Running statistics of value[0] of every sample received: a message-triggered task.
+class SignalStatsComponent final : public Component {
+ public:
+  explicit SignalStatsComponent(ComponentContext& ctx)
+      : in_(ctx.input<msg::Signal>("in", {.policy = InputPolicy::kQueue,
+                                          .description = "any signal; value[0] is used"})),
+        stats_(ctx.output<msg::Signal>("stats", {.description = "[count, mean, min, max]"})) {
+    ctx.on_message("update", in_, this, &SignalStatsComponent::update);
+  }
+
+ private:
+  void update(const Tick&) {
+    for (const auto& m : in_.take()) stats_acc_.add(m.value()[0]);
+    msg::Signal s;
+    s.size(4);
+    s.value()[0] = static_cast<double>(stats_acc_.count);
+    s.value()[1] = stats_acc_.mean;
+    s.value()[2] = stats_acc_.min;
+    s.value()[3] = stats_acc_.max;
+    stats_.publish(s);
+  }
+  Input<msg::Signal> in_;
+  Output<msg::Signal> stats_;
+  RunningStats stats_acc_;
+};
+
 }  // namespace ocp::demo
 
 OCP_REGISTER_COMPONENT("ocp.demo.SetPoint", ocp::demo::SetPointComponent,
@@ -112,3 +139,5 @@ OCP_REGISTER_COMPONENT("ocp.demo.PiController", ocp::demo::PiControllerComponent
                        "PI controller with saturation and anti-windup (demo)");
 OCP_REGISTER_COMPONENT("ocp.demo.FirstOrderPlant", ocp::demo::PlantComponent,
                        "first-order plant dx/dt = -a x + b u (demo)");
+OCP_REGISTER_COMPONENT("ocp.demo.SignalStats", ocp::demo::SignalStatsComponent,
+                       "running count, mean, min, max of a signal, on every sample (demo)");

@@ -46,5 +46,14 @@ TEST(FirstOrderPlant, ConvergesToTheStaticGain) {
   EXPECT_NEAR(p.x(), 2.0, 1e-9);
 }
 
+TEST(RunningStats, MatchesTheDirectFormulas) {
+  RunningStats s;
+  for (double v : {3.0, -1.0, 4.0, 1.5}) s.add(v);
+  EXPECT_EQ(s.count, 4u);
+  EXPECT_DOUBLE_EQ(s.mean, (3.0 - 1.0 + 4.0 + 1.5) / 4);
+  EXPECT_EQ(s.min, -1.0);
+  EXPECT_EQ(s.max, 4.0);
+}
+
 }  // namespace
 }  // namespace ocp::demo
