@@ -1,1 +1,16 @@
+# Google Benchmark programs. Results and the machine description: docs/performance.md.
+ocp_add_idl(ocp_bench_msgs
+  DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  FILES bench.idl
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/idl
+  DEPENDS ocp_msgs)
 
+add_executable(port_latency_bench port_latency_bench.cpp)
+target_link_libraries(port_latency_bench PRIVATE ocp_core ocp_bench_msgs benchmark::benchmark)
+ocp_set_warnings(port_latency_bench)
+
+add_executable(lockstep_bench lockstep_bench.cpp)
+target_link_libraries(lockstep_bench PRIVATE ocp_core benchmark::benchmark)
+ocp_link_components(lockstep_bench)
+target_compile_definitions(lockstep_bench PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ocp_set_warnings(lockstep_bench)

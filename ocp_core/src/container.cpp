@@ -1,6 +1,7 @@
 #include <ocp/container.hpp>
 
 #include <ocp/dds.hpp>
+#include <ocp/detail/dds_backends.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <ocp/msg/health_traits.hpp>
@@ -45,6 +46,8 @@ class TraceSink {
   ~TraceSink() {
     if (f_) std::fclose(f_);
   }
+  TraceSink(const TraceSink&) = delete;
+  TraceSink& operator=(const TraceSink&) = delete;
   void write(const std::string& topic, dds::TopicDataType* type, const void* sample) {
     eprosima::fastrtps::rtps::SerializedPayload_t payload(
         type->getSerializedSizeProvider(const_cast<void*>(sample))());
@@ -63,45 +66,25 @@ class TraceSink {
   FILE* f_;
 };
 
+struct TopicState;
+
+/// The trace tap of one writer: its topic's name and type support.
+class TraceTap final : public detail::WriteTap {
+ public:
+  TraceTap(TraceSink* sink, std::string topic, dds::TopicDataType* type)
+      : sink_(sink), topic_(std::move(topic)), type_(type) {}
+  void on_write(const void* sample) override { sink_->write(topic_, type_, sample); }
+
+ private:
+  TraceSink* sink_;
+  std::string topic_;
+  dds::TopicDataType* type_;
+};
+
 struct TopicState {
   dds::Topic* topic = nullptr;
   dds::TopicDataType* type = nullptr;  // owned by the TypeSupport registered on the participant
   std::uint64_t written = 0;           // samples written by this process's writers
-  bool local_writers_only = true;      // single process: every writer is here
-};
-
-class WriterImpl final : public detail::WriterBackend {
- public:
-  WriterImpl(dds::DataWriter* w, TopicState* t, std::string topic, TraceSink* trace)
-      : writer_(w), topic_(t), name_(std::move(topic)), trace_(trace) {}
-  bool write(const void* sample) override {
-    if (trace_) trace_->write(name_, topic_->type, sample);
-    const bool ok = writer_->write(const_cast<void*>(sample));
-    if (ok) ++topic_->written;
-    return ok;
-  }
-  dds::DataWriter* writer() const { return writer_; }
-
- private:
-  dds::DataWriter* writer_;
-  TopicState* topic_;
-  std::string name_;
-  TraceSink* trace_;
-};
-
-class ReaderImpl final : public detail::ReaderBackend {
- public:
-  explicit ReaderImpl(dds::DataReader* r) : reader_(r) {}
-  bool take(void* sample) override {
-    dds::SampleInfo info;
-    while (reader_->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) return true;
-    }
-    return false;
-  }
-
- private:
-  dds::DataReader* reader_;
 };
 
 std::string ns_text(TimeNs ns) {
@@ -122,6 +105,7 @@ struct Container::Impl {
   Assembly& assembly;
   RunOptions opts;
   std::unique_ptr<TraceSink> trace;
+  std::vector<std::unique_ptr<TraceTap>> taps;
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
@@ -215,7 +199,12 @@ struct Container::Impl {
             publisher->create_datawriter(ts.topic, writer_qos(16, !topic_is_local(info.topic)));
         if (w == nullptr) throw std::runtime_error("cannot create a writer for " + info.topic);
         writers.push_back(w);
-        out->bind(std::make_unique<WriterImpl>(w, &ts, info.topic, trace.get()));
+        detail::WriteTap* tap = nullptr;
+        if (trace) {
+          taps.push_back(std::make_unique<TraceTap>(trace.get(), info.topic, ts.type));
+          tap = taps.back().get();
+        }
+        out->bind(std::make_unique<detail::DdsWriterBackend>(w, &ts.written, tap));
         const auto& ti = topic_infos.at(info.topic);
         expects.push_back({slot.name + "." + info.name, info.topic, true, w, nullptr,
                            static_cast<int>(ti.readers.size())});
@@ -231,7 +220,7 @@ struct Container::Impl {
             subscriber->create_datareader(ts.topic, reader_qos(depth, !topic_is_local(info.topic)));
         if (r == nullptr) throw std::runtime_error("cannot create a reader for " + info.topic);
         readers.push_back(r);
-        in->bind(std::make_unique<ReaderImpl>(r));
+        in->bind(std::make_unique<detail::DdsReaderBackend>(r));
         const auto& ti = topic_infos.at(info.topic);
         const int writers_expected =
             info.topic == kHealthTopic ? 1 : static_cast<int>(ti.writers.size());
@@ -252,7 +241,7 @@ struct Container::Impl {
       health_port = std::make_unique<detail::OutputPort<msg::Health>>(
           hi, &health_clock, detail::fnv1a32(opts.process + "/health"));
       // Health is not traced: its execution times differ from run to run by design.
-      health_port->bind(std::make_unique<WriterImpl>(w, &ts, kHealthTopic, nullptr));
+      health_port->bind(std::make_unique<detail::DdsWriterBackend>(w, &ts.written, nullptr));
     }
     wait_matched();
   }

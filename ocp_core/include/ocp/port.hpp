@@ -132,9 +132,17 @@ class InputPort final : public InputPortBase {
   std::size_t drain() override {
     if (!backend_) return 0;
     std::size_t n = 0;
-    T sample;
-    while (backend_->take(&sample)) {
-      insert(std::move(sample));
+    while (true) {
+      // Deserialize straight into a recycled entry: no copy of the sample, no allocation once
+      // the pool is warm.
+      std::unique_ptr<EntryT> e = spare();
+      if (!backend_->take(&e->value)) {
+        pool_.push_back(std::move(e));
+        break;
+      }
+      const auto& h = e->value.header();
+      e->key = SampleKey{h.stamp_ns(), h.source_id(), h.seq()};
+      insert(std::move(e));
       ++n;
     }
     received_ += n;
@@ -145,33 +153,36 @@ class InputPort final : public InputPortBase {
   std::size_t unseen() const override {
     std::size_t n = 0;
     for (const auto& e : buffer_) {
-      if (!(e.key.stamp_ns < clock_->now_ns)) break;
-      if (seen_ < e.key || !any_seen_) ++n;
+      if (!(e->key.stamp_ns < clock_->now_ns)) break;
+      if (!any_seen_ || seen_ < e->key) ++n;
     }
     return n;
   }
 
   void mark_seen() override {
     for (const auto& e : buffer_) {
-      if (!(e.key.stamp_ns < clock_->now_ns)) break;
-      seen_ = e.key;
+      if (!(e->key.stamp_ns < clock_->now_ns)) break;
+      seen_ = e->key;
       any_seen_ = true;
     }
   }
 
+  /// The newest sample stamped before now, or nullptr.
   const EntryT* latest() const {
     const EntryT* best = nullptr;
     for (const auto& e : buffer_) {
-      if (!(e.key.stamp_ns < clock_->now_ns)) break;
-      best = &e;
+      if (!(e->key.stamp_ns < clock_->now_ns)) break;
+      best = e.get();
     }
     return best;
   }
 
+  /// Removes and returns every sample stamped before now, oldest first.
   std::vector<T> take() {
     std::vector<T> out;
-    while (!buffer_.empty() && buffer_.front().key.stamp_ns < clock_->now_ns) {
-      out.push_back(std::move(buffer_.front().value));
+    while (!buffer_.empty() && buffer_.front()->key.stamp_ns < clock_->now_ns) {
+      out.push_back(std::move(buffer_.front()->value));
+      recycle(std::move(buffer_.front()));
       buffer_.pop_front();
     }
     return out;
@@ -183,12 +194,21 @@ class InputPort final : public InputPortBase {
   TimeNs now_ns() const { return clock_->now_ns; }
 
  private:
-  void insert(T&& sample) {
-    const auto& h = sample.header();
-    SampleKey key{h.stamp_ns(), h.source_id(), h.seq()};
+  std::unique_ptr<EntryT> spare() {
+    if (pool_.empty()) return std::make_unique<EntryT>();
+    auto e = std::move(pool_.back());
+    pool_.pop_back();
+    return e;
+  }
+  void recycle(std::unique_ptr<EntryT> e) {
+    if (pool_.size() < 8) pool_.push_back(std::move(e));
+  }
+
+  // Samples usually arrive in key order; a late one is moved back to its place.
+  void insert(std::unique_ptr<EntryT> e) {
     auto it = buffer_.end();
-    while (it != buffer_.begin() && key < std::prev(it)->key) --it;
-    buffer_.insert(it, EntryT{key, std::move(sample)});
+    while (it != buffer_.begin() && e->key < (*std::prev(it))->key) --it;
+    buffer_.insert(it, std::move(e));
   }
 
   // Latest policy: reads only ever move forward in time, so everything older than the newest
@@ -198,18 +218,23 @@ class InputPort final : public InputPortBase {
     if (info_.policy == InputPolicy::kLatest) {
       std::size_t newest_visible = 0;
       for (std::size_t i = 0; i < buffer_.size(); ++i) {
-        if (buffer_[i].key.stamp_ns < clock_->now_ns) newest_visible = i;
+        if (buffer_[i]->key.stamp_ns < clock_->now_ns) newest_visible = i;
       }
-      for (std::size_t i = 0; i < newest_visible; ++i) buffer_.pop_front();
+      for (std::size_t i = 0; i < newest_visible; ++i) {
+        recycle(std::move(buffer_.front()));
+        buffer_.pop_front();
+      }
     } else {
       while (buffer_.size() > info_.depth) {
+        recycle(std::move(buffer_.front()));
         buffer_.pop_front();
         ++dropped_;
       }
     }
   }
 
-  std::deque<EntryT> buffer_;
+  std::deque<std::unique_ptr<EntryT>> buffer_;
+  std::vector<std::unique_ptr<EntryT>> pool_;
   SampleKey seen_{};
   bool any_seen_ = false;
 };
