@@ -55,6 +55,15 @@ std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* ou
                  diags.size() == 1 ? "" : "s", a.file.c_str());
     return nullptr;
   }
+  // Legal but suspicious: an input that will never receive anything in this deployment.
+  for (const auto& [name, t] : assembly->topics()) {
+    if (t.writers.empty() && name != "/ocp/health") {
+      std::string who;
+      for (const auto& [c, p] : t.readers) who += (who.empty() ? "" : ", ") + c + "." + p;
+      std::fprintf(stderr, "%s: warning: nothing in this deployment writes %s (read by %s)\n",
+                   a.file.c_str(), name.c_str(), who.c_str());
+    }
+  }
   return assembly;
 }
 

@@ -601,6 +601,13 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
 
     if (process.empty() || slot.process == process) a->instances_.push_back(std::move(inst));
   }
+  const double hdiv = cfg.clock.tick_hz / cfg.health_rate_hz;
+  if (std::round(hdiv) < 1 || std::abs(hdiv - std::round(hdiv)) > 1e-9 * hdiv) {
+    const ConfigNode* h = cfg.tree.is_map() ? cfg.tree.find("health") : nullptr;
+    const ConfigNode* r = h && h->is_map() ? h->find("rate_hz") : nullptr;
+    d.add(r ? r->loc() : SourceLoc{}, "health.rate_hz",
+          "a rate that divides clock.tick_hz " + fmt(cfg.clock.tick_hz), fmt(cfg.health_rate_hz));
+  }
   if (!d.empty()) return nullptr;
   return a;
 }
