@@ -126,7 +126,7 @@ TEST(Cli, DescribeOfAnUnknownTypeListsTheKnownOnes) {
 }
 
 TEST(Cli, LaunchRunsTheDemoAndPrintsASummary) {
-  const Result r = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 2", OCP_SOURCE_DIR);
+  const Result r = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 2 --single-process", OCP_SOURCE_DIR);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("demo_feedback: 200 ticks, 2.000 s logical"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("controller.step"), std::string::npos) << r.output;

@@ -1,6 +1,7 @@
 // The `ocp` command line: launch, validate, list, describe.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
+#include <ocp/launcher.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <CLI/CLI.hpp>
@@ -8,6 +9,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cinttypes>
 #include <csignal>
@@ -78,17 +80,87 @@ int cmd_validate(const LoadArgs& a, bool print) {
   return 0;
 }
 
-int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, bool quiet) {
+std::string self_exe() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "ocp";
+  buf[n] = 0;
+  return buf;
+}
+
+/// Runs the components placed in one process as a follower of the launcher's clock.
+int cmd_container(const LoadArgs& a, const std::string& process, const std::string& run_id,
+                  const std::string& trace, double match_timeout, bool quiet) {
+  ocp::DeploymentConfig cfg;
+  {
+    // Validate the whole deployment, keep only this process's components.
+    auto all = load(a, &cfg);
+    if (!all) return kExitConfig;
+  }
+  const bool known = std::any_of(cfg.processes.begin(), cfg.processes.end(),
+                                 [&](const auto& p) { return p.first == process; });
+  if (!known) {
+    std::fprintf(stderr, "%s: error: --process %s: expected a process of processes:, found none by that name\n",
+                 a.file.c_str(), process.c_str());
+    return kExitConfig;
+  }
+  ocp::Diagnostics diags;
+  auto assembly = ocp::Assembly::build(cfg, diags, process);
+  if (!assembly) {
+    std::fputs(diags.str().c_str(), stderr);
+    return kExitConfig;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  ocp::RunOptions opts;
+  opts.process = process;
+  opts.run_id = run_id;
+  opts.trace_path = trace;
+  opts.distributed = true;
+  opts.match_timeout_s = match_timeout;
+  opts.interrupted = &g_interrupted;
+  ocp::Container container(*assembly, opts);
+  ocp::RunSummary sum;
+  try {
+    container.connect();
+    sum = container.run_follower();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  if (!quiet) std::fputs(container.health_table().c_str(), stdout);
+  for (const auto& w : sum.warnings) std::printf("health warning: %s\n", w.c_str());
+  std::fflush(stdout);
+  return sum.failed ? 1 : 0;
+}
+
+int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, bool quiet,
+               bool single_process, double match_timeout) {
   auto assembly = load(a);
   if (!assembly) return kExitConfig;
   const auto& cfg = assembly->config();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  if (!cfg.processes.empty() && !single_process) {
+    ocp::LaunchOptions lo;
+    lo.exe = self_exe();
+    lo.file = a.file;
+    lo.sets = a.sets;
+    lo.domain = a.domain;
+    lo.trace_path = trace;
+    lo.stop_after_s = stop_after;
+    lo.quiet = quiet;
+    lo.progress = isatty(STDERR_FILENO) && !quiet;
+    lo.match_timeout_s = match_timeout;
+    lo.interrupted = &g_interrupted;
+    return ocp::launch_distributed(cfg, lo);
+  }
 
   ocp::RunOptions opts;
   opts.trace_path = trace;
   opts.stop_after_s = stop_after;
   opts.interrupted = &g_interrupted;
+  opts.match_timeout_s = match_timeout;
   std::random_device rd;
   opts.run_id = "ocp-" + std::to_string(rd());
   const double stop_s = stop_after > 0 ? stop_after : cfg.stop.after_s;
@@ -101,9 +173,8 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
     };
   }
   if (!quiet) {
-    std::fprintf(stderr, "%s: %zu components in one process, lockstep at %g Hz, domain %d%s\n",
-                 cfg.name.c_str(), assembly->instances().size(), cfg.clock.tick_hz, cfg.domain,
-                 cfg.processes.empty() ? "" : " (processes: placement not used in single-process mode)");
+    std::fprintf(stderr, "%s: %zu components in one process, lockstep at %g Hz, domain %d\n",
+                 cfg.name.c_str(), assembly->instances().size(), cfg.clock.tick_hz, cfg.domain);
   }
   ocp::Container container(*assembly, opts);
   ocp::RunSummary sum;
@@ -210,14 +281,32 @@ int main(int argc, char** argv) {
   std::string trace;
   double stop_after = 0;
   bool quiet = false;
-  auto* launch = app.add_subcommand("launch", "run a deployment (all components in this process)");
+  double match_timeout = 10.0;
+  auto* launch = app.add_subcommand(
+      "launch", "run a deployment: one process per entry of processes: (or all in this one)");
   add_load_args(launch, launch_args);
+  launch->add_option("--match-timeout", match_timeout,
+                     "seconds to wait for every port to match before failing the start")
+      ->check(CLI::PositiveNumber);
   launch->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
   launch->add_option("--stop-after", stop_after, "stop after this many logical seconds")
       ->check(CLI::PositiveNumber);
   launch->add_flag("-q,--quiet", quiet, "print only the one-line summary and warnings");
   bool single = false;
-  launch->add_flag("--single-process", single, "run every component in this process (the only mode so far)");
+  launch->add_flag("--single-process", single,
+                   "run every component in this process, whatever processes: says");
+
+  LoadArgs container_args;
+  std::string process, run_id;
+  auto* container = app.add_subcommand(
+      "container", "run the components placed in one process (started by ocp launch)");
+  add_load_args(container, container_args);
+  container->add_option("--process", process, "process name from processes:")->required();
+  container->add_option("--run-id", run_id, "DDS partition of the run")->required();
+  container->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
+  container->add_option("--match-timeout", match_timeout, "seconds to wait for every port to match")
+      ->check(CLI::PositiveNumber);
+  container->add_flag("-q,--quiet", quiet, "no health table at the end");
 
   LoadArgs validate_args;
   bool print = false;
@@ -235,7 +324,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : kExitConfig;
   }
-  if (*launch) return cmd_launch(launch_args, trace, stop_after, quiet);
+  if (*launch) return cmd_launch(launch_args, trace, stop_after, quiet, single, match_timeout);
+  if (*container) return cmd_container(container_args, process, run_id, trace, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
   if (*list) return cmd_list();
   if (*describe) return cmd_describe(type);

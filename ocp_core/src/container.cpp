@@ -4,6 +4,7 @@
 #include <ocp/detail/dds_backends.hpp>
 #include <ocp/type_registry.hpp>
 
+#include <ocp/msg/clock_traits.hpp>
 #include <ocp/msg/health_traits.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -15,6 +16,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <spdlog/spdlog.h>
@@ -35,6 +37,8 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr const char* kHealthTopic = "/ocp/health";
+constexpr const char* kTickTopic = "/ocp/clock/tick";
+constexpr const char* kAckTopic = "/ocp/clock/ack";
 
 /// Every published sample as one line: topic, then the CDR bytes in hex (header included). The
 /// payload is what Fast DDS puts on the wire, so two traces are equal iff the data were.
@@ -127,6 +131,25 @@ struct Container::Impl {
   detail::PortClock health_clock;
   std::unique_ptr<detail::OutputPort<msg::Health>> health_port;
   std::string stop_request;
+  // Topics that cross processes and that this process writes: their counts go into each ack.
+  struct RemoteTopic {
+    std::uint32_t id;
+    const std::uint64_t* written;
+  };
+  std::vector<RemoteTopic> remote_written;
+  // Distributed lockstep: the master's ticks in; this process's acknowledgements out; the
+  // other containers' acknowledgements in (what they wrote, for the delivery check).
+  dds::DataReader* tick_reader = nullptr;
+  dds::DataWriter* ack_writer = nullptr;
+  dds::DataReader* ack_reader = nullptr;
+  struct Peer {
+    std::uint64_t tick = msg::kTickReady;        // last tick acknowledged
+    std::map<std::uint32_t, std::uint64_t> written;  // topic id -> samples written
+  };
+  std::map<std::uint32_t, Peer> peers;           // other containers, by process id
+  detail::PortClock clock_port_clock;
+  std::unique_ptr<detail::OutputPort<msg::ClockAck>> ack_port;
+  std::uint64_t ack_written = 0;
 
   Impl(Assembly& a, RunOptions o) : assembly(a), opts(std::move(o)) {}
 
@@ -205,9 +228,10 @@ struct Container::Impl {
           tap = taps.back().get();
         }
         out->bind(std::make_unique<detail::DdsWriterBackend>(w, &ts.written, tap));
+        if (!topic_is_local(info.topic)) add_remote_written(info.topic, &ts.written);
         const auto& ti = topic_infos.at(info.topic);
         expects.push_back({slot.name + "." + info.name, info.topic, true, w, nullptr,
-                           static_cast<int>(ti.readers.size())});
+                           std::max<int>(static_cast<int>(ti.readers.size()), info.require_peer)});
       }
       for (auto& in : slot.inputs) {
         const auto& info = in->info();
@@ -223,9 +247,9 @@ struct Container::Impl {
         in->bind(std::make_unique<detail::DdsReaderBackend>(r));
         const auto& ti = topic_infos.at(info.topic);
         const int writers_expected =
-            info.topic == kHealthTopic ? 1 : static_cast<int>(ti.writers.size());
+            info.topic == kHealthTopic ? process_count() : static_cast<int>(ti.writers.size());
         expects.push_back({slot.name + "." + info.name, info.topic, false, nullptr, r,
-                           writers_expected});
+                           std::max<int>(writers_expected, info.require_peer)});
         delivery.emplace_back(in.get(), &ts);
       }
     }
@@ -242,8 +266,44 @@ struct Container::Impl {
           hi, &health_clock, detail::fnv1a32(opts.process + "/health"));
       // Health is not traced: its execution times differ from run to run by design.
       health_port->bind(std::make_unique<detail::DdsWriterBackend>(w, &ts.written, nullptr));
+      add_remote_written(kHealthTopic, &ts.written);
+    }
+    if (opts.distributed) {
+      TopicState& tt = topic_state(kTickTopic, TypeSupport<msg::ClockTick>::kName);
+      tick_reader = subscriber->create_datareader(tt.topic, reader_qos(64, true));
+      TopicState& at = topic_state(kAckTopic, TypeSupport<msg::ClockAck>::kName);
+      ack_writer = publisher->create_datawriter(at.topic, writer_qos(64, true));
+      ack_reader = subscriber->create_datareader(at.topic, reader_qos(256, true));
+      if (tick_reader == nullptr || ack_writer == nullptr || ack_reader == nullptr)
+        throw std::runtime_error("cannot create the clock readers or writer");
+      readers.push_back(tick_reader);
+      readers.push_back(ack_reader);
+      writers.push_back(ack_writer);
+      const int n = process_count();
+      expects.push_back({"clock", kTickTopic, false, nullptr, tick_reader, 1});
+      // Read by the master and by every container (this one included).
+      expects.push_back({"clock", kAckTopic, true, ack_writer, nullptr, n + 1});
+      expects.push_back({"clock", kAckTopic, false, nullptr, ack_reader, n});
+      for (const auto& [p, comps] : assembly.config().processes)
+        if (p != opts.process) peers[detail::fnv1a32(p)] = Peer{};
+      detail::PortInfo ai{"ack", TypeSupport<msg::ClockAck>::kName, false, false,
+                          InputPolicy::kLatest, 0.0, 0, "tick acknowledgements", kAckTopic};
+      ack_port = std::make_unique<detail::OutputPort<msg::ClockAck>>(
+          ai, &clock_port_clock, detail::fnv1a32(opts.process + "/ack"));
+      ack_port->bind(std::make_unique<detail::DdsWriterBackend>(ack_writer, &ack_written, nullptr));
     }
     wait_matched();
+  }
+
+  void add_remote_written(const std::string& topic, const std::uint64_t* written) {
+    const std::uint32_t id = detail::fnv1a32(topic);
+    for (const auto& r : remote_written)
+      if (r.id == id) return;  // several writers of one topic share its count
+    remote_written.push_back({id, written});
+  }
+
+  int process_count() const {
+    return opts.distributed ? std::max<int>(1, static_cast<int>(assembly.config().processes.size())) : 1;
   }
 
   void wait_matched() {
@@ -268,8 +328,10 @@ struct Container::Impl {
       }
       if (missing.empty()) return;
       if (Clock::now() > deadline) {
-        std::string msg = "ports not matched after " + std::to_string(opts.match_timeout_s) +
-                          " s in process " + opts.process + ":";
+        char secs[32];
+        std::snprintf(secs, sizeof secs, "%g", opts.match_timeout_s);
+        std::string msg = std::string("ports not matched after ") + secs + " s in process " +
+                          opts.process + ":";
         for (const auto& m : missing) msg += "\n  " + m;
         throw std::runtime_error(msg);
       }
@@ -332,17 +394,7 @@ struct Container::Impl {
     }
   }
 
-  RunSummary run_lockstep() {
-    RunSummary sum;
-    const auto& cfg = assembly.config();
-    const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
-    const double stop_s = opts.stop_after_s > 0 ? opts.stop_after_s : cfg.stop.after_s;
-    const std::uint64_t last_tick =
-        stop_s > 0 ? static_cast<std::uint64_t>(std::ceil(stop_s * cfg.clock.tick_hz - 1e-9))
-                   : UINT64_MAX;
-    const std::uint64_t health_div = std::max<std::uint64_t>(
-        1, static_cast<std::uint64_t>(std::llround(cfg.clock.tick_hz / cfg.health_rate_hz)));
-
+  void start_components() {
     for (auto& inst : assembly.instances()) {
       inst.slot->request_stop = [this](const std::string& why) {
         if (stop_request.empty()) stop_request = why;
@@ -355,6 +407,109 @@ struct Container::Impl {
         inst.slot->logger->error("{}", inst.slot->anomaly);
       }
     }
+  }
+
+  /// Runs every task due at tick k, then health when due. Returns the number of tasks run.
+  std::uint32_t run_tick(std::uint64_t k, TimeNs t, std::uint64_t health_div) {
+    std::uint32_t ran = 0;
+    for (auto& inst : assembly.instances()) {
+      auto& slot = *inst.slot;
+      if (slot.failed) continue;
+      slot.clock.now_ns = t;
+      for (auto& task : slot.tasks) {
+        const bool due = task->kind == detail::TaskKind::kPeriodic
+                             ? (k % task->divisor == 0)
+                             : task->trigger->unseen() > 0;
+        if (!due) continue;
+        ++ran;
+        Tick tick{k, t, task->period_ns};
+        slot.clock.current_task = &task->stats;
+        const auto t0 = Clock::now();
+        try {
+          task->fn(tick);
+        } catch (const std::exception& e) {
+          slot.failed = true;
+          slot.anomaly = "task " + task->name + " threw at t=" + std::to_string(to_seconds(t)) +
+                         " s: " + e.what();
+          slot.logger->error("{}", slot.anomaly);
+        }
+        const TimeNs exec =
+            std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+        task->stats.record(exec, task->period_ns);
+        slot.clock.current_task = nullptr;
+        if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
+        if (slot.failed) break;
+      }
+    }
+    if (k % health_div == 0) publish_health(t);
+    return ran;
+  }
+
+  void take_peer_acks() {
+    msg::ClockAck a;
+    dds::SampleInfo info;
+    while (ack_reader->take_next_sample(&a, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      auto it = peers.find(a.process_id());
+      if (it == peers.end()) continue;  // this process's own acknowledgement
+      if (a.tick() == msg::kTickReady) continue;
+      it->second.tick = a.tick();
+      for (const auto& c : a.written()) it->second.written[c.topic_id()] = c.count();
+    }
+  }
+
+  /// Before tick k: every other container acknowledged tick k-1, and every reader here holds
+  /// every sample written on its topic up to tick k-1, wherever the writer runs.
+  void wait_for_previous_tick(std::uint64_t k) {
+    if (k == 0) return;
+    const auto deadline = Clock::now() + std::chrono::duration<double>(opts.delivery_timeout_s);
+    for (int spin = 0;; ++spin) {
+      take_peer_acks();
+      bool all = true;
+      for (const auto& [id, peer] : peers) all = all && peer.tick != msg::kTickReady && peer.tick + 1 >= k;
+      if (all) {
+        for (auto& [port, ts] : delivery) {
+          port->drain();
+          std::uint64_t expected = ts->written;
+          const std::uint32_t id = detail::fnv1a32(port->info().topic);
+          for (const auto& [pid, peer] : peers) {
+            auto it = peer.written.find(id);
+            if (it != peer.written.end()) expected += it->second;
+          }
+          if (port->received() < expected) all = false;
+        }
+        if (all) return;
+      }
+      if (Clock::now() > deadline) {
+        std::string msg = "tick " + std::to_string(k) + ": the samples of tick " +
+                          std::to_string(k - 1) + " did not all arrive within " +
+                          std::to_string(opts.delivery_timeout_s) + " s:";
+        for (const auto& [port, ts] : delivery)
+          msg += "\n  " + port->info().name + " on " + port->info().topic + ": received " +
+                 std::to_string(port->received());
+        throw std::runtime_error(msg);
+      }
+      if (spin > 64) std::this_thread::sleep_for(std::chrono::microseconds(20));
+      else std::this_thread::yield();
+    }
+  }
+
+  std::uint64_t health_divisor() const {
+    const auto& cfg = assembly.config();
+    return std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(cfg.clock.tick_hz / cfg.health_rate_hz)));
+  }
+
+  RunSummary run_lockstep() {
+    RunSummary sum;
+    const auto& cfg = assembly.config();
+    const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
+    const double stop_s = opts.stop_after_s > 0 ? opts.stop_after_s : cfg.stop.after_s;
+    const std::uint64_t last_tick =
+        stop_s > 0 ? static_cast<std::uint64_t>(std::ceil(stop_s * cfg.clock.tick_hz - 1e-9))
+                   : UINT64_MAX;
+    const std::uint64_t health_div = health_divisor();
+    start_components();
 
     const auto wall0 = Clock::now();
     auto next_progress = wall0;
@@ -365,34 +520,7 @@ struct Container::Impl {
         std::this_thread::sleep_until(
             wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / cfg.clock.speed)));
       }
-      for (auto& inst : assembly.instances()) {
-        auto& slot = *inst.slot;
-        if (slot.failed) continue;
-        slot.clock.now_ns = t;
-        for (auto& task : slot.tasks) {
-          const bool due = task->kind == detail::TaskKind::kPeriodic
-                               ? (k % task->divisor == 0)
-                               : task->trigger->unseen() > 0;
-          if (!due) continue;
-          Tick tick{k, t, task->period_ns};
-          slot.clock.current_task = &task->stats;
-          const auto t0 = Clock::now();
-          try {
-            task->fn(tick);
-          } catch (const std::exception& e) {
-            slot.failed = true;
-            slot.anomaly = "task " + task->name + " threw at t=" + std::to_string(to_seconds(t)) +
-                           " s: " + e.what();
-            slot.logger->error("{}", slot.anomaly);
-          }
-          const TimeNs exec = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-          task->stats.record(exec, task->period_ns);
-          slot.clock.current_task = nullptr;
-          if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
-          if (slot.failed) break;
-        }
-      }
-      if (k % health_div == 0) publish_health(t);
+      run_tick(k, t, health_div);
       deliver(k);
       if (opts.progress && (k & 255) == 0 && Clock::now() >= next_progress) {
         opts.progress(k, t);
@@ -410,6 +538,77 @@ struct Container::Impl {
       }
     }
     if (sum.stop_reason.empty()) sum.stop_reason = "stop.after_s reached";
+    finish(sum, k, period, wall0);
+    return sum;
+  }
+
+  void send_ack(std::uint64_t tick, std::uint32_t ran) {
+    msg::ClockAck a;
+    a.tick(tick);
+    a.process_id(detail::fnv1a32(opts.process));
+    a.tasks_run(ran);
+    a.stop_requested(!stop_request.empty());
+    bool failed = false;
+    for (const auto& inst : assembly.instances()) failed = failed || inst.slot->failed;
+    a.failed(failed);
+    for (const auto& r : remote_written) {
+      msg::TopicCount c;
+      c.topic_id(r.id);
+      c.count(*r.written);
+      a.written().push_back(c);
+    }
+    ack_port->publish(a);
+  }
+
+  RunSummary run_follower() {
+    RunSummary sum;
+    const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
+    const std::uint64_t health_div = health_divisor();
+    start_components();
+    send_ack(msg::kTickReady, 0);
+
+    dds::WaitSet waitset;
+    waitset.attach_condition(tick_reader->get_statuscondition());
+    tick_reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+    const auto wall0 = Clock::now();
+    std::uint64_t ticks = 0;
+    auto last_tick_wall = Clock::now();
+    while (true) {
+      msg::ClockTick tick;
+      dds::SampleInfo info;
+      if (tick_reader->take_next_sample(&tick, &info) != ReturnCode_t::RETCODE_OK) {
+        if (opts.interrupted && opts.interrupted->load()) {
+          sum.stop_reason = "interrupted";
+          break;
+        }
+        if (Clock::now() - last_tick_wall > std::chrono::duration<double>(opts.tick_timeout_s))
+          throw std::runtime_error("no tick from the clock master for " +
+                                   std::to_string(opts.tick_timeout_s) + " s");
+        dds::ConditionSeq active;
+        waitset.wait(active, eprosima::fastrtps::Duration_t(0, 100'000'000));
+        continue;
+      }
+      if (!info.valid_data) continue;
+      last_tick_wall = Clock::now();
+      if (tick.stop()) {
+        sum.stop_reason = "the master ended the run";
+        break;
+      }
+      const std::uint64_t k = tick.tick();
+      const TimeNs t = static_cast<TimeNs>(k) * period;
+      OCP_DEMAND(tick.time_ns() == t, "master and container disagree on the tick period");
+      wait_for_previous_tick(k);  // every sample of tick k-1, from every process, is here
+      clock_port_clock.now_ns = t;
+      const std::uint32_t ran = run_tick(k, t, health_div);
+      deliver(k);                 // local writers to local readers
+      send_ack(k, ran);
+      ticks = k + 1;
+    }
+    finish(sum, ticks, period, wall0);
+    return sum;
+  }
+
+  void finish(RunSummary& sum, std::uint64_t k, TimeNs period, Clock::time_point wall0) {
     sum.ticks = k;
     sum.logical_ns = static_cast<TimeNs>(k) * period;
     sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
@@ -438,7 +637,6 @@ struct Container::Impl {
           sum.warnings.push_back(slot.name + "." + in->info().name + ": " +
                                  std::to_string(in->dropped()) + " samples dropped (queue full)");
     }
-    return sum;
   }
 
   std::string health_table() const {
@@ -470,6 +668,7 @@ Container::Container(Assembly& assembly, RunOptions options)
 Container::~Container() = default;
 void Container::connect() { impl_->connect(); }
 RunSummary Container::run_lockstep() { return impl_->run_lockstep(); }
+RunSummary Container::run_follower() { return impl_->run_follower(); }
 std::string Container::health_table() const { return impl_->health_table(); }
 
 }  // namespace ocp

@@ -59,6 +59,11 @@ dds::DataWriterQos writer_qos(std::int32_t depth, bool reliable) {
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
   q.publish_mode().kind = dds::SYNCHRONOUS_PUBLISH_MODE;
+  if (reliable) {
+    // A lost sample is repaired on the next heartbeat; the default period (3 s) would stall a
+    // lockstep run for seconds.
+    q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 50'000'000);
+  }
   return q;
 }
 

@@ -306,7 +306,14 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
           if (pe.value.is_scalar()) {
             topic = &pe.value;
           } else if (pe.value.is_map()) {
-            check_keys(pe.value, ppath, {"topic", "max_age_s"}, d);
+            check_keys(pe.value, ppath, {"topic", "max_age_s", "required"}, d);
+            if (const auto* rq = pe.value.find("required")) {
+              try {
+                b.required = detail::convert_param<bool>(*rq, ppath + ".required", {});
+              } catch (const ConfigError& e) {
+                d.add(e.diagnostic());
+              }
+            }
             topic = pe.value.find("topic");
             if (topic == nullptr) d.add(pe.value.loc(), ppath + ".topic", "a topic", "nothing");
             if (const auto* a = pe.value.find("max_age_s")) {
@@ -513,6 +520,7 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
       }
       if (b.topic.empty()) continue;
       info_p->topic = b.topic;
+      info_p->require_peer = b.required;
       if (b.max_age_s) {
         if (info_p->is_input) {
           info_p->max_age_s = *b.max_age_s;

@@ -16,6 +16,7 @@
 // P = double only; convert with cast<P>().
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>

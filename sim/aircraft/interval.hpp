@@ -11,10 +11,13 @@
 //    does not promise a directed-rounded (or even correctly bounded) result in those modes.
 // OutwardRounding instead computes every bound in the default round-to-nearest mode and then
 // steps outward with std::nextafter. For + - * / and sqrt IEEE 754 guarantees the nearest result
-// is within half an ulp, so one ulp outward is a bound. For the transcendental functions glibc
-// documents a maximum error of at most 2 ulp on x86_64 in round-to-nearest ("Known Maximum Errors
-// in Math Functions" in the glibc manual); we step kTranscUlps = 4 ulp outward and clamp to the
-// function's range. The price is a bound one ulp (four for transcendentals) looser than optimal.
+// is within half an ulp, so one ulp outward is a bound. The transcendental functions carry no
+// such standard guarantee: glibc aims at a few ulp and its own test suite rejects errors above
+// 9 ulp ("Errors in Math Functions", glibc manual); published measurements of glibc's double
+// exp, log, sin, cos on x86_64 find errors below 1 ulp. We step kTranscUlps = 10 ulp outward,
+// beyond what glibc's test suite accepts, and clamp to the function's range. The enclosure is
+// thus guaranteed up to that documented libm accuracy; the price is bounds 1 ulp (10 for
+// transcendentals) looser than optimal.
 //
 // Checking policy: checking_strict, so an operation that would produce an empty or NaN interval
 // throws instead of silently breaking an enclosure (a broken input is a programming error).
@@ -35,7 +38,7 @@ struct OutwardRounding {
   // and restore the FPU state); ours never touches the FPU state, so it is its own.
   using unprotected_rounding = OutwardRounding;
 
-  static constexpr int kTranscUlps = 4;
+  static constexpr int kTranscUlps = 10;
 
   static double down(double v, int ulps = 1) {
     for (int i = 0; i < ulps; ++i) v = std::nextafter(v, -std::numeric_limits<double>::infinity());

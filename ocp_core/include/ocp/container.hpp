@@ -25,6 +25,11 @@ struct RunOptions {
   const std::atomic<bool>* interrupted = nullptr;  ///< set by SIGINT/SIGTERM handlers
   /// Called about every 0.2 s of wall time with (tick, logical time).
   std::function<void(std::uint64_t, TimeNs)> progress;
+  /// One of several containers of a run: ticks come from the clock master (the launcher) on
+  /// /ocp/clock/tick and are acknowledged on /ocp/clock/ack. Run with run_follower().
+  bool distributed = false;
+  /// Seconds a follower waits for the next tick before it gives up on the master.
+  double tick_timeout_s = 30.0;
 };
 
 struct RunSummary {
@@ -47,8 +52,13 @@ class Container {
   /// until every port matched its peers. Throws std::runtime_error naming unmatched ports.
   void connect();
 
-  /// Runs in lockstep until the stop condition, an interrupt or a stop request.
+  /// Runs in lockstep until the stop condition, an interrupt or a stop request (one process).
   RunSummary run_lockstep();
+
+  /// Distributed lockstep: announces readiness, then runs each tick the master announces,
+  /// acknowledging it once its due tasks ran and every sample they wrote was acknowledged by
+  /// its readers. Returns when the master announces the last tick.
+  RunSummary run_follower();
 
   /// A per-task table (rate, count, p50/p99/max, overruns, stale inputs).
   std::string health_table() const;

@@ -37,6 +37,7 @@ struct PortBinding {
   std::string port;
   std::string topic;
   std::optional<double> max_age_s;
+  bool required = false;  ///< the start fails unless a peer matches (an external writer, say)
   SourceLoc loc;
 };
 

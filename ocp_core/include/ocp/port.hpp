@@ -84,6 +84,7 @@ struct PortInfo {
   std::size_t depth = 64;
   std::string description;
   std::string topic;       ///< bound topic; "" while unbound
+  bool require_peer = false;  ///< descriptor `required: true`: the start waits for a peer
 };
 
 /// State shared by a component's ports and the executor that runs its tasks.

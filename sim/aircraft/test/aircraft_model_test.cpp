@@ -447,8 +447,13 @@ TEST(Dynamics, PositiveAileronRollsRightWingDownAndRudderYawsRight) {
 TEST(Dynamics, DensityFollowsTheIsaTroposphere) {
   const AircraftParams p;
   EXPECT_DOUBLE_EQ(air_density(0.0, p), 1.225);
-  EXPECT_NEAR(air_density(1000.0, p), 1.1117, 1e-4);  // ISA table
-  EXPECT_NEAR(air_density(5000.0, p), 0.7364, 1e-4);
+  // Independent route: rho = p / (R T) with the ISA pressure p0 (T / T0)^5.25588 (h taken as
+  // geopotential altitude; tables in geometric altitude differ by < 0.1 % below 5 km).
+  for (double h : {500.0, 1000.0, 3000.0, 5000.0}) {
+    const double temperature_k = 288.15 - 0.0065 * h;
+    const double pressure_pa = 101325.0 * std::pow(temperature_k / 288.15, 5.255876);
+    EXPECT_NEAR(air_density(h, p), pressure_pa / (287.05287 * temperature_k), 2e-5) << h;
+  }
 }
 
 TEST(Rk4, ErrorFallsSixteenfoldWhenTheStepHalves) {
@@ -564,17 +569,23 @@ TEST(AutoDiff, JacobianEqualsCentralFiniteDifferences) {
 
 TEST(AutoDiff, DerivativesWithRespectToAerodynamicDerivatives) {
   // The parameter scalar may be the AutoDiff scalar itself (an estimator's Jacobian with respect
-  // to the derivatives it estimates): dVdot/dC_D_0 = -qS/m.
+  // to the derivatives it estimates). A fixed-size derivative type keeps every operand's
+  // derivative vector the same size (Eigen's AutoDiff silently drops derivatives when a dynamic
+  // size-0 expression meets a sized one). Oracle: dVdot/dC_D_0 = -qS/m, dqdot/dC_m_0 = qSc/Iyy.
+  using Ad2 = Eigen::AutoDiffScalar<Eigen::Vector2d>;
   const TrimResult t = level_trim_25();
-  AircraftParamsT<AdScalar> p = AircraftParams{}.cast<AdScalar>();
-  p.aero.c_drag_0 = AdScalar(p.aero.c_drag_0.value(), 1, 0);
-  StateVector<AdScalar> x = t.state.cast<AdScalar>();
-  InputVector<AdScalar> u = t.input.cast<AdScalar>();
-  const StateVector<AdScalar> xdot = dynamics(x, u, Vector3<AdScalar>::Zero().eval(), p);
+  AircraftParamsT<Ad2> p = AircraftParams{}.cast<Ad2>();
+  p.aero.c_drag_0 = Ad2(p.aero.c_drag_0.value(), 2, 0);
+  p.aero.c_pitch_0 = Ad2(p.aero.c_pitch_0.value(), 2, 1);
+  const StateVector<Ad2> x = t.state.cast<Ad2>();
+  const InputVector<Ad2> u = t.input.cast<Ad2>();
+  const StateVector<Ad2> xdot = dynamics(x, u, Vector3<Ad2>::Zero().eval(), p);
   const AircraftParams pd;
   const double qs = 0.5 * 1.225 * 25.0 * 25.0 * pd.wing_area_m2;
-  ASSERT_EQ(xdot(kV).derivatives().size(), 1);
   EXPECT_NEAR(xdot(kV).derivatives()(0), -qs / pd.mass_kg, 1e-10);
+  EXPECT_NEAR(xdot(kV).derivatives()(1), 0.0, 1e-12);
+  EXPECT_NEAR(xdot(kQ).derivatives()(1), qs * pd.mean_chord_m / pd.iyy_kgm2, 1e-9);
+  EXPECT_NEAR(xdot(kQ).value(), 0.0, 1e-10);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -639,7 +650,7 @@ TEST(Interval, OutwardRoundingEnclosesElementaryFunctions) {
     ASSERT_TRUE(inside(ia + ib, la + lb)) << a << " " << b;
     ASSERT_TRUE(inside(ia - ib, la - lb)) << a << " " << b;
     // ...and stay tight: a few ulps, not a loose bound.
-    EXPECT_LE(width(sin(ia)), 1e-14);
+    EXPECT_LE(width(sin(ia)), 1e-14 * (1.0 + std::abs(a)));  // argument reduction by 2 pi
     EXPECT_LE(width(exp(ia)), 1e-14 * std::exp(a) + 1e-300);
   }
 }

@@ -78,8 +78,8 @@ TEST(HyperDual, MixedProductSeedsGiveTheCrossDerivative) {
   const Hd xx = Hd::variable(3.0, true, false) * Hd::variable(3.0, true, false);
   EXPECT_DOUBLE_EQ(xx.eps12(), 0.0);
   // Constants mix on either side without changing the derivative parts' structure.
-  const Hd z = (2.0 * x + 1) / 4.0 - 0.5 * x + 3 - x / 2;  // = 1.25 - x/2
-  EXPECT_DOUBLE_EQ(z.value(), -0.25);
+  const Hd z = (2.0 * x + 1) / 4.0 - 0.5 * x + 3 - x / 2;  // = 3.25 - x/2
+  EXPECT_DOUBLE_EQ(z.value(), 1.75);
   EXPECT_DOUBLE_EQ(z.eps1(), -0.5);
   EXPECT_DOUBLE_EQ(z.eps12(), 0.0);
 }
@@ -91,6 +91,7 @@ Eigen::Matrix<S, 2, 1> composite(const Eigen::Matrix<S, 3, 1>& v) {
   using std::cos;
   using std::exp;
   using std::log;
+  using std::pow;
   using std::sin;
   using std::sqrt;
   using std::tan;

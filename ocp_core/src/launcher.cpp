@@ -1,0 +1,527 @@
+// Multi-process lockstep: the launcher forks one `ocp container` per process of the descriptor,
+// prefixes their output with the process name, drives the clock and supervises the children.
+//
+// Protocol (topics in the run's partition):
+//   /ocp/clock/ack  ClockAck{tick = kTickReady}  each container, once all its ports matched
+//   /ocp/clock/tick ClockTick{k, t_k}            master, when every container acked tick k-1
+//   /ocp/clock/ack  ClockAck{k}                  each container, after running tick k and
+//                                                 after its readers acknowledged its samples
+//   /ocp/clock/tick ClockTick{stop = true}       master, at the end
+// So a tick starts only when every sample of the previous one is in its readers' histories,
+// which makes a distributed run see exactly what a single-process run sees.
+#include <ocp/launcher.hpp>
+
+#include <ocp/dds.hpp>
+#include <ocp/msg/clock_traits.hpp>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+namespace ocp {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  int out_fd = -1;         // the child's stdout and stderr
+  std::string partial;     // an unfinished output line
+  bool exited = false;
+  int status = 0;
+  std::uint32_t id = 0;    // fnv1a32 of the name, as in ClockAck.process_id
+  bool ready = false;
+  std::uint64_t acked = UINT64_MAX;  // last tick acknowledged
+};
+
+std::mutex g_print;
+
+void print_line(const std::string& prefix, const std::string& line) {
+  std::lock_guard<std::mutex> lock(g_print);
+  std::fprintf(stdout, "[%s] %s\n", prefix.c_str(), line.c_str());
+  std::fflush(stdout);
+}
+
+std::string describe_status(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    const char* name = sigabbrev_np(sig);
+    return "was killed by signal " + std::to_string(sig) + " (SIG" + (name ? name : "?") + ")";
+  }
+  return "ended (status " + std::to_string(status) + ")";
+}
+
+/// Forks `argv`; the child gets its own process group (the launcher forwards signals), dies
+/// with the launcher (PR_SET_PDEATHSIG) and writes stdout and stderr into one pipe.
+Child spawn(const std::string& name, const std::vector<std::string>& argv) {
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("pipe: " + std::string(std::strerror(errno)));
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    setpgid(0, 0);
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);  // the launcher died before prctl took effect
+    dup2(fds[1], STDOUT_FILENO);
+    dup2(fds[1], STDERR_FILENO);
+    close(fds[0]);
+    close(fds[1]);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "exec %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  close(fds[1]);
+  Child c;
+  c.name = name;
+  c.pid = pid;
+  c.out_fd = fds[0];
+  c.id = detail::fnv1a32(name);
+  return c;
+}
+
+class Supervisor {
+ public:
+  explicit Supervisor(std::vector<Child>& children) : children_(children) {
+    reader_ = std::thread([this] { pump(); });
+  }
+  ~Supervisor() {
+    stop_ = true;
+    if (reader_.joinable()) reader_.join();
+  }
+
+  /// Reaps children that ended; returns the first one that ended unexpectedly, or nullptr.
+  Child* reap() {
+    for (auto& c : children_) {
+      if (c.exited) continue;
+      int st = 0;
+      const pid_t r = waitpid(c.pid, &st, WNOHANG);
+      if (r == c.pid) {
+        c.exited = true;
+        c.status = st;
+        if (!expected_) return &c;
+      }
+    }
+    return nullptr;
+  }
+  void expect_exits() { expected_ = true; }
+
+  bool all_exited() {
+    reap();
+    for (const auto& c : children_)
+      if (!c.exited) return false;
+    return true;
+  }
+
+  void signal_all(int sig) {
+    for (auto& c : children_)
+      if (!c.exited) kill(c.pid, sig);
+  }
+
+  /// Waits up to `timeout` for every child to end; true if they all did.
+  bool wait_all(std::chrono::milliseconds timeout) {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      if (all_exited()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return all_exited();
+  }
+
+  /// SIGTERM, then SIGKILL for the ones that do not end within 2 s; reaps all.
+  void stop_all() {
+    expect_exits();
+    signal_all(SIGTERM);
+    if (!wait_all(std::chrono::milliseconds(2000))) {
+      signal_all(SIGKILL);
+      wait_all(std::chrono::milliseconds(2000));
+    }
+  }
+
+ private:
+  void pump() {
+    std::vector<pollfd> fds;
+    while (true) {
+      fds.clear();
+      for (auto& c : children_)
+        if (c.out_fd >= 0) fds.push_back({c.out_fd, POLLIN, 0});
+      if (fds.empty()) {
+        if (stop_) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        continue;
+      }
+      const int n = poll(fds.data(), fds.size(), 50);
+      if (n <= 0) {
+        if (stop_) flush_all();
+        if (stop_) return;
+        continue;
+      }
+      for (const auto& p : fds) {
+        if (!(p.revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        for (auto& c : children_) {
+          if (c.out_fd != p.fd) continue;
+          char buf[4096];
+          const ssize_t r = read(c.out_fd, buf, sizeof buf);
+          if (r <= 0) {
+            if (!c.partial.empty()) print_line(c.name, c.partial);
+            c.partial.clear();
+            close(c.out_fd);
+            c.out_fd = -1;
+            continue;
+          }
+          c.partial.append(buf, static_cast<std::size_t>(r));
+          for (std::size_t nl; (nl = c.partial.find('\n')) != std::string::npos;) {
+            std::string line = c.partial.substr(0, nl);
+            if (!line.empty() && line.back() == '\r') line.pop_back();
+            print_line(c.name, line);
+            c.partial.erase(0, nl + 1);
+          }
+        }
+      }
+    }
+  }
+  void flush_all() {
+    for (auto& c : children_)
+      if (!c.partial.empty()) {
+        print_line(c.name, c.partial);
+        c.partial.clear();
+      }
+  }
+
+  std::vector<Child>& children_;
+  std::thread reader_;
+  std::atomic<bool> stop_{false};
+  bool expected_ = false;
+};
+
+/// The clock master's DDS side: a participant in the run's partition, the tick writer and the
+/// acknowledgement reader.
+struct Master {
+  dds::DomainParticipant* participant = nullptr;
+  dds::DataWriter* tick_writer = nullptr;
+  dds::DataReader* ack_reader = nullptr;
+  std::uint64_t seq = 0;
+
+  Master(int domain, const std::string& name, const std::string& partition) {
+    DdsOptions o;
+    o.participant_name = name + "/launcher";
+    participant = dds::DomainParticipantFactory::get_instance()->create_participant(
+        domain, participant_qos(o));
+    if (participant == nullptr) throw std::runtime_error("cannot create the master's participant");
+    log_entity_created("participant " + o.participant_name + " domain " + std::to_string(domain));
+    dds::TypeSupport tt(new TypeSupport<msg::ClockTick>::PubSubType());
+    dds::TypeSupport at(new TypeSupport<msg::ClockAck>::PubSubType());
+    tt.register_type(participant, TypeSupport<msg::ClockTick>::kName);
+    at.register_type(participant, TypeSupport<msg::ClockAck>::kName);
+    auto* ttopic = participant->create_topic("/ocp/clock/tick", TypeSupport<msg::ClockTick>::kName,
+                                             dds::TOPIC_QOS_DEFAULT);
+    auto* atopic = participant->create_topic("/ocp/clock/ack", TypeSupport<msg::ClockAck>::kName,
+                                             dds::TOPIC_QOS_DEFAULT);
+    dds::PublisherQos pq = dds::PUBLISHER_QOS_DEFAULT;
+    dds::SubscriberQos sq = dds::SUBSCRIBER_QOS_DEFAULT;
+    pq.partition().push_back(partition.c_str());
+    sq.partition().push_back(partition.c_str());
+    tick_writer = participant->create_publisher(pq)->create_datawriter(ttopic, writer_qos(64, true));
+    ack_reader = participant->create_subscriber(sq)->create_datareader(atopic, reader_qos(256, true));
+    if (tick_writer == nullptr || ack_reader == nullptr)
+      throw std::runtime_error("cannot create the clock writer or reader");
+  }
+  ~Master() {
+    participant->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+
+  void send(std::uint64_t tick, TimeNs t, bool stop) {
+    msg::ClockTick m;
+    m.header().stamp_ns(t);
+    m.header().seq(seq++);
+    m.tick(tick);
+    m.time_ns(t);
+    m.stop(stop);
+    tick_writer->write(&m);
+  }
+};
+
+bool is_fastdds_segment(const std::string& name) {
+  return name.rfind("fastrtps_", 0) == 0 || name.rfind("fast_datasharing_", 0) == 0 ||
+         name.rfind("sem.fastrtps_", 0) == 0;
+}
+
+std::set<std::string> shm_segments() {
+  std::set<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec))
+    if (is_fastdds_segment(e.path().filename().string())) out.insert(e.path().string());
+  return out;
+}
+
+/// Files under /dev/shm that some live process has mapped.
+std::set<std::string> mapped_segments() {
+  std::set<std::string> out;
+  std::error_code ec;
+  for (const auto& p : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string pid = p.path().filename().string();
+    if (pid.empty() || !std::isdigit(static_cast<unsigned char>(pid[0]))) continue;
+    std::ifstream maps(p.path() / "maps");
+    for (std::string line; std::getline(maps, line);) {
+      const auto pos = line.find("/dev/shm/");
+      if (pos == std::string::npos) continue;
+      std::string f = line.substr(pos);
+      const auto del = f.find(" (deleted)");
+      if (del != std::string::npos) f.erase(del);
+      out.insert(f);
+    }
+  }
+  return out;
+}
+
+/// After a process of the run died: removes the Fast DDS segments created during the run that
+/// no live process maps any more (a killed process cannot remove its own). Returns how many.
+std::size_t clean_segments(const std::set<std::string>& before) {
+  const auto mapped = mapped_segments();
+  std::size_t n = 0;
+  for (const auto& f : shm_segments()) {
+    if (before.count(f) || mapped.count(f)) continue;
+    std::error_code ec;
+    if (std::filesystem::remove(f, ec)) ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
+  std::random_device rd;
+  const std::string run_id = "ocp-" + std::to_string(rd());
+  const int domain = opts.domain >= 0 ? opts.domain : cfg.domain;
+  const double stop_s = opts.stop_after_s > 0 ? opts.stop_after_s : cfg.stop.after_s;
+  const std::uint64_t last_tick =
+      stop_s > 0 ? static_cast<std::uint64_t>(std::ceil(stop_s * cfg.clock.tick_hz - 1e-9)) : UINT64_MAX;
+  const auto period = static_cast<TimeNs>(std::llround(1e9 / cfg.clock.tick_hz));
+
+  if (!opts.quiet) {
+    std::string placement;
+    for (const auto& [p, comps] : cfg.processes) {
+      placement += " " + p + "[";
+      for (std::size_t i = 0; i < comps.size(); ++i) placement += (i ? "," : "") + comps[i];
+      placement += "]";
+    }
+    std::fprintf(stderr, "%s: %zu processes:%s; lockstep at %g Hz, domain %d\n", cfg.name.c_str(),
+                 cfg.processes.size(), placement.c_str(), cfg.clock.tick_hz, domain);
+  }
+
+  const std::set<std::string> segments_before = shm_segments();
+  auto master_ptr = std::make_unique<Master>(domain, cfg.name, run_id);
+  Master& master = *master_ptr;
+  std::vector<Child> children;
+  children.reserve(cfg.processes.size());
+  for (const auto& [p, comps] : cfg.processes) {
+    std::vector<std::string> argv = {opts.exe, "container", opts.file, "--process", p,
+                                     "--run-id", run_id, "--domain", std::to_string(domain),
+                                     "--match-timeout", std::to_string(opts.match_timeout_s)};
+    for (const auto& s : opts.sets) {
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+    if (!opts.trace_path.empty()) {
+      argv.push_back("--trace");
+      argv.push_back(opts.trace_path + "." + p);
+    }
+    if (opts.quiet) argv.push_back("--quiet");
+    children.push_back(spawn(p, argv));
+  }
+  Supervisor sup(children);
+  if (!opts.quiet) {
+    std::string started;
+    for (const auto& c : children)
+      started += (started.empty() ? "" : ", ") + c.name + " (pid " + std::to_string(c.pid) + ")";
+    std::fprintf(stderr, "%s: started %s\n", cfg.name.c_str(), started.c_str());
+  }
+
+  int exit_code = 0;
+  std::string failure;
+  auto fail = [&](const std::string& why) {
+    if (failure.empty()) failure = why;
+    exit_code = 1;
+  };
+  auto check_children = [&]() -> bool {
+    if (Child* dead = sup.reap()) {
+      fail("process " + dead->name + " " + describe_status(dead->status));
+      return false;
+    }
+    return true;
+  };
+  // Takes every acknowledgement that arrived; marks readiness and the last tick per process.
+  bool stop_requested = false;
+  auto take_acks = [&]() {
+    msg::ClockAck a;
+    dds::SampleInfo info;
+    while (master.ack_reader->take_next_sample(&a, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      for (auto& c : children) {
+        if (c.id != a.process_id()) continue;
+        if (a.tick() == msg::kTickReady) c.ready = true;
+        else c.acked = a.tick();
+      }
+      stop_requested = stop_requested || a.stop_requested();
+      if (a.failed()) exit_code = 1;
+    }
+  };
+
+  const auto wall0 = Clock::now();
+  // 1. Every container connected and every port matched.
+  const auto ready_deadline = wall0 + std::chrono::duration<double>(opts.match_timeout_s + 5.0);
+  while (failure.empty()) {
+    if (!check_children()) break;
+    if (opts.interrupted && opts.interrupted->load()) {
+      fail("interrupted before the start");
+      break;
+    }
+    take_acks();
+    bool all = true;
+    for (const auto& c : children) all = all && c.ready;
+    if (all) break;
+    if (Clock::now() > ready_deadline) {
+      std::string who;
+      for (const auto& c : children)
+        if (!c.ready) who += " " + c.name;
+      fail("processes not ready after " + std::to_string(opts.match_timeout_s + 5.0) + " s:" + who);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  // The tick writer must reach every container before the first tick.
+  while (failure.empty()) {
+    dds::PublicationMatchedStatus st;
+    master.tick_writer->get_publication_matched_status(st);
+    if (st.current_count >= static_cast<int>(children.size())) break;
+    if (!check_children()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+
+  if (failure.empty() && !opts.quiet)
+    std::fprintf(stderr, "%s: all %zu processes ready after %.2f s; ticking\n", cfg.name.c_str(),
+                 children.size(), std::chrono::duration<double>(Clock::now() - wall0).count());
+
+  // 2. Ticks.
+  const auto ticks0 = Clock::now();
+  auto next_progress = ticks0;
+  std::uint64_t k = 0;
+  std::string stop_reason;
+  for (; failure.empty() && k < last_tick; ++k) {
+    const TimeNs t = static_cast<TimeNs>(k) * period;
+    if (cfg.clock.speed > 0)
+      std::this_thread::sleep_until(ticks0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / cfg.clock.speed)));
+    master.send(k, t, false);
+    const auto sent = Clock::now();
+    auto last_check = sent;
+    for (int spin = 0;; ++spin) {
+      take_acks();
+      bool all = true;
+      for (const auto& c : children) all = all && c.acked == k;
+      if (all) break;
+      const auto now = Clock::now();
+      if (now - last_check > std::chrono::milliseconds(2)) {
+        last_check = now;
+        if (!check_children()) break;
+        if (opts.interrupted && opts.interrupted->load()) {
+          stop_reason = "interrupted";
+          break;
+        }
+        if (now - sent > std::chrono::seconds(15)) {
+          std::string who;
+          for (const auto& c : children)
+            if (c.acked != k) who += " " + c.name;
+          fail("tick " + std::to_string(k) + " not acknowledged within 15 s by:" + who);
+          break;
+        }
+      }
+      if (spin > 200) std::this_thread::sleep_for(std::chrono::microseconds(20));
+    }
+    if (!failure.empty() || !stop_reason.empty()) break;
+    if (opts.progress && Clock::now() >= next_progress) {
+      std::fprintf(stderr, "\r%s: t = %.1f s%s%.1f s, tick %" PRIu64 "   ", cfg.name.c_str(),
+                   to_seconds(t), stop_s > 0 ? " / " : "", stop_s, k);
+      std::fflush(stderr);
+      next_progress = Clock::now() + std::chrono::milliseconds(200);
+    }
+    if (stop_requested) {
+      stop_reason = "stop requested by a component";
+      ++k;
+      break;
+    }
+  }
+  if (stop_reason.empty()) stop_reason = "stop.after_s reached";
+  const double wall_s = std::chrono::duration<double>(Clock::now() - ticks0).count();
+  if (opts.progress) std::fputc('\n', stderr);
+
+  // 3. Shutdown, in order: the last tick tells containers to stop; then they exit.
+  bool clean = failure.empty();
+  if (clean) {
+    sup.expect_exits();
+    master.send(k, static_cast<TimeNs>(k) * period, true);
+    if (!sup.wait_all(std::chrono::milliseconds(10000))) {
+      fail("processes did not exit after the last tick");
+      clean = false;
+    }
+  }
+  if (!clean) sup.stop_all();
+  for (const auto& c : children) {
+    if (c.exited && WIFEXITED(c.status) && WEXITSTATUS(c.status) != 0 && exit_code == 0) exit_code = 1;
+    if (c.exited && WIFSIGNALED(c.status)) exit_code = 1;
+  }
+  // The master's participant maps the other processes' segments too: it goes first.
+  master_ptr.reset();
+  if (!clean) {
+    const std::size_t removed = clean_segments(segments_before);
+    if (removed > 0 && !opts.quiet)
+      std::fprintf(stderr, "%s: removed %zu shared-memory segments left by the stopped processes\n",
+                   cfg.name.c_str(), removed);
+  }
+
+  if (!failure.empty()) {
+    std::fprintf(stderr, "%s: error: %s; stopped the other processes\n", cfg.name.c_str(), failure.c_str());
+  }
+  const double logical_s = to_seconds(static_cast<TimeNs>(k) * period);
+  std::printf("%s: %" PRIu64 " ticks, %.3f s logical in %.3f s wall (%.1fx real time) across %zu processes; %s\n",
+              cfg.name.c_str(), k, logical_s, wall_s, wall_s > 0 ? logical_s / wall_s : 0.0,
+              children.size(), failure.empty() ? stop_reason.c_str() : "failed");
+  std::fflush(stdout);
+  return exit_code;
+}
+
+}  // namespace ocp

@@ -1,0 +1,192 @@
+// Multi-process runs of `ocp launch`, with real processes: placement invariance, a killed
+// container, a port that cannot match. Each test uses its own DDS domain.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+const std::string kDemo = std::string(OCP_SOURCE_DIR) + "/deployments/demo_feedback.yaml";
+
+std::string tmp(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("ocp_dist_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return (d / name).string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Starts `ocp args...` with stdout and stderr into `out`; returns its pid.
+pid_t start(const std::vector<std::string>& args, const std::string& out) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(out.c_str(), "w");
+    dup2(fileno(f), STDOUT_FILENO);
+    dup2(fileno(f), STDERR_FILENO);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(OCP_EXE));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(OCP_EXE, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+int run(const std::vector<std::string>& args, const std::string& out) { return wait_exit(start(args, out)); }
+
+/// Per topic, the traced samples in order (a topic's writer lives in one process).
+std::map<std::string, std::vector<std::string>> topics_of(const std::vector<std::string>& files) {
+  std::map<std::string, std::vector<std::string>> m;
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    for (std::string topic, hex; in >> topic >> hex;) m[topic].push_back(hex);
+  }
+  return m;
+}
+
+std::set<std::string> segments() {
+  std::set<std::string> s;
+  for (const auto& e : fs::directory_iterator("/dev/shm")) s.insert(e.path().string());
+  return s;
+}
+
+std::set<std::string> mapped() {
+  std::set<std::string> s;
+  for (const auto& p : fs::directory_iterator("/proc")) {
+    const std::string n = p.path().filename().string();
+    if (n.empty() || !isdigit(static_cast<unsigned char>(n[0]))) continue;
+    std::ifstream maps(p.path() / "maps");
+    for (std::string l; std::getline(maps, l);) {
+      const auto pos = l.find("/dev/shm/");
+      if (pos != std::string::npos) s.insert(l.substr(pos, l.find(' ', pos) - pos));
+    }
+  }
+  return s;
+}
+
+TEST(Distributed, ThreeProcessesGiveBitIdenticalTopicsToOneProcess) {
+  const std::string single = tmp("single.trace");
+  const std::string multi = tmp("multi.trace");
+  ASSERT_EQ(run({"launch", kDemo, "--domain", "44", "--stop-after", "5", "--single-process",
+                 "--trace", single, "-q"}, tmp("single.out")), 0)
+      << slurp(tmp("single.out"));
+  ASSERT_EQ(run({"launch", kDemo, "--domain", "44", "--stop-after", "5", "--trace", multi, "-q"},
+                tmp("multi.out")), 0)
+      << slurp(tmp("multi.out"));
+  const auto a = topics_of({single});
+  const auto b = topics_of({multi + ".reference", multi + ".control", multi + ".plant"});
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a.at("/demo/measurement").size(), 500u);
+  EXPECT_EQ(a.at("/demo/command").size(), 250u);
+  EXPECT_EQ(a.at("/demo/setpoint").size(), 50u);
+  EXPECT_EQ(a, b);
+  // The three processes really ran: one trace file each, with its own topic.
+  EXPECT_EQ(topics_of({multi + ".plant"}).count("/demo/measurement"), 1u);
+  EXPECT_EQ(topics_of({multi + ".plant"}).size(), 1u);
+}
+
+TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
+  const auto before = segments();
+  const std::string out = tmp("kill.out");
+  const pid_t launcher = start({"launch", kDemo, "--domain", "45", "--stop-after", "600",
+                                "--set", "clock.speed=1"}, out);
+  // Wait for the run to tick, then find the control container's pid in the start-up line.
+  pid_t victim = -1;
+  std::vector<pid_t> all;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline) {
+    const std::string text = slurp(out);
+    if (text.find("; ticking") != std::string::npos) {
+      std::smatch m;
+      std::regex re("(\\w+) \\(pid (\\d+)\\)");
+      for (auto it = std::sregex_iterator(text.begin(), text.end(), re); it != std::sregex_iterator(); ++it) {
+        const pid_t p = std::stoi((*it)[2]);
+        all.push_back(p);
+        if ((*it)[1] == "control") victim = p;
+      }
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GT(victim, 0) << slurp(out);
+  ASSERT_EQ(all.size(), 3u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
+  const auto killed_at = Clock::now();
+  const std::string report = "process control was killed by signal 9 (SIGKILL)";
+  double reported_s = -1;
+  while (Clock::now() - killed_at < std::chrono::seconds(10)) {
+    if (slurp(out).find(report) != std::string::npos) {
+      reported_s = std::chrono::duration<double>(Clock::now() - killed_at).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const int status = wait_exit(launcher);
+  const std::string text = slurp(out);
+  EXPECT_NE(status, 0) << text;
+  ASSERT_GE(reported_s, 0) << text;
+  EXPECT_LE(reported_s, 1.0) << "the death was reported after " << reported_s << " s";
+  std::printf("death reported %.3f s after the kill\n", reported_s);
+  EXPECT_NE(text.find("stopped the other processes"), std::string::npos) << text;
+  for (const pid_t p : all) EXPECT_NE(kill(p, 0), 0) << "process " << p << " is still there";
+  // Every Fast DDS segment created during the run is gone, unless a live process (another test
+  // running in parallel) maps it.
+  const auto now_mapped = mapped();
+  for (const auto& f : segments()) {
+    if (before.count(f)) continue;
+    EXPECT_TRUE(now_mapped.count(f)) << "left behind: " << f;
+  }
+}
+
+TEST(Distributed, APortThatCannotMatchFailsTheStartNamingIt) {
+  const std::string out = tmp("unmatched.out");
+  const int status = run({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml",
+                          "--domain", "46", "--match-timeout", "1"}, out);
+  const std::string text = slurp(out);
+  EXPECT_NE(status, 0) << text;
+  EXPECT_NE(text.find("[monitor] error: ports not matched after 1 s in process monitor:"), std::string::npos) << text;
+  EXPECT_NE(text.find("[monitor]   stats.in on /external/sensor (0 of 1 writers)"), std::string::npos) << text;
+  EXPECT_NE(text.find("process monitor exited with status 1"), std::string::npos) << text;
+  EXPECT_EQ(text.find("ticking"), std::string::npos) << "the run must not start";
+}
+
+TEST(Distributed, APortThatCannotMatchFailsASingleProcessStartToo) {
+  const std::string out = tmp("unmatched1.out");
+  const int status = run({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml",
+                          "--domain", "47", "--match-timeout", "1", "--single-process"}, out);
+  const std::string text = slurp(out);
+  EXPECT_EQ(status, 1) << text;
+  EXPECT_NE(text.find("stats.in on /external/sensor (0 of 1 writers)"), std::string::npos) << text;
+}
+
+}  // namespace
