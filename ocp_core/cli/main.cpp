@@ -90,7 +90,7 @@ std::string self_exe() {
 
 /// Runs the components placed in one process as a follower of the launcher's clock.
 int cmd_container(const LoadArgs& a, const std::string& process, const std::string& run_id,
-                  const std::string& trace, double match_timeout, bool quiet) {
+                  int participant_id, const std::string& trace, double match_timeout, bool quiet) {
   ocp::DeploymentConfig cfg;
   {
     // Validate the whole deployment, keep only this process's components.
@@ -115,6 +115,7 @@ int cmd_container(const LoadArgs& a, const std::string& process, const std::stri
   ocp::RunOptions opts;
   opts.process = process;
   opts.run_id = run_id;
+  opts.participant_id = participant_id;
   opts.trace_path = trace;
   opts.distributed = true;
   opts.match_timeout_s = match_timeout;
@@ -303,6 +304,10 @@ int main(int argc, char** argv) {
   add_load_args(container, container_args);
   container->add_option("--process", process, "process name from processes:")->required();
   container->add_option("--run-id", run_id, "DDS partition of the run")->required();
+  int participant_id = -1;
+  container->add_option("--participant-id", participant_id,
+                        "DDS participant id (well-known ports), given by the launcher")
+      ->check(CLI::Range(-1, 119));
   container->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
   container->add_option("--match-timeout", match_timeout, "seconds to wait for every port to match")
       ->check(CLI::PositiveNumber);
@@ -325,7 +330,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : kExitConfig;
   }
   if (*launch) return cmd_launch(launch_args, trace, stop_after, quiet, single, match_timeout);
-  if (*container) return cmd_container(container_args, process, run_id, trace, match_timeout, quiet);
+  if (*container)
+    return cmd_container(container_args, process, run_id, participant_id, trace, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
   if (*list) return cmd_list();
   if (*describe) return cmd_describe(type);

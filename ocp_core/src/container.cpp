@@ -137,16 +137,10 @@ struct Container::Impl {
     const std::uint64_t* written;
   };
   std::vector<RemoteTopic> remote_written;
-  // Distributed lockstep: the master's ticks in; this process's acknowledgements out; the
-  // other containers' acknowledgements in (what they wrote, for the delivery check).
+  // Distributed lockstep: the master's ticks in, this process's acknowledgements out.
   dds::DataReader* tick_reader = nullptr;
   dds::DataWriter* ack_writer = nullptr;
-  dds::DataReader* ack_reader = nullptr;
-  struct Peer {
-    std::uint64_t tick = msg::kTickReady;        // last tick acknowledged
-    std::map<std::uint32_t, std::uint64_t> written;  // topic id -> samples written
-  };
-  std::map<std::uint32_t, Peer> peers;           // other containers, by process id
+  std::unique_ptr<dds::WaitSet> reader_waitset;  // wakes on data on any reader
   detail::PortClock clock_port_clock;
   std::unique_ptr<detail::OutputPort<msg::ClockAck>> ack_port;
   std::uint64_t ack_written = 0;
@@ -194,6 +188,7 @@ struct Container::Impl {
     if (!opts.trace_path.empty()) trace = std::make_unique<TraceSink>(opts.trace_path);
     DdsOptions dopts;
     dopts.participant_name = cfg.name + "/" + opts.process;
+    dopts.participant_id = opts.participant_id;
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
         cfg.domain, participant_qos(dopts));
     if (participant == nullptr)
@@ -273,19 +268,17 @@ struct Container::Impl {
       tick_reader = subscriber->create_datareader(tt.topic, reader_qos(64, true));
       TopicState& at = topic_state(kAckTopic, TypeSupport<msg::ClockAck>::kName);
       ack_writer = publisher->create_datawriter(at.topic, writer_qos(64, true));
-      ack_reader = subscriber->create_datareader(at.topic, reader_qos(256, true));
-      if (tick_reader == nullptr || ack_writer == nullptr || ack_reader == nullptr)
-        throw std::runtime_error("cannot create the clock readers or writer");
+      if (tick_reader == nullptr || ack_writer == nullptr)
+        throw std::runtime_error("cannot create the clock reader or writer");
       readers.push_back(tick_reader);
-      readers.push_back(ack_reader);
       writers.push_back(ack_writer);
-      const int n = process_count();
       expects.push_back({"clock", kTickTopic, false, nullptr, tick_reader, 1});
-      // Read by the master and by every container (this one included).
-      expects.push_back({"clock", kAckTopic, true, ack_writer, nullptr, n + 1});
-      expects.push_back({"clock", kAckTopic, false, nullptr, ack_reader, n});
-      for (const auto& [p, comps] : assembly.config().processes)
-        if (p != opts.process) peers[detail::fnv1a32(p)] = Peer{};
+      expects.push_back({"clock", kAckTopic, true, ack_writer, nullptr, 1});
+      reader_waitset = std::make_unique<dds::WaitSet>();
+      for (dds::DataReader* r : readers) {
+        r->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+        reader_waitset->attach_condition(r->get_statuscondition());
+      }
       detail::PortInfo ai{"ack", TypeSupport<msg::ClockAck>::kName, false, false,
                           InputPolicy::kLatest, 0.0, 0, "tick acknowledgements", kAckTopic};
       ack_port = std::make_unique<detail::OutputPort<msg::ClockAck>>(
@@ -445,52 +438,32 @@ struct Container::Impl {
     return ran;
   }
 
-  void take_peer_acks() {
-    msg::ClockAck a;
-    dds::SampleInfo info;
-    while (ack_reader->take_next_sample(&a, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      auto it = peers.find(a.process_id());
-      if (it == peers.end()) continue;  // this process's own acknowledgement
-      if (a.tick() == msg::kTickReady) continue;
-      it->second.tick = a.tick();
-      for (const auto& c : a.written()) it->second.written[c.topic_id()] = c.count();
-    }
-  }
-
-  /// Before tick k: every other container acknowledged tick k-1, and every reader here holds
-  /// every sample written on its topic up to tick k-1, wherever the writer runs.
-  void wait_for_previous_tick(std::uint64_t k) {
-    if (k == 0) return;
+  /// Before tick k: every reader here holds every sample written on its topic up to tick k-1,
+  /// wherever the writer runs (the tick message carries the totals).
+  void wait_for_previous_tick(const msg::ClockTick& tick) {
+    std::map<std::uint32_t, std::uint64_t> total;
+    for (const auto& c : tick.written()) total[c.topic_id()] = c.count();
     const auto deadline = Clock::now() + std::chrono::duration<double>(opts.delivery_timeout_s);
-    for (int spin = 0;; ++spin) {
-      take_peer_acks();
+    while (true) {
       bool all = true;
-      for (const auto& [id, peer] : peers) all = all && peer.tick != msg::kTickReady && peer.tick + 1 >= k;
-      if (all) {
-        for (auto& [port, ts] : delivery) {
-          port->drain();
-          std::uint64_t expected = ts->written;
-          const std::uint32_t id = detail::fnv1a32(port->info().topic);
-          for (const auto& [pid, peer] : peers) {
-            auto it = peer.written.find(id);
-            if (it != peer.written.end()) expected += it->second;
-          }
-          if (port->received() < expected) all = false;
-        }
-        if (all) return;
+      for (auto& [port, ts] : delivery) {
+        port->drain();
+        auto it = total.find(detail::fnv1a32(port->info().topic));
+        const std::uint64_t expected = it != total.end() ? it->second : ts->written;
+        if (port->received() < expected) all = false;
       }
+      if (all) return;
       if (Clock::now() > deadline) {
-        std::string msg = "tick " + std::to_string(k) + ": the samples of tick " +
-                          std::to_string(k - 1) + " did not all arrive within " +
+        std::string msg = "tick " + std::to_string(tick.tick()) +
+                          ": the samples of the previous tick did not all arrive within " +
                           std::to_string(opts.delivery_timeout_s) + " s:";
         for (const auto& [port, ts] : delivery)
           msg += "\n  " + port->info().name + " on " + port->info().topic + ": received " +
                  std::to_string(port->received());
         throw std::runtime_error(msg);
       }
-      if (spin > 64) std::this_thread::sleep_for(std::chrono::microseconds(20));
-      else std::this_thread::yield();
+      dds::ConditionSeq active;
+      reader_waitset->wait(active, eprosima::fastrtps::Duration_t(0, 1'000'000));
     }
   }
 
@@ -565,7 +538,13 @@ struct Container::Impl {
     const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
     const std::uint64_t health_div = health_divisor();
     start_components();
+    // "Ready" goes out again every 50 ms until the first tick arrives: a sample written before
+    // the master's reader has matched this writer (from the reader's side) is never delivered
+    // to it (a volatile reader starts at the writer's first heartbeat), and this process cannot
+    // see the reader's side of the match.
     send_ack(msg::kTickReady, 0);
+    auto last_ready = Clock::now();
+    bool ticking = false;
 
     dds::WaitSet waitset;
     waitset.attach_condition(tick_reader->get_statuscondition());
@@ -577,6 +556,10 @@ struct Container::Impl {
       msg::ClockTick tick;
       dds::SampleInfo info;
       if (tick_reader->take_next_sample(&tick, &info) != ReturnCode_t::RETCODE_OK) {
+        if (!ticking && Clock::now() - last_ready > std::chrono::milliseconds(50)) {
+          send_ack(msg::kTickReady, 0);
+          last_ready = Clock::now();
+        }
         if (opts.interrupted && opts.interrupted->load()) {
           sum.stop_reason = "interrupted";
           break;
@@ -585,10 +568,11 @@ struct Container::Impl {
           throw std::runtime_error("no tick from the clock master for " +
                                    std::to_string(opts.tick_timeout_s) + " s");
         dds::ConditionSeq active;
-        waitset.wait(active, eprosima::fastrtps::Duration_t(0, 100'000'000));
+        waitset.wait(active, eprosima::fastrtps::Duration_t(0, ticking ? 50'000'000 : 10'000'000));
         continue;
       }
       if (!info.valid_data) continue;
+      ticking = true;
       last_tick_wall = Clock::now();
       if (tick.stop()) {
         sum.stop_reason = "the master ended the run";
@@ -597,7 +581,7 @@ struct Container::Impl {
       const std::uint64_t k = tick.tick();
       const TimeNs t = static_cast<TimeNs>(k) * period;
       OCP_DEMAND(tick.time_ns() == t, "master and container disagree on the tick period");
-      wait_for_previous_tick(k);  // every sample of tick k-1, from every process, is here
+      wait_for_previous_tick(tick);  // every sample of tick k-1, from every process, is here
       clock_port_clock.now_ns = t;
       const std::uint32_t ran = run_tick(k, t, health_div);
       deliver(k);                 // local writers to local readers

@@ -48,7 +48,7 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
   q.wire_protocol().default_multicast_locator_list.clear();
   q.wire_protocol().builtin.discovery_config.initial_announcements.count = 5;
   q.wire_protocol().builtin.discovery_config.initial_announcements.period = {0, 50'000'000};
-  q.wire_protocol().participant_id = -1;
+  q.wire_protocol().participant_id = opts.participant_id;
   return q;
 }
 

@@ -23,6 +23,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
 
 #include <poll.h>
 #include <signal.h>
@@ -62,6 +63,7 @@ struct Child {
   std::uint32_t id = 0;    // fnv1a32 of the name, as in ClockAck.process_id
   bool ready = false;
   std::uint64_t acked = UINT64_MAX;  // last tick acknowledged
+  std::map<std::uint32_t, std::uint64_t> written;  // topic id -> samples written so far
 };
 
 std::mutex g_print;
@@ -239,6 +241,7 @@ struct Master {
   Master(int domain, const std::string& name, const std::string& partition) {
     DdsOptions o;
     o.participant_name = name + "/launcher";
+    o.participant_id = 0;
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
         domain, participant_qos(o));
     if (participant == nullptr) throw std::runtime_error("cannot create the master's participant");
@@ -265,13 +268,22 @@ struct Master {
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
   }
 
-  void send(std::uint64_t tick, TimeNs t, bool stop) {
+  void send(std::uint64_t tick, TimeNs t, bool stop, const std::vector<Child>& children) {
     msg::ClockTick m;
     m.header().stamp_ns(t);
     m.header().seq(seq++);
     m.tick(tick);
     m.time_ns(t);
     m.stop(stop);
+    std::map<std::uint32_t, std::uint64_t> total;
+    for (const auto& c : children)
+      for (const auto& [topic, n] : c.written) total[topic] += n;
+    for (const auto& [topic, n] : total) {
+      msg::TopicCount tc;
+      tc.topic_id(topic);
+      tc.count(n);
+      m.written().push_back(tc);
+    }
     tick_writer->write(&m);
   }
 };
@@ -349,9 +361,11 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   Master& master = *master_ptr;
   std::vector<Child> children;
   children.reserve(cfg.processes.size());
+  int participant_id = 0;
   for (const auto& [p, comps] : cfg.processes) {
     std::vector<std::string> argv = {opts.exe, "container", opts.file, "--process", p,
                                      "--run-id", run_id, "--domain", std::to_string(domain),
+                                     "--participant-id", std::to_string(++participant_id),
                                      "--match-timeout", std::to_string(opts.match_timeout_s)};
     for (const auto& s : opts.sets) {
       argv.push_back("--set");
@@ -394,8 +408,12 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       if (!info.valid_data) continue;
       for (auto& c : children) {
         if (c.id != a.process_id()) continue;
-        if (a.tick() == msg::kTickReady) c.ready = true;
-        else c.acked = a.tick();
+        if (a.tick() == msg::kTickReady) {
+          c.ready = true;
+        } else {
+          c.acked = a.tick();
+          for (const auto& tc : a.written()) c.written[tc.topic_id()] = tc.count();
+        }
       }
       stop_requested = stop_requested || a.stop_requested();
       if (a.failed()) exit_code = 1;
@@ -424,11 +442,14 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     }
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  // The tick writer must reach every container before the first tick.
+  // Both clock topics matched from the master's side too, before the first tick.
   while (failure.empty()) {
     dds::PublicationMatchedStatus st;
     master.tick_writer->get_publication_matched_status(st);
-    if (st.current_count >= static_cast<int>(children.size())) break;
+    dds::SubscriptionMatchedStatus sr;
+    master.ack_reader->get_subscription_matched_status(sr);
+    const int n = static_cast<int>(children.size());
+    if (st.current_count >= n && sr.current_count >= n) break;
     if (!check_children()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
@@ -438,6 +459,9 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
                  children.size(), std::chrono::duration<double>(Clock::now() - wall0).count());
 
   // 2. Ticks.
+  dds::WaitSet ack_waitset;
+  master.ack_reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+  ack_waitset.attach_condition(master.ack_reader->get_statuscondition());
   const auto ticks0 = Clock::now();
   auto next_progress = ticks0;
   std::uint64_t k = 0;
@@ -446,7 +470,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     const TimeNs t = static_cast<TimeNs>(k) * period;
     if (cfg.clock.speed > 0)
       std::this_thread::sleep_until(ticks0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / cfg.clock.speed)));
-    master.send(k, t, false);
+    master.send(k, t, false, children);
     const auto sent = Clock::now();
     auto last_check = sent;
     for (int spin = 0;; ++spin) {
@@ -470,7 +494,10 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
           break;
         }
       }
-      if (spin > 200) std::this_thread::sleep_for(std::chrono::microseconds(20));
+      if (spin > 50) {
+        dds::ConditionSeq active;
+        ack_waitset.wait(active, eprosima::fastrtps::Duration_t(0, 1'000'000));
+      }
     }
     if (!failure.empty() || !stop_reason.empty()) break;
     if (opts.progress && Clock::now() >= next_progress) {
@@ -493,7 +520,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   bool clean = failure.empty();
   if (clean) {
     sup.expect_exits();
-    master.send(k, static_cast<TimeNs>(k) * period, true);
+    master.send(k, static_cast<TimeNs>(k) * period, true, children);
     if (!sup.wait_all(std::chrono::milliseconds(10000))) {
       fail("processes did not exit after the last tick");
       clean = false;

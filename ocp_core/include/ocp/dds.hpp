@@ -20,6 +20,12 @@ struct DdsOptions {
   bool shared_memory = true;      ///< shared-memory transport (same host, fastest)
   bool udp_loopback = true;       ///< UDPv4 on 127.0.0.1 (discovery and fallback)
   std::uint32_t max_participants = 32;  ///< participant ids probed by unicast discovery
+  /// The participant id (its well-known ports). -1: Fast DDS picks one. The launcher assigns
+  /// ids itself (master 0, containers 1..N): processes starting at the same moment can
+  /// otherwise race for one id, and two participants sharing an id share its shared-memory
+  /// discovery port, which breaks discovery one way (seen here: a ready message never
+  /// arrived, in about one start of three).
+  std::int32_t participant_id = -1;
 };
 
 eprosima::fastdds::dds::DomainParticipantQos participant_qos(const DdsOptions& opts);
