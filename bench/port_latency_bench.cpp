@@ -86,7 +86,7 @@ void OcpPorts(benchmark::State& state) {
   const bool reliable = state.range(0) != 0;
   Pair p(61, reliable, "/bench/ports");
   ocp::detail::PortClock clock;
-  std::uint64_t written = 0;
+  std::atomic<std::uint64_t> written{0};
   ocp::detail::PortInfo oi{"out", ocp::TypeSupport<BenchSample>::kName, false};
   ocp::detail::PortInfo ii{"in", ocp::TypeSupport<BenchSample>::kName, true};
   ocp::detail::OutputPort<BenchSample> out_port(oi, &clock, 1);

@@ -174,14 +174,20 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
     };
   }
   if (!quiet) {
-    std::fprintf(stderr, "%s: %zu components in one process, lockstep at %g Hz, domain %d\n",
-                 cfg.name.c_str(), assembly->instances().size(), cfg.clock.tick_hz, cfg.domain);
+    if (cfg.clock.mode == ocp::ClockConfig::Mode::kRealtime)
+      std::fprintf(stderr, "%s: %zu components in one process, real time x%g, domain %d\n",
+                   cfg.name.c_str(), assembly->instances().size(),
+                   cfg.clock.speed > 0 ? cfg.clock.speed : 1.0, cfg.domain);
+    else
+      std::fprintf(stderr, "%s: %zu components in one process, lockstep at %g Hz, domain %d\n",
+                   cfg.name.c_str(), assembly->instances().size(), cfg.clock.tick_hz, cfg.domain);
   }
   ocp::Container container(*assembly, opts);
   ocp::RunSummary sum;
   try {
     container.connect();
-    sum = container.run_lockstep();
+    sum = cfg.clock.mode == ocp::ClockConfig::Mode::kRealtime ? container.run_realtime()
+                                                             : container.run_lockstep();
   } catch (const std::exception& e) {
     if (tty) std::fputc('\n', stderr);
     std::fprintf(stderr, "%s: error: %s\n", cfg.name.c_str(), e.what());

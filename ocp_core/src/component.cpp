@@ -102,14 +102,22 @@ std::vector<std::string> ComponentRegistry::types() const {
 }
 
 namespace detail {
-TimeNs TaskStats::percentile(double q) const {
-  const std::size_t n = std::min<std::size_t>(count, kWindow);
+namespace {
+TimeNs window_percentile(const std::array<TimeNs, TaskStats::kWindow>& window, std::uint64_t count,
+                         double q) {
+  const std::size_t n = std::min<std::size_t>(count, TaskStats::kWindow);
   if (n == 0) return 0;
-  std::array<TimeNs, kWindow> tmp;
+  std::array<TimeNs, TaskStats::kWindow> tmp;
   std::copy(window.begin(), window.begin() + n, tmp.begin());
   const std::size_t k = std::min(n - 1, static_cast<std::size_t>(q * static_cast<double>(n - 1) + 0.5));
   std::nth_element(tmp.begin(), tmp.begin() + k, tmp.begin() + n);
   return tmp[k];
+}
+}  // namespace
+
+TimeNs TaskStats::percentile(double q) const { return window_percentile(window, count, q); }
+TimeNs TaskStats::jitter_percentile(double q) const {
+  return window_percentile(jitter_window, jitter_count, q);
 }
 }  // namespace detail
 

@@ -21,7 +21,14 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <chrono>
+#include <cerrno>
+#include <cstring>
+#include <mutex>
+#include <pthread.h>
+#include <sched.h>
+#include <time.h>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -88,7 +95,7 @@ class TraceTap final : public detail::WriteTap {
 struct TopicState {
   dds::Topic* topic = nullptr;
   dds::TopicDataType* type = nullptr;  // owned by the TypeSupport registered on the participant
-  std::uint64_t written = 0;           // samples written by this process's writers
+  std::atomic<std::uint64_t> written{0};  // samples written by this process's writers
 };
 
 std::string ns_text(TimeNs ns) {
@@ -134,7 +141,7 @@ struct Container::Impl {
   // Topics that cross processes and that this process writes: their counts go into each ack.
   struct RemoteTopic {
     std::uint32_t id;
-    const std::uint64_t* written;
+    const std::atomic<std::uint64_t>* written;
   };
   std::vector<RemoteTopic> remote_written;
   // Distributed lockstep: the master's ticks in, this process's acknowledgements out.
@@ -143,7 +150,7 @@ struct Container::Impl {
   std::unique_ptr<dds::WaitSet> reader_waitset;  // wakes on data on any reader
   detail::PortClock clock_port_clock;
   std::unique_ptr<detail::OutputPort<msg::ClockAck>> ack_port;
-  std::uint64_t ack_written = 0;
+  std::atomic<std::uint64_t> ack_written{0};
 
   Impl(Assembly& a, RunOptions o) : assembly(a), opts(std::move(o)) {}
 
@@ -176,11 +183,11 @@ struct Container::Impl {
       if (ts.register_type(participant, type_name) != ReturnCode_t::RETCODE_OK)
         throw std::runtime_error("cannot register type " + type_name);
     }
-    TopicState st;
+    TopicState& st = topics[name];
     st.type = participant->find_type(type_name).get();
     st.topic = participant->create_topic(name, type_name, dds::TOPIC_QOS_DEFAULT);
     if (st.topic == nullptr) throw std::runtime_error("cannot create topic " + name);
-    return topics.emplace(name, st).first->second;
+    return st;
   }
 
   void connect() {
@@ -288,7 +295,7 @@ struct Container::Impl {
     wait_matched();
   }
 
-  void add_remote_written(const std::string& topic, const std::uint64_t* written) {
+  void add_remote_written(const std::string& topic, const std::atomic<std::uint64_t>* written) {
     const std::uint32_t id = detail::fnv1a32(topic);
     for (const auto& r : remote_written)
       if (r.id == id) return;  // several writers of one topic share its count
@@ -369,6 +376,9 @@ struct Container::Impl {
         msg::TaskHealth th;
         th.name(t->name);
         th.rate_hz(t->rate_hz);
+        th.measured_rate_hz(now > 0 ? static_cast<double>(t->stats.count) / to_seconds(now) : 0.0);
+        th.jitter_p99_ns(t->stats.jitter_percentile(0.99));
+        th.jitter_max_ns(t->stats.jitter_max_ns);
         th.count(t->stats.count);
         th.exec_p50_ns(t->stats.percentile(0.5));
         th.exec_p99_ns(t->stats.percentile(0.99));
@@ -449,7 +459,7 @@ struct Container::Impl {
       for (auto& [port, ts] : delivery) {
         port->drain();
         auto it = total.find(detail::fnv1a32(port->info().topic));
-        const std::uint64_t expected = it != total.end() ? it->second : ts->written;
+        const std::uint64_t expected = it != total.end() ? it->second : ts->written.load();
         if (port->received() < expected) all = false;
       }
       if (all) return;
@@ -527,7 +537,7 @@ struct Container::Impl {
     for (const auto& r : remote_written) {
       msg::TopicCount c;
       c.topic_id(r.id);
-      c.count(*r.written);
+      c.count(r.written->load());
       a.written().push_back(c);
     }
     ack_port->publish(a);
@@ -578,6 +588,27 @@ struct Container::Impl {
         sum.stop_reason = "the master ended the run";
         break;
       }
+      if (assembly.config().clock.mode == ClockConfig::Mode::kRealtime) {
+        // Real time across processes: the master's first tick names the shared epoch; the
+        // next one it sends ends the run.
+        const TimeNs reached = run_realtime_from(tick.time_ns(), [&](TimeNs) {
+          msg::ClockTick t2;
+          dds::SampleInfo i2;
+          while (tick_reader->take_next_sample(&t2, &i2) == ReturnCode_t::RETCODE_OK) {
+            if (i2.valid_data && t2.stop()) {
+              sum.stop_reason = "the master ended the run";
+              return true;
+            }
+          }
+          if (opts.interrupted && opts.interrupted->load()) {
+            sum.stop_reason = "interrupted";
+            return true;
+          }
+          return false;
+        }, sum);
+        ticks = static_cast<std::uint64_t>(reached / period);
+        break;
+      }
       const std::uint64_t k = tick.tick();
       const TimeNs t = static_cast<TimeNs>(k) * period;
       OCP_DEMAND(tick.time_ns() == t, "master and container disagree on the tick period");
@@ -592,9 +623,209 @@ struct Container::Impl {
     return sum;
   }
 
+  // ------------------------------------------------------------------------------------------
+  // Real time: one thread per rate group with absolute-time periodic wake-ups, one thread for
+  // message-triggered tasks, one for health. A component's tasks never run concurrently (one
+  // mutex per component), so components need no locking of their own.
+
+  /// Absolute-time sleep until `release` (CLOCK_MONOTONIC), in steps of at most 50 ms so a stop
+  /// is seen promptly whatever the period. False if stopped first.
+  static bool sleep_until(TimeNs release, const std::atomic<bool>& stop) {
+    while (!stop.load()) {
+      const TimeNs now = monotonic_ns();
+      if (now >= release) return true;
+      const TimeNs until = std::min<TimeNs>(release, now + 50'000'000);
+      timespec ts{static_cast<time_t>(until / kNsPerS), static_cast<long>(until % kNsPerS)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      if (until == release && monotonic_ns() >= release) return !stop.load();
+    }
+    return false;
+  }
+
+  static TimeNs monotonic_ns() {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<TimeNs>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+  }
+
+  /// Runs until `should_stop` says so. `epoch_ns` (CLOCK_MONOTONIC) is logical time 0; all
+  /// processes of a run share it. Returns the logical time reached.
+  TimeNs run_realtime_from(TimeNs epoch_ns, const std::function<bool(TimeNs)>& should_stop,
+                           RunSummary& sum) {
+    const auto& cfg = assembly.config();
+    const double speed = cfg.clock.speed > 0 ? cfg.clock.speed : 1.0;
+    auto wall_of = [&](TimeNs logical) {
+      return epoch_ns + static_cast<TimeNs>(static_cast<double>(logical) / speed);
+    };
+    auto logical_now = [&] {
+      return static_cast<TimeNs>(static_cast<double>(monotonic_ns() - epoch_ns) * speed);
+    };
+    std::vector<std::unique_ptr<std::mutex>> locks;
+    for (std::size_t i = 0; i < assembly.instances().size(); ++i)
+      locks.push_back(std::make_unique<std::mutex>());
+
+    // Rate groups, fastest first (rate-monotonic priorities).
+    std::map<std::uint64_t, std::vector<std::pair<std::size_t, detail::TaskDecl*>>> groups;
+    std::vector<std::pair<std::size_t, detail::TaskDecl*>> message_tasks;
+    for (std::size_t i = 0; i < assembly.instances().size(); ++i) {
+      for (auto& t : assembly.instances()[i].slot->tasks) {
+        if (t->kind == detail::TaskKind::kPeriodic) groups[t->divisor].emplace_back(i, t.get());
+        else message_tasks.emplace_back(i, t.get());
+      }
+    }
+    std::atomic<bool> stop{false};
+    std::atomic<int> fifo_ok{0};
+    std::atomic<int> fifo_failed{0};
+    std::string fifo_error;
+    std::mutex fifo_error_lock;
+
+    auto run_task = [&](std::size_t i, detail::TaskDecl& task, TimeNs t, TimeNs late) {
+      std::lock_guard<std::mutex> lock(*locks[i]);
+      auto& slot = *assembly.instances()[i].slot;
+      if (slot.failed) return;
+      slot.clock.now_ns = t;
+      for (auto& in : slot.inputs) in->drain();
+      if (task.kind == detail::TaskKind::kMessage && task.trigger->unseen() == 0) return;
+      slot.clock.current_task = &task.stats;
+      const auto t0 = Clock::now();
+      try {
+        task.fn(Tick{static_cast<std::uint64_t>(task.period_ns > 0 ? t / task.period_ns : 0), t,
+                     task.period_ns});
+      } catch (const std::exception& e) {
+        slot.failed = true;
+        slot.anomaly = "task " + task.name + " threw at t=" + std::to_string(to_seconds(t)) +
+                       " s: " + e.what();
+        slot.logger->error("{}", slot.anomaly);
+      }
+      const TimeNs exec =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+      task.stats.record(exec, static_cast<TimeNs>(static_cast<double>(task.period_ns) / speed));
+      if (task.kind == detail::TaskKind::kPeriodic) task.stats.record_jitter(late);
+      slot.clock.current_task = nullptr;
+      if (task.kind == detail::TaskKind::kMessage) task.trigger->mark_seen();
+    };
+
+    std::vector<std::thread> threads;
+    int priority = 10 + static_cast<int>(groups.size());
+    for (auto& [divisor, tasks] : groups) {
+      const TimeNs period = static_cast<TimeNs>(divisor * assembly.tick_period_ns());
+      const int prio = priority--;
+      threads.emplace_back([&, period, prio, tasks = tasks] {
+        sched_param sp{};
+        sp.sched_priority = prio;
+        if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0) {
+          ++fifo_ok;
+        } else {
+          ++fifo_failed;
+          std::lock_guard<std::mutex> l(fifo_error_lock);
+          fifo_error = std::strerror(errno == 0 ? EPERM : errno);
+        }
+        for (std::int64_t n = 0; !stop.load(); ++n) {
+          const TimeNs t = n * period;
+          const TimeNs release = wall_of(t);
+          if (!sleep_until(release, stop)) break;
+          const TimeNs late = monotonic_ns() - release;
+          for (auto& [i, task] : tasks) run_task(i, *task, t, late);
+          // Releases missed while this one ran are skipped (counted), not bunched.
+          const TimeNs next = (n + 1) * period;
+          const TimeNs now = logical_now();
+          if (now > next) {
+            const std::int64_t skip = (now - next) / period + 1;
+            for (auto& [i, task] : tasks) task->stats.overruns += static_cast<std::uint64_t>(skip);
+            n += skip;
+          }
+        }
+      });
+    }
+    if (!message_tasks.empty()) {
+      threads.emplace_back([&] {
+        dds::WaitSet ws;
+        for (dds::DataReader* r : readers) {
+          if (r == tick_reader) continue;
+          r->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+          ws.attach_condition(r->get_statuscondition());
+        }
+        while (!stop.load()) {
+          dds::ConditionSeq active;
+          ws.wait(active, eprosima::fastrtps::Duration_t(0, 20'000'000));
+          const TimeNs now = logical_now();
+          for (auto& [i, task] : message_tasks) run_task(i, *task, now, 0);
+        }
+      });
+    }
+    threads.emplace_back([&] {
+      const TimeNs hp = static_cast<TimeNs>(1e9 / cfg.health_rate_hz);
+      for (std::int64_t n = 0; !stop.load(); ++n) {
+        const TimeNs release = wall_of(n * hp);
+        if (!sleep_until(release, stop)) break;
+        std::vector<std::unique_lock<std::mutex>> held;
+        for (auto& l : locks) held.emplace_back(*l);
+        publish_health(logical_now());
+      }
+    });
+
+    // Say how the rate groups run, once they tried.
+    while (fifo_ok + fifo_failed < static_cast<int>(groups.size()))
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    {
+      std::string rates;
+      for (const auto& [divisor, tasks] : groups) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%s%g Hz", rates.empty() ? "" : ", ",
+                      assembly.config().clock.tick_hz / static_cast<double>(divisor));
+        rates += buf;
+      }
+      if (fifo_failed == 0) {
+        std::fprintf(stderr, "%s: real time: %zu rate groups (%s) on SCHED_FIFO, rate-monotonic priorities\n",
+                     opts.process.c_str(), groups.size(), rates.c_str());
+      } else {
+        std::fprintf(stderr, "%s: real time: %zu rate groups (%s) on plain threads (SCHED_FIFO: %s)\n",
+                     opts.process.c_str(), groups.size(), rates.c_str(), fifo_error.c_str());
+      }
+    }
+    TimeNs reached = 0;
+    while (true) {
+      reached = logical_now();
+      if (should_stop(reached)) break;
+      if (!stop_request.empty()) {
+        sum.stop_reason = "stop requested by " + stop_request;
+        break;
+      }
+      if (opts.progress) opts.progress(0, reached);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    stop = true;
+    for (auto& t : threads) t.join();
+    return reached;
+  }
+
+  RunSummary run_realtime() {
+    RunSummary sum;
+    const auto& cfg = assembly.config();
+    const double stop_s = opts.stop_after_s > 0 ? opts.stop_after_s : cfg.stop.after_s;
+    start_components();
+    const TimeNs epoch = monotonic_ns() + 20'000'000;
+    const auto wall0 = Clock::now() + std::chrono::milliseconds(20);
+    const TimeNs reached = run_realtime_from(epoch, [&](TimeNs now) {
+      if (opts.interrupted && opts.interrupted->load()) {
+        sum.stop_reason = "interrupted";
+        return true;
+      }
+      if (stop_s > 0 && now >= static_cast<TimeNs>(stop_s * 1e9)) {
+        sum.stop_reason = "stop.after_s reached";
+        return true;
+      }
+      return false;
+    }, sum);
+    finish(sum, static_cast<std::uint64_t>(reached / static_cast<TimeNs>(assembly.tick_period_ns())),
+           static_cast<TimeNs>(assembly.tick_period_ns()), wall0);
+    return sum;
+  }
+
   void finish(RunSummary& sum, std::uint64_t k, TimeNs period, Clock::time_point wall0) {
     sum.ticks = k;
     sum.logical_ns = static_cast<TimeNs>(k) * period;
+    run_logical_ns = sum.logical_ns;
     sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
     for (auto& inst : assembly.instances()) {
       try {
@@ -623,23 +854,51 @@ struct Container::Impl {
     }
   }
 
+  TimeNs run_logical_ns = 0;  // set by finish()
+
+  std::vector<TaskReport> task_reports() const {
+    std::vector<TaskReport> out;
+    for (const auto& inst : assembly.instances()) {
+      for (const auto& t : inst.slot->tasks) {
+        TaskReport r;
+        r.component = inst.slot->name;
+        r.task = t->name;
+        r.rate_hz = t->kind == detail::TaskKind::kPeriodic ? t->rate_hz : 0.0;
+        r.count = t->stats.count;
+        // count runs over [0, T): T is the time reached, the first release at 0.
+        r.measured_rate_hz = run_logical_ns > 0 ? static_cast<double>(t->stats.count) / to_seconds(run_logical_ns) : 0.0;
+        r.exec_p50_ns = t->stats.percentile(0.5);
+        r.exec_p99_ns = t->stats.percentile(0.99);
+        r.exec_max_ns = t->stats.exec_max_ns;
+        r.jitter_p50_ns = t->stats.jitter_percentile(0.5);
+        r.jitter_p99_ns = t->stats.jitter_percentile(0.99);
+        r.jitter_max_ns = t->stats.jitter_max_ns;
+        r.overruns = t->stats.overruns;
+        r.stale_inputs = t->stats.stale_inputs;
+        out.push_back(r);
+      }
+    }
+    return out;
+  }
+
   std::string health_table() const {
     std::string s;
     char line[256];
-    std::snprintf(line, sizeof line, "  %-28s %8s %9s %10s %10s %10s %8s %6s\n", "task", "rate",
-                  "count", "p50", "p99", "max", "overrun", "stale");
+    std::snprintf(line, sizeof line, "  %-28s %8s %9s %10s %10s %10s %10s %8s %6s\n", "task", "rate",
+                  "count", "p50", "p99", "max", "jitter99", "overrun", "stale");
     s += line;
     for (const auto& inst : assembly.instances()) {
       for (const auto& t : inst.slot->tasks) {
         const std::string rate = t->kind == detail::TaskKind::kPeriodic
                                      ? (std::to_string(static_cast<int>(std::lround(t->rate_hz))) + " Hz")
                                      : "on msg";
-        std::snprintf(line, sizeof line, "  %-28s %8s %9" PRIu64 " %10s %10s %10s %8" PRIu64 " %6" PRIu64 "\n",
+        std::snprintf(line, sizeof line, "  %-28s %8s %9" PRIu64 " %10s %10s %10s %10s %8" PRIu64 " %6" PRIu64 "\n",
                       (inst.slot->name + "." + t->name).c_str(), rate.c_str(), t->stats.count,
                       ns_text(t->stats.percentile(0.5)).c_str(),
                       ns_text(t->stats.percentile(0.99)).c_str(),
-                      ns_text(t->stats.exec_max_ns).c_str(), t->stats.overruns,
-                      t->stats.stale_inputs);
+                      ns_text(t->stats.exec_max_ns).c_str(),
+                      t->stats.jitter_count ? ns_text(t->stats.jitter_percentile(0.99)).c_str() : "-",
+                      t->stats.overruns, t->stats.stale_inputs);
         s += line;
       }
     }
@@ -653,6 +912,8 @@ Container::~Container() = default;
 void Container::connect() { impl_->connect(); }
 RunSummary Container::run_lockstep() { return impl_->run_lockstep(); }
 RunSummary Container::run_follower() { return impl_->run_follower(); }
+RunSummary Container::run_realtime() { return impl_->run_realtime(); }
 std::string Container::health_table() const { return impl_->health_table(); }
+std::vector<TaskReport> Container::task_reports() const { return impl_->task_reports(); }
 
 }  // namespace ocp

@@ -214,8 +214,7 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
       if (m->is_scalar() && m->text() == "lockstep") {
         cfg.clock.mode = ClockConfig::Mode::kLockstep;
       } else if (m->is_scalar() && m->text() == "realtime") {
-        d.add(m->loc(), "clock.mode",
-              "lockstep (the realtime executor is not part of this build yet)", m->describe());
+        cfg.clock.mode = ClockConfig::Mode::kRealtime;
       } else {
         d.add(m->loc(), "clock.mode", "lockstep or realtime", m->describe());
       }
@@ -226,6 +225,9 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
     if (const auto* s = n->find("speed")) {
       if (s->is_scalar() && s->text() == "max") {
         cfg.clock.speed = 0;
+        if (cfg.clock.mode == ClockConfig::Mode::kRealtime)
+          d.add(s->loc(), "clock.speed", "a positive real-time factor (realtime mode paces the wall clock)",
+                s->describe());
       } else {
         auto v = get_number(*s, "clock.speed", d);
         if (v && *v > 0) {

@@ -352,8 +352,13 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       for (std::size_t i = 0; i < comps.size(); ++i) placement += (i ? "," : "") + comps[i];
       placement += "]";
     }
-    std::fprintf(stderr, "%s: %zu processes:%s; lockstep at %g Hz, domain %d\n", cfg.name.c_str(),
-                 cfg.processes.size(), placement.c_str(), cfg.clock.tick_hz, domain);
+    char mode[64];
+    if (cfg.clock.mode == ClockConfig::Mode::kRealtime)
+      std::snprintf(mode, sizeof mode, "real time x%g", cfg.clock.speed > 0 ? cfg.clock.speed : 1.0);
+    else
+      std::snprintf(mode, sizeof mode, "lockstep at %g Hz", cfg.clock.tick_hz);
+    std::fprintf(stderr, "%s: %zu processes:%s; %s, domain %d\n", cfg.name.c_str(),
+                 cfg.processes.size(), placement.c_str(), mode, domain);
   }
 
   const std::set<std::string> segments_before = shm_segments();
@@ -455,8 +460,61 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   }
 
   if (failure.empty() && !opts.quiet)
-    std::fprintf(stderr, "%s: all %zu processes ready after %.2f s; ticking\n", cfg.name.c_str(),
-                 children.size(), std::chrono::duration<double>(Clock::now() - wall0).count());
+    std::fprintf(stderr, "%s: all %zu processes ready after %.2f s; %s\n", cfg.name.c_str(),
+                 children.size(), std::chrono::duration<double>(Clock::now() - wall0).count(),
+                 cfg.clock.mode == ClockConfig::Mode::kRealtime ? "starting" : "ticking");
+
+  // 2. Real time: one tick names the shared epoch (CLOCK_MONOTONIC, 100 ms ahead), the next
+  //    one ends the run; meanwhile the launcher only supervises.
+  if (cfg.clock.mode == ClockConfig::Mode::kRealtime && failure.empty()) {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    const TimeNs epoch = static_cast<TimeNs>(ts.tv_sec) * kNsPerS + ts.tv_nsec + 100'000'000;
+    master.send(0, epoch, false, children);
+    const double speed = cfg.clock.speed > 0 ? cfg.clock.speed : 1.0;
+    const auto t0 = Clock::now() + std::chrono::milliseconds(100);
+    std::string reason = "stop.after_s reached";
+    while (true) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count() * speed;
+      if (stop_s > 0 && elapsed >= stop_s) break;
+      if (!check_children()) break;
+      if (opts.interrupted && opts.interrupted->load()) {
+        reason = "interrupted";
+        break;
+      }
+      take_acks();
+      if (stop_requested) {
+        reason = "stop requested by a component";
+        break;
+      }
+      if (opts.progress) {
+        std::fprintf(stderr, "\r%s: t = %.1f s (real time)   ", cfg.name.c_str(), elapsed);
+        std::fflush(stderr);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    bool ok = failure.empty();
+    if (ok) {
+      sup.expect_exits();
+      master.send(1, 0, true, children);
+      if (!sup.wait_all(std::chrono::milliseconds(10000))) {
+        fail("processes did not exit after the stop");
+        ok = false;
+      }
+    }
+    if (!ok) sup.stop_all();
+    master_ptr.reset();
+    if (!ok) clean_segments(segments_before);
+    for (const auto& c : children)
+      if (c.exited && (!WIFEXITED(c.status) || WEXITSTATUS(c.status) != 0)) exit_code = 1;
+    if (!failure.empty())
+      std::fprintf(stderr, "%s: error: %s; stopped the other processes\n", cfg.name.c_str(), failure.c_str());
+    std::printf("%s: %.3f s in real time (x%g) across %zu processes; %s\n", cfg.name.c_str(), wall_s,
+                speed, children.size(), failure.empty() ? reason.c_str() : "failed");
+    std::fflush(stdout);
+    return exit_code;
+  }
 
   // 2. Ticks.
   dds::WaitSet ack_waitset;

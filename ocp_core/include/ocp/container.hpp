@@ -42,6 +42,19 @@ struct RunSummary {
   bool failed = false;                ///< a component failed (its task threw)
 };
 
+/// One task's figures at the end of a run (what the health topic carried last, and more).
+struct TaskReport {
+  std::string component;
+  std::string task;
+  double rate_hz = 0.0;           ///< configured; 0 for message-triggered
+  std::uint64_t count = 0;
+  double measured_rate_hz = 0.0;  ///< runs per second of run time (first to last release)
+  TimeNs exec_p50_ns = 0, exec_p99_ns = 0, exec_max_ns = 0;
+  TimeNs jitter_p50_ns = 0, jitter_p99_ns = 0, jitter_max_ns = 0;  ///< real time only
+  std::uint64_t overruns = 0;
+  std::uint64_t stale_inputs = 0;
+};
+
 class Container {
  public:
   Container(Assembly& assembly, RunOptions options);
@@ -56,6 +69,10 @@ class Container {
   /// Runs in lockstep until the stop condition, an interrupt or a stop request (one process).
   RunSummary run_lockstep();
 
+  /// Real time in one process: a thread per rate group (absolute-time wake-ups, SCHED_FIFO by
+  /// rate where permitted), message-triggered tasks on data arrival, health at its rate.
+  RunSummary run_realtime();
+
   /// Distributed lockstep: announces readiness, then runs each tick the master announces,
   /// acknowledging it once its due tasks ran and every sample they wrote was acknowledged by
   /// its readers. Returns when the master announces the last tick.
@@ -63,6 +80,8 @@ class Container {
 
   /// A per-task table (rate, count, p50/p99/max, overruns, stale inputs).
   std::string health_table() const;
+
+  std::vector<TaskReport> task_reports() const;
 
  private:
   struct Impl;

@@ -9,6 +9,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include <atomic>
 #include <cstdint>
 
 namespace ocp::detail {
@@ -24,18 +25,19 @@ class DdsWriterBackend final : public WriterBackend {
  public:
   /// `written` counts successful writes (the tick-end delivery check compares it with what
   /// readers received); `tap` may be null.
-  DdsWriterBackend(eprosima::fastdds::dds::DataWriter* w, std::uint64_t* written, WriteTap* tap)
+  DdsWriterBackend(eprosima::fastdds::dds::DataWriter* w, std::atomic<std::uint64_t>* written,
+                   WriteTap* tap)
       : writer_(w), written_(written), tap_(tap) {}
   bool write(const void* sample) override {
     if (tap_ != nullptr) tap_->on_write(sample);
     const bool ok = writer_->write(const_cast<void*>(sample));
-    if (ok && written_ != nullptr) ++*written_;
+    if (ok && written_ != nullptr) written_->fetch_add(1, std::memory_order_relaxed);
     return ok;
   }
 
  private:
   eprosima::fastdds::dds::DataWriter* writer_;
-  std::uint64_t* written_;
+  std::atomic<std::uint64_t>* written_;  // atomic: real-time rate groups write concurrently
   WriteTap* tap_;
 };
 

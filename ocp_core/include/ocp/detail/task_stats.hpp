@@ -16,6 +16,17 @@ struct TaskStats {
   std::uint64_t stale_inputs = 0;
   TimeNs exec_max_ns = 0;
   std::array<TimeNs, kWindow> window{};
+  // Real time only: how late each release started (wake-up latency).
+  std::array<TimeNs, kWindow> jitter_window{};
+  std::uint64_t jitter_count = 0;
+  TimeNs jitter_max_ns = 0;
+
+  void record_jitter(TimeNs late_ns) {
+    jitter_window[jitter_count % kWindow] = late_ns;
+    ++jitter_count;
+    if (late_ns > jitter_max_ns) jitter_max_ns = late_ns;
+  }
+  TimeNs jitter_percentile(double q) const;
 
   void record(TimeNs exec_ns, TimeNs period_ns) {
     window[count % kWindow] = exec_ns;
