@@ -16,7 +16,7 @@ target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types PRIVATE yaml-cpp)
 ocp_set_warnings(ocp_api)
 
 # ocp_core: the container (DDS binding, executor) on top of the API.
-add_library(ocp_core STATIC src/dds.cpp src/container.cpp src/launcher.cpp)
+add_library(ocp_core STATIC src/dds.cpp src/container.cpp src/launcher.cpp src/idl_cdr.cpp src/introspect.cpp)
 target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs fastrtps fastcdr Threads::Threads)
 ocp_set_warnings(ocp_core)
 # ocp_core/test is added by the top level after components/, so its tests can link them.

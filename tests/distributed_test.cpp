@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -187,6 +188,39 @@ TEST(Distributed, APortThatCannotMatchFailsASingleProcessStartToo) {
   const std::string text = slurp(out);
   EXPECT_EQ(status, 1) << text;
   EXPECT_NE(text.find("stats.in on /external/sensor (0 of 1 writers)"), std::string::npos) << text;
+}
+
+TEST(Distributed, TopicsAndEchoInspectARunningRealTimeDeployment) {
+  const std::string out = tmp("rt.out");
+  const pid_t launcher = start({"launch", kDemo, "--domain", "48", "--stop-after", "6", "--set",
+                                "clock.mode=realtime", "--set", "clock.speed=1"}, out);
+  const auto deadline = Clock::now() + std::chrono::seconds(20);
+  while (Clock::now() < deadline && slurp(out).find("starting") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(slurp(out).find("starting"), std::string::npos) << slurp(out);
+
+  const std::string topics = tmp("topics.out");
+  ASSERT_EQ(run({"topics", "--domain", "48"}, topics), 0) << slurp(topics);
+  const std::string t = slurp(topics);
+  // topic, type, rate, writers, readers: one line per topic, processes by name.
+  EXPECT_TRUE(std::regex_search(t, std::regex(
+      "/demo/measurement +ocp::msg::Signal +[0-9.]+ Hz +demo_feedback/plant +demo_feedback/control")))
+      << t;
+  EXPECT_TRUE(std::regex_search(t, std::regex(
+      "/demo/setpoint +ocp::msg::Signal +[0-9.]+ Hz +demo_feedback/reference +demo_feedback/control")))
+      << t;
+  EXPECT_NE(t.find("/ocp/health"), std::string::npos) << t;
+
+  const std::string echo = tmp("echo.out");
+  ASSERT_EQ(run({"echo", "/demo/measurement", "--domain", "48", "-n", "2"}, echo), 0) << slurp(echo);
+  const std::string e = slurp(echo);
+  EXPECT_NE(e.find("---\nheader:\n  stamp_ns: "), std::string::npos) << e;
+  EXPECT_NE(e.find("\nsize: 1\nvalue: ["), std::string::npos) << e;
+  EXPECT_NE(e.rfind("---\n"), e.find("---\n")) << "two samples expected:\n" << e;
+  EXPECT_EQ(wait_exit(launcher), 0) << slurp(out);
+  const std::string text = slurp(out);
+  EXPECT_NE(text.find("real time: 1 rate groups (100 Hz)"), std::string::npos) << text;
+  EXPECT_NE(text.find("stop.after_s reached"), std::string::npos) << text;
 }
 
 }  // namespace

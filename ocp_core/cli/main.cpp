@@ -1,6 +1,7 @@
 // The `ocp` command line: launch, validate, list, describe.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
+#include <ocp/introspect.hpp>
 #include <ocp/launcher.hpp>
 #include <ocp/type_registry.hpp>
 
@@ -330,6 +331,21 @@ int main(int argc, char** argv) {
   auto* describe = app.add_subcommand("describe", "print a component type's ports, tasks and parameters");
   describe->add_option("type", type, "component type, e.g. ocp.demo.PiController")->required();
 
+  int idomain = 0;
+  double discover_s = 1.5, sample_s = 1.0;
+  auto* topics = app.add_subcommand("topics", "list the topics of running deployments: types, writers, readers, rates");
+  topics->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
+  topics->add_option("--discover", discover_s, "seconds to listen to discovery")->check(CLI::PositiveNumber);
+  topics->add_option("--sample", sample_s, "seconds to count samples for the rates")->check(CLI::PositiveNumber);
+  std::string echo_topic_name;
+  int echo_count = 0;
+  double echo_timeout = 5.0;
+  auto* echo = app.add_subcommand("echo", "print the samples of a topic of a running deployment as YAML");
+  echo->add_option("topic", echo_topic_name, "topic, e.g. /demo/measurement")->required();
+  echo->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
+  echo->add_option("-n,--count", echo_count, "stop after this many samples (0: until Ctrl-C)");
+  echo->add_option("--timeout", echo_timeout, "seconds to wait for a writer")->check(CLI::PositiveNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -340,6 +356,11 @@ int main(int argc, char** argv) {
     return cmd_container(container_args, process, run_id, participant_id, trace, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
   if (*list) return cmd_list();
+  if (*topics) return ocp::print_topics(idomain, discover_s, sample_s);
+  if (*echo) {
+    std::signal(SIGINT, on_signal);
+    return ocp::echo_topic(idomain, echo_topic_name, echo_count, echo_timeout, &g_interrupted);
+  }
   if (*describe) return cmd_describe(type);
   return 0;
 }
