@@ -223,4 +223,35 @@ TEST(Distributed, TopicsAndEchoInspectARunningRealTimeDeployment) {
   EXPECT_NE(text.find("stop.after_s reached"), std::string::npos) << text;
 }
 
+// Multi-host readiness on one host: the same deployment, discovering through a Fast DDS
+// discovery server instead of the initial peers, set from the command line only.
+TEST(Distributed, ProcessesDiscoverEachOtherThroughADiscoveryServer) {
+  if (std::system("command -v fastdds >/dev/null 2>&1") != 0) GTEST_SKIP() << "fastdds tool not installed";
+  const std::string server_out = tmp("server.out");
+  const pid_t server = fork();
+  if (server == 0) {
+    FILE* f = std::fopen(server_out.c_str(), "w");
+    dup2(fileno(f), STDOUT_FILENO);
+    dup2(fileno(f), STDERR_FILENO);
+    execlp("fastdds", "fastdds", "discovery", "-i", "0", "-l", "127.0.0.1", "-p", "11849", nullptr);
+    _exit(127);
+  }
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < deadline && slurp(server_out).find("Server is running") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::string out = tmp("ds.out");
+  const int status = run({"launch", kDemo, "--domain", "49", "--stop-after", "2", "-q", "--set",
+                          "dds.discovery_server=127.0.0.1:11849"}, out);
+  kill(server, SIGINT);
+  int st = 0;
+  waitpid(server, &st, 0);
+  EXPECT_EQ(status, 0) << slurp(out) << slurp(server_out);
+  EXPECT_NE(slurp(out).find("200 ticks"), std::string::npos) << slurp(out);
+  // Without the server, nothing is discovered: the start fails instead.
+  const std::string out2 = tmp("ds2.out");
+  const int status2 = run({"launch", kDemo, "--domain", "49", "--stop-after", "2", "-q", "--match-timeout",
+                           "1", "--set", "dds.discovery_server=127.0.0.1:11849"}, out2);
+  EXPECT_NE(status2, 0) << slurp(out2);
+}
+
 }  // namespace

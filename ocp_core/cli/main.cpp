@@ -119,7 +119,7 @@ int cmd_container(const LoadArgs& a, const std::string& process, const std::stri
   opts.participant_id = participant_id;
   opts.trace_path = trace;
   opts.distributed = true;
-  opts.match_timeout_s = match_timeout;
+  opts.match_timeout_s = match_timeout > 0 ? match_timeout : cfg.dds.match_timeout_s;
   opts.interrupted = &g_interrupted;
   ocp::Container container(*assembly, opts);
   ocp::RunSummary sum;
@@ -153,7 +153,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
     lo.stop_after_s = stop_after;
     lo.quiet = quiet;
     lo.progress = isatty(STDERR_FILENO) && !quiet;
-    lo.match_timeout_s = match_timeout;
+    lo.match_timeout_s = match_timeout > 0 ? match_timeout : cfg.dds.match_timeout_s;
     lo.interrupted = &g_interrupted;
     return ocp::launch_distributed(cfg, lo);
   }
@@ -162,7 +162,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
   opts.trace_path = trace;
   opts.stop_after_s = stop_after;
   opts.interrupted = &g_interrupted;
-  opts.match_timeout_s = match_timeout;
+  opts.match_timeout_s = match_timeout > 0 ? match_timeout : cfg.dds.match_timeout_s;
   std::random_device rd;
   opts.run_id = "ocp-" + std::to_string(rd());
   const double stop_s = stop_after > 0 ? stop_after : cfg.stop.after_s;
@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
   std::string trace;
   double stop_after = 0;
   bool quiet = false;
-  double match_timeout = 10.0;
+  double match_timeout = 0.0;  // 0: the descriptor's dds.match_timeout_s
   auto* launch = app.add_subcommand(
       "launch", "run a deployment: one process per entry of processes: (or all in this one)");
   add_load_args(launch, launch_args);

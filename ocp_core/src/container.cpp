@@ -196,6 +196,7 @@ struct Container::Impl {
     DdsOptions dopts;
     dopts.participant_name = cfg.name + "/" + opts.process;
     dopts.participant_id = opts.participant_id;
+    apply_dds_config(cfg.dds, dopts);
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
         cfg.domain, participant_qos(dopts));
     if (participant == nullptr)

@@ -1,8 +1,10 @@
 #include <ocp/dds.hpp>
+#include <ocp/deployment.hpp>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +17,20 @@ namespace rtps = eprosima::fastdds::rtps;
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 
+namespace {
+
+Locator_t udp_locator(const std::string& spec, std::uint32_t default_port) {
+  Locator_t l;
+  l.kind = LOCATOR_KIND_UDPv4;
+  const auto colon = spec.rfind(':');
+  const std::string host = colon == std::string::npos ? spec : spec.substr(0, colon);
+  IPLocator::setIPv4(l, host);
+  l.port = colon == std::string::npos ? default_port : static_cast<std::uint32_t>(std::stoul(spec.substr(colon + 1)));
+  return l;
+}
+
+}  // namespace
+
 dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
   dds::DomainParticipantQos q;
   q.name(opts.participant_name);
@@ -25,31 +41,49 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
     t.user_transports.push_back(shm);
   }
   auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
+  for (const auto& i : opts.interfaces) udp->interfaceWhiteList.push_back(i);
   // Unicast discovery probes the well-known ports of participant ids 0..range-1 on the peer.
   udp->maxInitialPeersRange = opts.max_participants;
   t.user_transports.push_back(udp);
 
   auto& b = q.wire_protocol().builtin;
-  Locator_t peer;
-  peer.kind = LOCATOR_KIND_UDPv4;
-  IPLocator::setIPv4(peer, "127.0.0.1");
-  b.initialPeersList.push_back(peer);
-  // A unicast metatraffic locator (port 0: the well-known port of this participant id)
-  // replaces the default multicast discovery locator: nothing is sent to a group address.
-  Locator_t meta;
-  meta.kind = LOCATOR_KIND_UDPv4;
-  IPLocator::setIPv4(meta, "127.0.0.1");
-  meta.port = 0;
-  b.metatrafficUnicastLocatorList.push_back(meta);
+  const bool loopback_only = opts.interfaces.size() == 1 && opts.interfaces[0] == "127.0.0.1";
+  if (!opts.discovery_server.empty()) {
+    // Client of a discovery server: the server's well-known GUID prefix for id 0.
+    b.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    eprosima::fastrtps::rtps::RemoteServerAttributes server;
+    server.ReadguidPrefix("44.53.00.5f.45.50.52.4f.53.49.4d.41");
+    server.metatrafficUnicastLocatorList.push_back(udp_locator(opts.discovery_server, 11811));
+    b.discovery_config.m_DiscoveryServers.push_back(server);
+  } else {
+    for (const auto& p : opts.initial_peers) b.initialPeersList.push_back(udp_locator(p, 0));
+  }
+  if (loopback_only) {
+    // A unicast metatraffic locator on 127.0.0.1 (port 0: the well-known port of this
+    // participant id) replaces the default multicast discovery locator: nothing is sent to a
+    // group address and nothing leaves the host.
+    Locator_t meta;
+    meta.kind = LOCATOR_KIND_UDPv4;
+    IPLocator::setIPv4(meta, "127.0.0.1");
+    meta.port = 0;
+    b.metatrafficUnicastLocatorList.push_back(meta);
+    q.wire_protocol().default_unicast_locator_list.push_back(meta);
+  }
   b.metatrafficMulticastLocatorList.clear();
   b.avoid_builtin_multicast = true;
-  q.wire_protocol().default_unicast_locator_list.push_back(meta);
   q.wire_protocol().default_multicast_locator_list.clear();
-  q.wire_protocol().builtin.discovery_config.initial_announcements.count = 5;
-  q.wire_protocol().builtin.discovery_config.initial_announcements.period = {0, 50'000'000};
+  b.discovery_config.initial_announcements.count = 5;
+  b.discovery_config.initial_announcements.period = {0, 50'000'000};
   q.wire_protocol().participant_id = opts.participant_id;
   return q;
+}
+
+void apply_dds_config(const DdsConfig& cfg, DdsOptions& opts) {
+  opts.shared_memory = cfg.transport != "udp";
+  opts.udp = true;  // discovery runs on UDP whatever carries the data
+  opts.interfaces = cfg.interfaces;
+  opts.initial_peers = cfg.initial_peers;
+  opts.discovery_server = cfg.discovery_server;
 }
 
 dds::DataWriterQos writer_qos(std::int32_t depth, bool reliable) {

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
                                            "seed",       "clock",       "stop",    "health",
-                                           "processes",  "components"};
+                                           "dds",        "processes",   "components"};
 
 std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
   std::string s;
@@ -248,6 +248,37 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
     check_keys(*n, "health", {"rate_hz"}, d);
     if (const auto* r = n->find("rate_hz")) {
       if (auto v = get_positive(*r, "health.rate_hz", d)) cfg.health_rate_hz = *v;
+    }
+  }
+
+  if (const auto* n = tree.find("dds"); n && expect_map(*n, "dds", d)) {
+    check_keys(*n, "dds", {"transport", "interfaces", "initial_peers", "discovery_server", "match_timeout_s"}, d);
+    try {
+      if (const auto* v = n->find("transport"))
+        cfg.dds.transport = detail::convert_param<std::string>(
+            *v, "dds.transport", ParamSpec<std::string>{.choices = {"shm", "udp", "both"}});
+      if (const auto* v = n->find("interfaces"))
+        cfg.dds.interfaces = detail::convert_param<std::vector<std::string>>(*v, "dds.interfaces", {});
+      if (const auto* v = n->find("initial_peers"))
+        cfg.dds.initial_peers = detail::convert_param<std::vector<std::string>>(*v, "dds.initial_peers", {});
+      if (const auto* v = n->find("discovery_server")) {
+        cfg.dds.discovery_server = detail::convert_param<std::string>(*v, "dds.discovery_server", {});
+        static const std::regex re("[0-9]+\\.[0-9]+\\.[0-9]+\\.[0-9]+(:[0-9]+)?");
+        if (!std::regex_match(cfg.dds.discovery_server, re))
+          d.add(v->loc(), "dds.discovery_server", "an IPv4 address with an optional port (10.0.0.2:11811)", v->describe());
+      }
+      if (const auto* v = n->find("match_timeout_s"))
+        cfg.dds.match_timeout_s = detail::convert_param<double>(*v, "dds.match_timeout_s", {.min = 0.001});
+    } catch (const ConfigError& e) {
+      d.add(e.diagnostic());
+    }
+    static const std::regex addr("[0-9]+\\.[0-9]+\\.[0-9]+\\.[0-9]+(:[0-9]+)?");
+    for (const char* key : {"interfaces", "initial_peers"}) {
+      const ConfigNode* v = n->find(key);
+      if (v == nullptr || !v->is_sequence()) continue;
+      for (const auto& item : v->items())
+        if (!std::regex_match(item.text(), addr))
+          d.add(item.loc(), std::string("dds.") + key, "an IPv4 address (127.0.0.1)", item.describe());
     }
   }
 

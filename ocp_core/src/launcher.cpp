@@ -238,8 +238,9 @@ struct Master {
   dds::DataReader* ack_reader = nullptr;
   std::uint64_t seq = 0;
 
-  Master(int domain, const std::string& name, const std::string& partition) {
+  Master(int domain, const std::string& name, const std::string& partition, const DdsConfig& cfg) {
     DdsOptions o;
+    apply_dds_config(cfg, o);
     o.participant_name = name + "/launcher";
     o.participant_id = 0;
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
@@ -362,7 +363,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   }
 
   const std::set<std::string> segments_before = shm_segments();
-  auto master_ptr = std::make_unique<Master>(domain, cfg.name, run_id);
+  auto master_ptr = std::make_unique<Master>(domain, cfg.name, run_id, cfg.dds);
   Master& master = *master_ptr;
   std::vector<Child> children;
   children.reserve(cfg.processes.size());

@@ -12,13 +12,22 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace ocp {
 
 struct DdsOptions {
   std::string participant_name = "ocp";
   bool shared_memory = true;      ///< shared-memory transport (same host, fastest)
-  bool udp_loopback = true;       ///< UDPv4 on 127.0.0.1 (discovery and fallback)
+  bool udp = true;                ///< UDPv4 (discovery always needs it)
+  /// UDP interface whitelist; empty = every interface (traffic may leave the host).
+  std::vector<std::string> interfaces = {"127.0.0.1"};
+  /// Unicast discovery peers, "address" or "address:port" (port: a participant's metatraffic
+  /// port; without one, the well-known ports of participant ids 0..max_participants-1).
+  std::vector<std::string> initial_peers = {"127.0.0.1"};
+  /// "address:port" of a Fast DDS discovery server (`fastdds discovery -i 0`); when set, this
+  /// participant is its client instead of using the initial peers.
+  std::string discovery_server;
   std::uint32_t max_participants = 32;  ///< participant ids probed by unicast discovery
   /// The participant id (its well-known ports). -1: Fast DDS picks one. The launcher assigns
   /// ids itself (master 0, containers 1..N): processes starting at the same moment can
@@ -29,6 +38,10 @@ struct DdsOptions {
 };
 
 eprosima::fastdds::dds::DomainParticipantQos participant_qos(const DdsOptions& opts);
+
+struct DdsConfig;
+/// Copies a descriptor's `dds:` section into the options.
+void apply_dds_config(const DdsConfig& cfg, DdsOptions& opts);
 
 /// Volatile, keep-last `depth`; reliable or best effort.
 ///

@@ -27,6 +27,15 @@ struct StopConfig {
   double after_s = 0.0;  ///< logical seconds; 0 = until a component asks to stop or SIGINT
 };
 
+/// The descriptor's `dds:` section. The defaults keep every byte on this host.
+struct DdsConfig {
+  std::string transport = "both";                        ///< shm, udp or both
+  std::vector<std::string> interfaces = {"127.0.0.1"};   ///< UDP whitelist; [] = all
+  std::vector<std::string> initial_peers = {"127.0.0.1"};
+  std::string discovery_server;                          ///< "host:port" or ""
+  double match_timeout_s = 10.0;
+};
+
 struct TaskConfig {
   std::string name;
   double rate_hz = 0.0;
@@ -61,6 +70,7 @@ struct DeploymentConfig {
   ClockConfig clock;
   StopConfig stop;
   double health_rate_hz = 1.0;
+  DdsConfig dds;
   /// Process name -> component names, in descriptor order; empty: one process "main".
   std::vector<std::pair<std::string, std::vector<std::string>>> processes;
   std::vector<ComponentConfig> components;
