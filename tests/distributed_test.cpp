@@ -226,14 +226,16 @@ TEST(Distributed, TopicsAndEchoInspectARunningRealTimeDeployment) {
 // Multi-host readiness on one host: the same deployment, discovering through a Fast DDS
 // discovery server instead of the initial peers, set from the command line only.
 TEST(Distributed, ProcessesDiscoverEachOtherThroughADiscoveryServer) {
-  if (std::system("command -v fastdds >/dev/null 2>&1") != 0) GTEST_SKIP() << "fastdds tool not installed";
+  if (std::system("command -v fast-discovery-server >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "fast-discovery-server (package fastdds-tools) not installed";
   const std::string server_out = tmp("server.out");
   const pid_t server = fork();
   if (server == 0) {
     FILE* f = std::fopen(server_out.c_str(), "w");
     dup2(fileno(f), STDOUT_FILENO);
     dup2(fileno(f), STDERR_FILENO);
-    execlp("fastdds", "fastdds", "discovery", "-i", "0", "-l", "127.0.0.1", "-p", "11849", nullptr);
+    execlp("fast-discovery-server", "fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", "11849",
+           nullptr);
     _exit(127);
   }
   const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -242,7 +244,7 @@ TEST(Distributed, ProcessesDiscoverEachOtherThroughADiscoveryServer) {
   const std::string out = tmp("ds.out");
   const int status = run({"launch", kDemo, "--domain", "49", "--stop-after", "2", "-q", "--set",
                           "dds.discovery_server=127.0.0.1:11849"}, out);
-  kill(server, SIGINT);
+  kill(server, SIGINT);  // the server's clean exit removes its shared-memory segments
   int st = 0;
   waitpid(server, &st, 0);
   EXPECT_EQ(status, 0) << slurp(out) << slurp(server_out);
