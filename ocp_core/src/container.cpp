@@ -377,7 +377,7 @@ struct Container::Impl {
         msg::TaskHealth th;
         th.name(t->name);
         th.rate_hz(t->rate_hz);
-        th.measured_rate_hz(now > 0 ? static_cast<double>(t->stats.count) / to_seconds(now) : 0.0);
+        th.measured_rate_hz(t->stats.measured_rate_hz());
         th.jitter_p99_ns(t->stats.jitter_percentile(0.99));
         th.jitter_max_ns(t->stats.jitter_max_ns);
         th.count(t->stats.count);
@@ -440,6 +440,7 @@ struct Container::Impl {
         const TimeNs exec =
             std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
         task->stats.record(exec, task->period_ns);
+        task->stats.mark_run(t);
         slot.clock.current_task = nullptr;
         if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
         if (slot.failed) break;
@@ -680,6 +681,8 @@ struct Container::Impl {
     std::string fifo_error;
     std::mutex fifo_error_lock;
 
+    // `t` is the release's logical time (what outputs are stamped with); the measured rate uses
+    // the time the task really started.
     auto run_task = [&](std::size_t i, detail::TaskDecl& task, TimeNs t, TimeNs late) {
       std::lock_guard<std::mutex> lock(*locks[i]);
       auto& slot = *assembly.instances()[i].slot;
@@ -702,6 +705,8 @@ struct Container::Impl {
           std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
       task.stats.record(exec, static_cast<TimeNs>(static_cast<double>(task.period_ns) / speed));
       if (task.kind == detail::TaskKind::kPeriodic) task.stats.record_jitter(late);
+      task.stats.mark_run(static_cast<TimeNs>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                  t0.time_since_epoch()).count()));
       slot.clock.current_task = nullptr;
       if (task.kind == detail::TaskKind::kMessage) task.trigger->mark_seen();
     };
@@ -866,8 +871,7 @@ struct Container::Impl {
         r.task = t->name;
         r.rate_hz = t->kind == detail::TaskKind::kPeriodic ? t->rate_hz : 0.0;
         r.count = t->stats.count;
-        // count runs over [0, T): T is the time reached, the first release at 0.
-        r.measured_rate_hz = run_logical_ns > 0 ? static_cast<double>(t->stats.count) / to_seconds(run_logical_ns) : 0.0;
+        r.measured_rate_hz = t->stats.measured_rate_hz();
         r.exec_p50_ns = t->stats.percentile(0.5);
         r.exec_p99_ns = t->stats.percentile(0.99);
         r.exec_max_ns = t->stats.exec_max_ns;

@@ -63,6 +63,8 @@ struct SampleKey {
 class ReaderBackend {
  public:
   virtual ~ReaderBackend() = default;
+  /// Samples waiting in the reader.
+  virtual std::size_t available() = 0;
   /// Deserializes the next sample into `sample`; false when none is left.
   virtual bool take(void* sample) = 0;
 };
@@ -133,7 +135,9 @@ class InputPort final : public InputPortBase {
   std::size_t drain() override {
     if (!backend_) return 0;
     std::size_t n = 0;
-    while (true) {
+    // Take exactly what waits: a take that finds nothing costs a reliable reader several
+    // system calls in Fast DDS 2.9 (docs/performance.md).
+    for (std::size_t waiting = backend_->available(); waiting > 0; --waiting) {
       // Deserialize straight into a recycled entry: no copy of the sample, no allocation once
       // the pool is warm.
       std::unique_ptr<EntryT> e = spare();

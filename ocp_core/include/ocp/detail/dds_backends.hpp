@@ -44,6 +44,7 @@ class DdsWriterBackend final : public WriterBackend {
 class DdsReaderBackend final : public ReaderBackend {
  public:
   explicit DdsReaderBackend(eprosima::fastdds::dds::DataReader* r) : reader_(r) {}
+  std::size_t available() override { return reader_->get_unread_count(); }
   bool take(void* sample) override {
     eprosima::fastdds::dds::SampleInfo info;
     while (reader_->take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
@@ -54,6 +55,7 @@ class DdsReaderBackend final : public ReaderBackend {
 
  private:
   eprosima::fastdds::dds::DataReader* reader_;
+
 };
 
 }  // namespace ocp::detail

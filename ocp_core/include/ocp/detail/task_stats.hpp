@@ -21,6 +21,20 @@ struct TaskStats {
   std::uint64_t jitter_count = 0;
   TimeNs jitter_max_ns = 0;
 
+  // Logical times of the first and the last run, for the measured rate.
+  TimeNs first_ns = -1;
+  TimeNs last_ns = -1;
+  void mark_run(TimeNs t) {
+    if (first_ns < 0) first_ns = t;
+    last_ns = t;
+  }
+  /// Runs per second between the first and the last run (0 before the second run).
+  double measured_rate_hz() const {
+    return count > 1 && last_ns > first_ns
+               ? static_cast<double>(count - 1) / to_seconds(last_ns - first_ns)
+               : 0.0;
+  }
+
   void record_jitter(TimeNs late_ns) {
     jitter_window[jitter_count % kWindow] = late_ns;
     ++jitter_count;
