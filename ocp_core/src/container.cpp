@@ -134,6 +134,7 @@ struct Container::Impl {
   std::vector<Expect> expects;
   // Readers checked at the end of each tick: (port, its topic's state).
   std::vector<std::pair<detail::InputPortBase*, TopicState*>> delivery;
+  std::vector<std::pair<detail::InputPortBase*, TopicState*>> local_delivery;  // same-process topics
   // The framework's health output, one sample per component at health.rate_hz.
   detail::PortClock health_clock;
   std::unique_ptr<detail::OutputPort<msg::Health>> health_port;
@@ -254,6 +255,7 @@ struct Container::Impl {
         expects.push_back({slot.name + "." + info.name, info.topic, false, nullptr, r,
                            std::max<int>(writers_expected, info.require_peer)});
         delivery.emplace_back(in.get(), &ts);
+        if (topic_is_local(info.topic)) local_delivery.emplace_back(in.get(), &ts);
       }
     }
     // Health: one framework-owned writer per process.
@@ -343,9 +345,10 @@ struct Container::Impl {
   /// The end of a tick: every sample written during it is in its readers' buffers.
   void deliver(std::uint64_t tick) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(opts.delivery_timeout_s);
+    auto& readers_to_check = opts.distributed ? local_delivery : delivery;
     for (int spin = 0;; ++spin) {
       bool all = true;
-      for (auto& [port, ts] : delivery) {
+      for (auto& [port, ts] : readers_to_check) {
         port->drain();
         if (port->received() < ts->written) all = false;
       }
@@ -459,9 +462,9 @@ struct Container::Impl {
     while (true) {
       bool all = true;
       for (auto& [port, ts] : delivery) {
-        port->drain();
         auto it = total.find(detail::fnv1a32(port->info().topic));
         const std::uint64_t expected = it != total.end() ? it->second : ts->written.load();
+        if (port->received() < expected) port->drain();  // only where something is missing
         if (port->received() < expected) all = false;
       }
       if (all) return;
