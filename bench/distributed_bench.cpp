@@ -93,7 +93,7 @@ void echo_main(int domain, bool ports) {
     bool got = false;
     if (ports) {
       clock.now_ns = INT64_MAX;  // everything received is visible
-      if (in.drain() > 0) {
+      if (in.drain_up_to(1) > 0) {
         s = in.latest()->value;
         got = true;
       }
@@ -126,6 +126,7 @@ void CrossProcessLatency(benchmark::State& state) {
     _exit(127);
   }
   std::vector<double> one_way_us;
+  bool child_done = false;
   {
     Endpoint e(domain, "/bench/ping", "/bench/pong");
     e.wait_matched();
@@ -144,7 +145,8 @@ void CrossProcessLatency(benchmark::State& state) {
       if (ports) {
         out.publish(s);
         clock.now_ns = INT64_MAX;
-        while (in.drain() == 0) e.wait_data();
+        // The lockstep executor knows how many samples to expect; so does this loop: one.
+        while (in.drain_up_to(1) == 0) e.wait_data();
       } else {
         s.header().seq(seq++);
         e.writer->write(&s);
@@ -157,10 +159,20 @@ void CrossProcessLatency(benchmark::State& state) {
     }
     s.header().seq(UINT64_MAX);
     e.writer->write(&s);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    // The echo process ends by itself on that sample (and so removes its shared-memory
+    // segments); it is killed only if it does not within 5 s.
+    for (int i = 0; i < 500; ++i) {
+      if (waitpid(child, nullptr, WNOHANG) == child) {
+        child_done = true;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
   }
-  kill(child, SIGTERM);
-  waitpid(child, nullptr, 0);
+  if (!child_done) {
+    kill(child, SIGKILL);
+    waitpid(child, nullptr, 0);
+  }
   std::sort(one_way_us.begin(), one_way_us.end());
   if (!one_way_us.empty()) {
     state.counters["p50_us"] = one_way_us[one_way_us.size() / 2];

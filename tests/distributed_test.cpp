@@ -162,10 +162,20 @@ TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   for (const pid_t p : all) EXPECT_NE(kill(p, 0), 0) << "process " << p << " is still there";
   // Every Fast DDS segment created during the run is gone, unless a live process (another test
   // running in parallel) maps it.
+  // (A segment's lock file "X_el" is never mapped and semaphores "sem.X_mutex" go with X.)
   const auto now_mapped = mapped();
+  auto segment_of = [](std::string f) {
+    if (f.size() > 3 && f.compare(f.size() - 3, 3, "_el") == 0) f.erase(f.size() - 3);
+    const auto slash = f.rfind('/');
+    if (f.compare(slash + 1, 4, "sem.") == 0) {
+      f.erase(slash + 1, 4);
+      if (f.size() > 6 && f.compare(f.size() - 6, 6, "_mutex") == 0) f.erase(f.size() - 6);
+    }
+    return f;
+  };
   for (const auto& f : segments()) {
     if (before.count(f)) continue;
-    EXPECT_TRUE(now_mapped.count(f)) << "left behind: " << f;
+    EXPECT_TRUE(now_mapped.count(f) || now_mapped.count(segment_of(f))) << "left behind: " << f;
   }
 }
 

@@ -464,7 +464,8 @@ struct Container::Impl {
       for (auto& [port, ts] : delivery) {
         auto it = total.find(detail::fnv1a32(port->info().topic));
         const std::uint64_t expected = it != total.end() ? it->second : ts->written.load();
-        if (port->received() < expected) port->drain();  // only where something is missing
+        // Only where something is missing, and only as many as are missing: no probing call.
+        if (port->received() < expected) port->drain_up_to(expected - port->received());
         if (port->received() < expected) all = false;
       }
       if (all) return;

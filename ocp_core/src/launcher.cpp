@@ -324,11 +324,25 @@ std::set<std::string> mapped_segments() {
 
 /// After a process of the run died: removes the Fast DDS segments created during the run that
 /// no live process maps any more (a killed process cannot remove its own). Returns how many.
+/// The segment a Fast DDS side file belongs to: "X_el" (its lock file, never mapped) and
+/// "sem.X_mutex" (a named semaphore) go with X.
+std::string segment_of(const std::string& path) {
+  std::string f = path;
+  if (f.size() > 3 && f.compare(f.size() - 3, 3, "_el") == 0) f.erase(f.size() - 3);
+  const auto slash = f.rfind('/');
+  if (f.compare(slash + 1, 4, "sem.") == 0) {
+    f.erase(slash + 1, 4);
+    if (f.size() > 6 && f.compare(f.size() - 6, 6, "_mutex") == 0) f.erase(f.size() - 6);
+  }
+  return f;
+}
+
 std::size_t clean_segments(const std::set<std::string>& before) {
   const auto mapped = mapped_segments();
   std::size_t n = 0;
   for (const auto& f : shm_segments()) {
-    if (before.count(f) || mapped.count(f)) continue;
+    // A side file lives as long as its segment is in use by someone.
+    if (before.count(f) || mapped.count(f) || mapped.count(segment_of(f))) continue;
     std::error_code ec;
     if (std::filesystem::remove(f, ec)) ++n;
   }

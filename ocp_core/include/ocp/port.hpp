@@ -104,6 +104,9 @@ class InputPortBase {
 
   /// Moves every sample the reader has into the port's buffer; returns how many.
   virtual std::size_t drain() = 0;
+  /// Moves up to `n` samples, without asking the reader how many wait first: for a caller that
+  /// knows how many to expect (the lockstep executor does), one reader call per sample.
+  virtual std::size_t drain_up_to(std::size_t n) = 0;
   /// Number of samples stamped before now that no task has been triggered by yet.
   virtual std::size_t unseen() const = 0;
   /// Marks everything stamped before now as seen (after a message-triggered task ran).
@@ -133,11 +136,15 @@ class InputPort final : public InputPortBase {
   };
 
   std::size_t drain() override {
-    if (!backend_) return 0;
-    std::size_t n = 0;
     // Take exactly what waits: a take that finds nothing costs a reliable reader several
     // system calls in Fast DDS 2.9 (docs/performance.md).
-    for (std::size_t waiting = backend_->available(); waiting > 0; --waiting) {
+    return backend_ ? drain_up_to(backend_->available()) : 0;
+  }
+
+  std::size_t drain_up_to(std::size_t max) override {
+    if (!backend_) return 0;
+    std::size_t n = 0;
+    for (std::size_t waiting = max; waiting > 0; --waiting) {
       // Deserialize straight into a recycled entry: no copy of the sample, no allocation once
       // the pool is warm.
       std::unique_ptr<EntryT> e = spare();
