@@ -1,18 +1,14 @@
-# Integration tests: the `ocp` executable run as a user runs it.
-add_executable(cli_test cli_test.cpp)
-target_link_libraries(cli_test PRIVATE GTest::gtest_main)
-target_compile_definitions(cli_test PRIVATE
-  OCP_EXE="$<TARGET_FILE:ocp>"
-  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(cli_test ocp)
-ocp_set_warnings(cli_test)
-gtest_discover_tests(cli_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+# Integration tests: the `ocp` executable run as a user runs it, in real processes.
+function(ocp_add_exe_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    OCP_EXE="$<TARGET_FILE:ocp>"
+    OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(${name} ocp)
+  ocp_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+endfunction()
 
-add_executable(distributed_test distributed_test.cpp)
-target_link_libraries(distributed_test PRIVATE GTest::gtest_main)
-target_compile_definitions(distributed_test PRIVATE
-  OCP_EXE="$<TARGET_FILE:ocp>"
-  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(distributed_test ocp)
-ocp_set_warnings(distributed_test)
-gtest_discover_tests(distributed_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+ocp_add_exe_test(cli_test)
+ocp_add_exe_test(distributed_test)
