@@ -275,9 +275,13 @@ struct Container::Impl {
     }
     if (opts.distributed) {
       TopicState& tt = topic_state(kTickTopic, TypeSupport<msg::ClockTick>::kName);
-      tick_reader = subscriber->create_datareader(tt.topic, reader_qos(64, true));
+      // Clock topics are best effort: a reliable reader costs ~15 us per sample here (Fast DDS
+      // 2.9), twice per tick. The protocol repairs a loss itself: the master re-sends a tick
+      // that is not acknowledged within 20 ms, and a container acknowledges a tick again when it
+      // receives it again.
+      tick_reader = subscriber->create_datareader(tt.topic, reader_qos(64, false));
       TopicState& at = topic_state(kAckTopic, TypeSupport<msg::ClockAck>::kName);
-      ack_writer = publisher->create_datawriter(at.topic, writer_qos(64, true));
+      ack_writer = publisher->create_datawriter(at.topic, writer_qos(64, false));
       if (tick_reader == nullptr || ack_writer == nullptr)
         throw std::runtime_error("cannot create the clock reader or writer");
       readers.push_back(tick_reader);
@@ -568,6 +572,7 @@ struct Container::Impl {
     const auto wall0 = Clock::now();
     std::uint64_t ticks = 0;
     auto last_tick_wall = Clock::now();
+    std::uint32_t last_ran = 0;
     while (true) {
       msg::ClockTick tick;
       dds::SampleInfo info;
@@ -616,13 +621,21 @@ struct Container::Impl {
         break;
       }
       const std::uint64_t k = tick.tick();
+      if (k < ticks) {
+        // A tick already run: the master did not get its acknowledgement; send it again (the
+        // counts are unchanged, nothing ran since).
+        if (k + 1 == ticks) send_ack(k, last_ran);
+        continue;
+      }
       const TimeNs t = static_cast<TimeNs>(k) * period;
       OCP_DEMAND(tick.time_ns() == t, "master and container disagree on the tick period");
+      OCP_DEMAND(k == ticks, "the master skipped a tick");
       wait_for_previous_tick(tick);  // every sample of tick k-1, from every process, is here
       clock_port_clock.now_ns = t;
       const std::uint32_t ran = run_tick(k, t, health_div);
       deliver(k);                 // local writers to local readers
       send_ack(k, ran);
+      last_ran = ran;
       ticks = k + 1;
     }
     finish(sum, ticks, period, wall0);

@@ -259,8 +259,9 @@ struct Master {
     dds::SubscriberQos sq = dds::SUBSCRIBER_QOS_DEFAULT;
     pq.partition().push_back(partition.c_str());
     sq.partition().push_back(partition.c_str());
-    tick_writer = participant->create_publisher(pq)->create_datawriter(ttopic, writer_qos(64, true));
-    ack_reader = participant->create_subscriber(sq)->create_datareader(atopic, reader_qos(256, true));
+    // Best effort, repaired by the protocol (container.cpp explains why).
+    tick_writer = participant->create_publisher(pq)->create_datawriter(ttopic, writer_qos(64, false));
+    ack_reader = participant->create_subscriber(sq)->create_datareader(atopic, reader_qos(256, false));
     if (tick_writer == nullptr || ack_reader == nullptr)
       throw std::runtime_error("cannot create the clock writer or reader");
   }
@@ -485,7 +486,10 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     const TimeNs epoch = static_cast<TimeNs>(ts.tv_sec) * kNsPerS + ts.tv_nsec + 100'000'000;
-    master.send(0, epoch, false, children);
+    for (int i = 0; i < 3; ++i) {  // best effort: send the go three times
+      master.send(0, epoch, false, children);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
     const double speed = cfg.clock.speed > 0 ? cfg.clock.speed : 1.0;
     const auto t0 = Clock::now() + std::chrono::milliseconds(100);
     std::string reason = "stop.after_s reached";
@@ -512,8 +516,12 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     bool ok = failure.empty();
     if (ok) {
       sup.expect_exits();
-      master.send(1, 0, true, children);
-      if (!sup.wait_all(std::chrono::milliseconds(10000))) {
+      bool all = false;
+      for (int i = 0; i < 200 && !all; ++i) {  // best effort: repeat the stop until they end
+        master.send(1, 0, true, children);
+        all = sup.wait_all(std::chrono::milliseconds(50));
+      }
+      if (!all) {
         fail("processes did not exit after the stop");
         ok = false;
       }
@@ -546,12 +554,17 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     master.send(k, t, false, children);
     const auto sent = Clock::now();
     auto last_check = sent;
+    auto last_send = sent;
     for (int spin = 0;; ++spin) {
       take_acks();
       bool all = true;
       for (const auto& c : children) all = all && c.acked == k;
       if (all) break;
       const auto now = Clock::now();
+      if (now - last_send > std::chrono::milliseconds(20)) {  // lost tick or lost ack
+        master.send(k, t, false, children);
+        last_send = now;
+      }
       if (now - last_check > std::chrono::milliseconds(2)) {
         last_check = now;
         if (!check_children()) break;
@@ -593,8 +606,12 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   bool clean = failure.empty();
   if (clean) {
     sup.expect_exits();
-    master.send(k, static_cast<TimeNs>(k) * period, true, children);
-    if (!sup.wait_all(std::chrono::milliseconds(10000))) {
+    bool all = false;
+    for (int i = 0; i < 200 && !all; ++i) {  // best effort: repeat the last tick until they end
+      master.send(k, static_cast<TimeNs>(k) * period, true, children);
+      all = sup.wait_all(std::chrono::milliseconds(50));
+    }
+    if (!all) {
       fail("processes did not exit after the last tick");
       clean = false;
     }
