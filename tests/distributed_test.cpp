@@ -179,6 +179,33 @@ TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   }
 }
 
+TEST(Distributed, SigintEndsEveryProcessInOrder) {
+  const auto before = segments();
+  const std::string out = tmp("sigint.out");
+  const pid_t launcher = start({"launch", kDemo, "--domain", "50", "--stop-after", "600",
+                                "--set", "clock.speed=1"}, out);
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline && slurp(out).find("; ticking") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(slurp(out).find("; ticking"), std::string::npos) << slurp(out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(kill(launcher, SIGINT), 0);
+  const int status = wait_exit(launcher);
+  const std::string text = slurp(out);
+  EXPECT_EQ(status, 130) << text;
+  EXPECT_NE(text.find("across 3 processes; interrupted"), std::string::npos) << text;
+  // Each container ended through the last tick (its health table and summary were printed).
+  for (const char* p : {"[reference]   setpoint.step", "[control]   controller.step", "[plant]   plant.step"})
+    EXPECT_NE(text.find(p), std::string::npos) << p << "\n" << text;
+  EXPECT_EQ(text.find("killed by signal"), std::string::npos) << text;
+  // A clean shutdown leaves nothing in /dev/shm that nobody uses.
+  const auto now_mapped = mapped();
+  for (const auto& f : segments()) {
+    if (before.count(f) || f.find("_el") != std::string::npos || f.find("sem.") != std::string::npos) continue;
+    EXPECT_TRUE(now_mapped.count(f)) << "left behind: " << f;
+  }
+}
+
 TEST(Distributed, APortThatCannotMatchFailsTheStartNamingIt) {
   const std::string out = tmp("unmatched.out");
   const int status = run({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml",

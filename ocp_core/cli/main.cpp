@@ -206,7 +206,8 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
     std::printf("health warnings:\n");
     for (const auto& w : sum.warnings) std::printf("  %s\n", w.c_str());
   }
-  return sum.failed ? 1 : 0;
+  if (sum.failed) return 1;
+  return sum.stop_reason == "interrupted" ? 130 : 0;
 }
 
 int cmd_list() {

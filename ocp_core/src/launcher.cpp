@@ -638,6 +638,8 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
               cfg.name.c_str(), k, logical_s, wall_s, wall_s > 0 ? logical_s / wall_s : 0.0,
               children.size(), failure.empty() ? stop_reason.c_str() : "failed");
   std::fflush(stdout);
+  // Interrupted and shut down cleanly: the conventional status of a SIGINT.
+  if (exit_code == 0 && stop_reason == "interrupted") return 130;
   return exit_code;
 }
 
