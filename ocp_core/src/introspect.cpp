@@ -189,13 +189,24 @@ int echo_topic(int domain, const std::string& topic, int count, double timeout_s
   dds::TopicDataType* ts = r->type().get();
   void* sample = ts->createData();
   int printed = 0;
+  auto last_sample = Clock::now();
   while (count == 0 || printed < count) {
     if (interrupted && interrupted->load()) break;
     dds::SampleInfo info;
     if (r->take_next_sample(sample, &info) != ReturnCode_t::RETCODE_OK) {
+      // Give up once no writer is left and nothing came for the timeout.
+      dds::SubscriptionMatchedStatus st;
+      r->get_subscription_matched_status(st);
+      if (st.current_count == 0 &&
+          Clock::now() - last_sample > std::chrono::duration<double>(timeout_s)) {
+        std::fprintf(stderr, "ocp echo: %s has no writer any more\n", topic.c_str());
+        ts->deleteData(sample);
+        return printed > 0 ? 0 : 1;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       continue;
     }
+    last_sample = Clock::now();
     if (!info.valid_data) continue;
     rtps::SerializedPayload_t payload(ts->getSerializedSizeProvider(sample)());
     if (!ts->serialize(sample, &payload)) continue;
