@@ -93,6 +93,7 @@ dds::DataWriterQos writer_qos(std::int32_t depth, bool reliable) {
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
   q.publish_mode().kind = dds::SYNCHRONOUS_PUBLISH_MODE;
+  q.data_sharing().off();
   if (reliable) {
     // A lost sample is repaired on the next heartbeat; the default period (3 s) would stall a
     // lockstep run for seconds.
@@ -107,6 +108,7 @@ dds::DataReaderQos reader_qos(std::int32_t depth, bool reliable) {
   q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
+  q.data_sharing().off();
   return q;
 }
 

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -91,6 +92,11 @@ struct Session {
   explicit Session(int domain) {
     DdsOptions o;
     o.participant_name = "ocp-introspect";
+    // An id above the ones the launcher assigns (0..N) and the ones Fast DDS hands out
+    // automatically (from 0 up): two participants on one id share its shared-memory discovery
+    // port, and attaching a tool must never disturb a run.
+    std::random_device rd;
+    o.participant_id = 64 + static_cast<std::int32_t>(rd() % 56);
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
         domain, participant_qos(o), &listener, dds::StatusMask::none());
     if (participant == nullptr) throw std::runtime_error("cannot create a participant");
@@ -112,7 +118,9 @@ struct Session {
     }
     dds::Topic* t = participant->create_topic(topic, type_name, dds::TOPIC_QOS_DEFAULT);
     if (t == nullptr) return nullptr;
-    return subscriber->create_datareader(t, reader_qos(256, true));
+    // Best effort: matches writers of either kind (topics inside one process are best effort),
+    // and a monitor must not slow a run down with acknowledgements.
+    return subscriber->create_datareader(t, reader_qos(256, false));
   }
 };
 

@@ -560,6 +560,10 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       bool all = true;
       for (const auto& c : children) all = all && c.acked == k;
       if (all) break;
+      if (opts.interrupted && opts.interrupted->load()) {
+        stop_reason = "interrupted";
+        break;
+      }
       const auto now = Clock::now();
       if (now - last_send > std::chrono::milliseconds(20)) {  // lost tick or lost ack
         master.send(k, t, false, children);
@@ -568,10 +572,6 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       if (now - last_check > std::chrono::milliseconds(2)) {
         last_check = now;
         if (!check_children()) break;
-        if (opts.interrupted && opts.interrupted->load()) {
-          stop_reason = "interrupted";
-          break;
-        }
         if (now - sent > std::chrono::seconds(15)) {
           std::string who;
           for (const auto& c : children)
@@ -594,6 +594,11 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     }
     if (stop_requested) {
       stop_reason = "stop requested by a component";
+      ++k;
+      break;
+    }
+    if (opts.interrupted && opts.interrupted->load()) {  // checked every tick
+      stop_reason = "interrupted";
       ++k;
       break;
     }
