@@ -333,7 +333,7 @@ int main(int argc, char** argv) {
   describe->add_option("type", type, "component type, e.g. ocp.demo.PiController")->required();
 
   int idomain = 0;
-  double discover_s = 1.5, sample_s = 1.0;
+  double discover_s = 2.0, sample_s = 1.0;
   auto* topics = app.add_subcommand("topics", "list the topics of running deployments: types, writers, readers, rates");
   topics->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
   topics->add_option("--discover", discover_s, "seconds to listen to discovery")->check(CLI::PositiveNumber);

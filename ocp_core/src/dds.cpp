@@ -74,6 +74,9 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
   q.wire_protocol().default_multicast_locator_list.clear();
   b.discovery_config.initial_announcements.count = 5;
   b.discovery_config.initial_announcements.period = {0, 50'000'000};
+  // Announce every second (default 3 s): a tool that joins a running deployment (ocp topics,
+  // ocp echo) hears every participant within a second.
+  b.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
   q.wire_protocol().participant_id = opts.participant_id;
   return q;
 }

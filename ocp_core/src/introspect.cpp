@@ -92,11 +92,12 @@ struct Session {
   explicit Session(int domain) {
     DdsOptions o;
     o.participant_name = "ocp-introspect";
-    // An id above the ones the launcher assigns (0..N) and the ones Fast DDS hands out
-    // automatically (from 0 up): two participants on one id share its shared-memory discovery
-    // port, and attaching a tool must never disturb a run.
+    // An id of its own: two participants on one id share its shared-memory discovery port,
+    // and attaching a tool must never disturb a run. Fast DDS's automatic choice collided with
+    // the ids the launcher assigns (0..N, from the bottom); 16..31 is above them and still in
+    // the range every participant probes (DdsOptions::max_participants).
     std::random_device rd;
-    o.participant_id = 64 + static_cast<std::int32_t>(rd() % 56);
+    o.participant_id = 16 + static_cast<std::int32_t>(rd() % 16);
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
         domain, participant_qos(o), &listener, dds::StatusMask::none());
     if (participant == nullptr) throw std::runtime_error("cannot create a participant");
@@ -136,7 +137,10 @@ std::string process_list(Discovery& d, const std::multiset<std::string>& prefixe
 
 int print_topics(int domain, double discover_s, double sample_s) {
   Session s(domain);
+  // Listen for discover_s, and on (up to three times as long) until something shows up.
   std::this_thread::sleep_for(std::chrono::duration<double>(discover_s));
+  for (int i = 0; i < 200 && s.listener.topics().empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::duration<double>(discover_s / 100));
   const auto topics = s.listener.topics();
   if (topics.empty()) {
     std::fprintf(stderr, "ocp topics: nothing found on domain %d within %g s\n", domain, discover_s);
