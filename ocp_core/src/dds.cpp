@@ -67,7 +67,9 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
     IPLocator::setIPv4(meta, "127.0.0.1");
     meta.port = 0;
     b.metatrafficUnicastLocatorList.push_back(meta);
-    q.wire_protocol().default_unicast_locator_list.push_back(meta);
+    // User data: no explicit locator, so every transport offers its default one (shared memory
+    // and UDP on the whitelisted 127.0.0.1); an explicit UDP locator here would leave the
+    // shared-memory transport without any and send all data over UDP.
   }
   b.metatrafficMulticastLocatorList.clear();
   b.avoid_builtin_multicast = true;

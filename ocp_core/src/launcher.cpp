@@ -303,13 +303,16 @@ std::set<std::string> shm_segments() {
   return out;
 }
 
-/// Files under /dev/shm that some live process has mapped.
+/// Files under /dev/shm that some live process other than this one has mapped. (Fast DDS keeps
+/// the segments of peers it wrote to mapped for the life of the process, also after its
+/// participant is gone; the launcher is about to exit, so its own mappings do not count.)
 std::set<std::string> mapped_segments() {
   std::set<std::string> out;
   std::error_code ec;
+  const std::string self = std::to_string(getpid());
   for (const auto& p : std::filesystem::directory_iterator("/proc", ec)) {
     const std::string pid = p.path().filename().string();
-    if (pid.empty() || !std::isdigit(static_cast<unsigned char>(pid[0]))) continue;
+    if (pid.empty() || !std::isdigit(static_cast<unsigned char>(pid[0])) || pid == self) continue;
     std::ifstream maps(p.path() / "maps");
     for (std::string line; std::getline(maps, line);) {
       const auto pos = line.find("/dev/shm/");
