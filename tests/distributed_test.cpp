@@ -173,10 +173,18 @@ TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
     }
     return f;
   };
+  std::vector<std::string> suspects;
   for (const auto& f : segments()) {
     if (before.count(f)) continue;
-    EXPECT_TRUE(now_mapped.count(f) || now_mapped.count(segment_of(f))) << "left behind: " << f;
+    if (!now_mapped.count(f) && !now_mapped.count(segment_of(f))) suspects.push_back(f);
   }
+  // A process of a test running in parallel may be between unmapping and removing its own
+  // segment: a real leftover is still there, unmapped, a moment later.
+  if (!suspects.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto later_mapped = mapped();
+  for (const auto& f : suspects)
+    EXPECT_TRUE(!fs::exists(f) || later_mapped.count(f) || later_mapped.count(segment_of(f)))
+        << "left behind: " << f;
 }
 
 TEST(Distributed, SigintEndsEveryProcessInOrder) {

@@ -67,9 +67,10 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
     IPLocator::setIPv4(meta, "127.0.0.1");
     meta.port = 0;
     b.metatrafficUnicastLocatorList.push_back(meta);
-    // User data: no explicit locator, so every transport offers its default one (shared memory
-    // and UDP on the whitelisted 127.0.0.1); an explicit UDP locator here would leave the
-    // shared-memory transport without any and send all data over UDP.
+    // User data on UDP 127.0.0.1 too. Leaving this list empty lets the shared-memory transport
+    // carry user data (faster: docs/performance.md), but a killed process's shared-memory
+    // segments then raced the clean-up check in CI; not enabled until that is understood.
+    q.wire_protocol().default_unicast_locator_list.push_back(meta);
   }
   b.metatrafficMulticastLocatorList.clear();
   b.avoid_builtin_multicast = true;
