@@ -848,7 +848,6 @@ struct Container::Impl {
   void finish(RunSummary& sum, std::uint64_t k, TimeNs period, Clock::time_point wall0) {
     sum.ticks = k;
     sum.logical_ns = static_cast<TimeNs>(k) * period;
-    run_logical_ns = sum.logical_ns;
     sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
     for (auto& inst : assembly.instances()) {
       try {
@@ -877,7 +876,6 @@ struct Container::Impl {
     }
   }
 
-  TimeNs run_logical_ns = 0;  // set by finish()
 
   std::vector<TaskReport> task_reports() const {
     std::vector<TaskReport> out;

@@ -86,7 +86,6 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
 
 void apply_dds_config(const DdsConfig& cfg, DdsOptions& opts) {
   opts.shared_memory = cfg.transport != "udp";
-  opts.udp = true;  // discovery runs on UDP whatever carries the data
   opts.interfaces = cfg.interfaces;
   opts.initial_peers = cfg.initial_peers;
   opts.discovery_server = cfg.discovery_server;

@@ -19,7 +19,6 @@ namespace ocp {
 struct DdsOptions {
   std::string participant_name = "ocp";
   bool shared_memory = true;      ///< shared-memory transport (same host, fastest)
-  bool udp = true;                ///< UDPv4 (discovery always needs it)
   /// UDP interface whitelist; empty = every interface (traffic may leave the host).
   std::vector<std::string> interfaces = {"127.0.0.1"};
   /// Unicast discovery peers, "address" or "address:port" (port: a participant's metatraffic
