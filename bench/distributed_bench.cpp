@@ -96,6 +96,8 @@ void echo_main(int domain, bool ports) {
       if (in.drain_up_to(1) > 0) {
         s = in.latest()->value;
         got = true;
+        // Reply with the ping's stamp, as a lockstep task at the same tick would.
+        clock.now_ns = s.header().stamp_ns();
       }
     } else {
       got = e.reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK && info.valid_data;
@@ -143,8 +145,12 @@ void CrossProcessLatency(benchmark::State& state) {
     for (auto _ : state) {
       const auto t0 = Clock::now();
       if (ports) {
+        // Logical time moves forward as in a lockstep run: the ping is stamped k, the echo's
+        // reply too, and it is visible at k + 1. (A constant time would leave every sample
+        // invisible and the port's buffer growing: an earlier version of this benchmark did.)
+        clock.now_ns = static_cast<ocp::TimeNs>(seq++);
         out.publish(s);
-        clock.now_ns = INT64_MAX;
+        clock.now_ns += 1;
         // The lockstep executor knows how many samples to expect; so does this loop: one.
         while (in.drain_up_to(1) == 0) e.wait_data();
       } else {
