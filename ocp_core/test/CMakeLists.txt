@@ -2,6 +2,7 @@ add_executable(ocp_core_test
   config_test.cpp
   idl_cdr_test.cpp
   lockstep_test.cpp
+  port_test.cpp
   test_components.cpp)
 target_link_libraries(ocp_core_test PRIVATE ocp_core GTest::gtest_main)
 ocp_link_components(ocp_core_test)

@@ -236,6 +236,13 @@ class InputPort final : public InputPortBase {
         recycle(std::move(buffer_.front()));
         buffer_.pop_front();
       }
+      // Samples stamped in the future (a writer whose clock runs ahead) wait, but not without
+      // bound: past kMaxPending the oldest go, counted as dropped.
+      while (buffer_.size() > kMaxPending) {
+        recycle(std::move(buffer_.front()));
+        buffer_.pop_front();
+        ++dropped_;
+      }
     } else {
       while (buffer_.size() > info_.depth) {
         recycle(std::move(buffer_.front()));
@@ -245,6 +252,7 @@ class InputPort final : public InputPortBase {
     }
   }
 
+  static constexpr std::size_t kMaxPending = 256;
   std::deque<std::unique_ptr<EntryT>> buffer_;
   std::vector<std::unique_ptr<EntryT>> pool_;
   SampleKey seen_{};
