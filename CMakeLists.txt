@@ -43,13 +43,12 @@ endif()
 # The shared contract: every idl/*.idl becomes the library ocp_msgs.
 ocp_add_idl(ocp_msgs
   DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/idl
-  FILES header.idl signal.idl vehicle.idl estimation.idl planning.idl ground.idl health.idl clock.idl)
+  FILES header.idl signal.idl vehicle.idl estimation.idl planning.idl ground.idl health.idl clock.idl target.idl)
 
 add_subdirectory(ocp_core)
+# The middleware-free simulator libraries first: component adapters link them.
+add_subdirectory(sim)
 add_subdirectory(components)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
-  add_subdirectory(sim)
-endif()
 add_subdirectory(ocp_core/cli)
 
 if(OCP_BUILD_TESTS)
