@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <regex>
 #include <set>
 
@@ -31,6 +32,39 @@ std::string fmt(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// "did you mean X" for a mistyped component type: the nearest registered type(s).
+std::string closest_types(const std::string& type) {
+  const auto types = ComponentRegistry::instance().types();
+  std::size_t best = std::numeric_limits<std::size_t>::max();
+  std::vector<std::string> near;
+  for (const auto& t : types) {
+    const std::size_t d = edit_distance(type, t);
+    if (d < best) {
+      best = d;
+      near = {t};
+    } else if (d == best) {
+      near.push_back(t);
+    }
+  }
+  if (near.empty()) return "none is registered";
+  return "closest: " + join(near);
 }
 
 /// Reports keys of `map` not in `allowed`.
@@ -500,7 +534,7 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     if (info == nullptr) {
       if (!c.type.empty())
         d.add(c.type_loc, path + ".type",
-              "a registered component type (" + join(ComponentRegistry::instance().types()) + ")",
+              "a registered component type (" + closest_types(c.type) + "; `ocp list` shows all)",
               "'" + c.type + "'");
       continue;
     }

@@ -3,4 +3,4 @@ components:
   plant:
     type: ocp.demo.FirstOrderPlnat
     ports: {command: /c, measurement: /m}
-# expect: {file}:4:11: error: components.plant.type: expected a registered component type (ocp.demo.FirstOrderPlant, ocp.demo.PiController, ocp.demo.SetPoint, ocp.demo.SignalStats), found 'ocp.demo.FirstOrderPlnat'
+# expect: {file}:4:11: error: components.plant.type: expected a registered component type (closest: ocp.demo.FirstOrderPlant; `ocp list` shows all), found 'ocp.demo.FirstOrderPlnat'
