@@ -21,3 +21,7 @@ ocp_link_components(distributed_bench)
 target_compile_definitions(distributed_bench PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OCP_EXE="$<TARGET_FILE:ocp>")
 add_dependencies(distributed_bench ocp)
 ocp_set_warnings(distributed_bench)
+
+add_executable(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE ocp_aircraft_sim_core benchmark::benchmark)
+ocp_set_warnings(sim_bench)

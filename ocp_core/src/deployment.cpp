@@ -549,6 +549,8 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     slot.seed = mix_seed(cfg.seed, c.name);
     slot.logger = component_logger(c.name);
     slot.diagnostics = &d;
+    for (const TaskConfig& t : c.tasks)
+      if (t.rate_hz > 0.0) slot.configured_rates[t.name] = t.rate_hz;
     const std::size_t errors_before = d.size();
     try {
       ComponentContext ctx(slot);

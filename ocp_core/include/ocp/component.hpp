@@ -108,6 +108,7 @@ struct ComponentSlot {
   bool degraded = false;
   bool failed = false;
   std::function<void(const std::string&)> request_stop;
+  std::map<std::string, double> configured_rates;  // tasks: {name: {rate_hz}} of the descriptor
 };
 
 /// Stable 32-bit FNV-1a hash, used for source ids and seeds.
@@ -166,6 +167,15 @@ class ComponentContext {
   void periodic(const std::string& task, C* self, void (C::*fn)(const Tick&),
                 PeriodicOptions opts = {}) {
     periodic(task, [self, fn](const Tick& t) { (self->*fn)(t); }, std::move(opts));
+  }
+
+  /// The rate a periodic task will run at: the descriptor's `tasks: {task: {rate_hz}}`, or
+  /// `default_rate_hz`. For a component that sizes something by its step at construction
+  /// (a simulator's sensor schedule, a filter's discretization), so that a bad combination is
+  /// a configuration error before anything starts.
+  double task_rate_hz(const std::string& task, double default_rate_hz) const {
+    const auto it = slot_.configured_rates.find(task);
+    return it != slot_.configured_rates.end() ? it->second : default_rate_hz;
   }
 
   /// A task run whenever `trigger` has received samples not yet seen by it (in lockstep: at

@@ -1,0 +1,82 @@
+#include "aircraft_sim.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ocp::sim {
+namespace {
+
+aircraft::TrimResult trim_or_throw(const AircraftSimParams& p) {
+  aircraft::TrimRequest req;
+  req.airspeed_mps = p.initial.airspeed_mps;
+  req.altitude_m = p.initial.altitude_m;
+  req.turn_rate_radps = p.initial.turn_rate_radps;
+  req.heading_rad = p.initial.heading_rad;
+  const aircraft::TrimResult t = aircraft::trim(p.aircraft, req);
+  if (!t.converged()) {
+    throw std::invalid_argument("initial: no trim at " + std::to_string(p.initial.airspeed_mps) +
+                                " m/s, " + std::to_string(p.initial.altitude_m) + " m, turn " +
+                                std::to_string(p.initial.turn_rate_radps) +
+                                " rad/s: " + aircraft::to_string(t.status));
+  }
+  return t;
+}
+
+void validate(const AircraftSimParams& p) {
+  aircraft::validate_aircraft_params(p.aircraft);
+  if (!(p.dt_s > 0.0) || !std::isfinite(p.dt_s))
+    throw std::invalid_argument("dt_s = " + std::to_string(p.dt_s) + ": expected > 0");
+  if (!(p.initial.altitude_m > 0.0))
+    throw std::invalid_argument("initial.altitude_m: expected > 0 (ground contact is not modelled)");
+  if (!std::isfinite(p.initial.north_m) || !std::isfinite(p.initial.east_m) ||
+      !std::isfinite(p.initial.heading_rad))
+    throw std::invalid_argument("initial: position and heading must be finite");
+}
+
+}  // namespace
+
+AircraftSimulator::AircraftSimulator(const AircraftSimParams& params, std::uint64_t seed)
+    : params_((validate(params), params)),
+      trim_(trim_or_throw(params_)),
+      x_(trim_.state),
+      trim_u_(trim_.input),
+      // Independent streams: the wind and the sensors draw from seeds derived from one.
+      wind_(params_.wind, seed ^ 0x57494e44ull),  // "WIND"
+      actuators_(params_.actuators, params_.failures, trim_.input),
+      sensors_(params_.sensors, params_.dt_s, seed ^ 0x53454e53ull) {  // "SENS"
+  x_(aircraft::kX) = params_.initial.north_m;
+  x_(aircraft::kY) = params_.initial.east_m;
+}
+
+StepResult AircraftSimulator::step(double t_s, const aircraft::InputVector<double>& command) {
+  using namespace ocp::aircraft;
+  const double dt = params_.dt_s;
+  StepResult r;
+  r.truth = x_;
+  if (!command.allFinite()) r.status |= kSimInvalidCommand;
+  // The input achieved at t (before this step's actuator motion): what the sensors see.
+  r.achieved = actuators_.outputs();
+  const InputVector<double> u = actuators_.step(t_s, dt, command);
+  r.wind = wind_.step(t_s, dt, x_(kV), x_(kH), x_(kPsi));
+  r.sensors = sensors_.step(t_s, x_, r.achieved, r.wind.w_ned_mps, params_.aircraft);
+  if (crashed_) {
+    r.status |= kSimCrashed;
+    return r;  // on the ground: the state stays where it hit
+  }
+  if (x_(kV) < params_.min_airspeed_mps || std::abs(x_(kTheta)) > params_.max_abs_theta_rad)
+    r.status |= kSimOutOfDomain;
+  const StateVector<double> next =
+      rk4_step(x_, u, r.wind.w_ned_mps, r.wind.wdot_ned_mps2, params_.aircraft, dt);
+  if (!next.allFinite()) {
+    r.status |= kSimNonFinite;  // frozen at the last finite state
+    return r;
+  }
+  x_ = next;
+  if (x_(kH) <= 0.0) {
+    crashed_ = true;
+    r.status |= kSimCrashed;
+  }
+  return r;
+}
+
+}  // namespace ocp::sim
