@@ -1,1 +1,3 @@
 add_subdirectory(aircraft)
+add_subdirectory(wind)
+add_subdirectory(actuators)
