@@ -22,6 +22,8 @@ target_compile_definitions(distributed_bench PRIVATE OCP_SOURCE_DIR="${PROJECT_S
 add_dependencies(distributed_bench ocp)
 ocp_set_warnings(distributed_bench)
 
-add_executable(sim_bench sim_bench.cpp)
-target_link_libraries(sim_bench PRIVATE ocp_aircraft_sim_core benchmark::benchmark)
-ocp_set_warnings(sim_bench)
+if(TARGET ocp_aircraft_sim_core)
+  add_executable(sim_bench sim_bench.cpp)
+  target_link_libraries(sim_bench PRIVATE ocp_aircraft_sim_core benchmark::benchmark)
+  ocp_set_warnings(sim_bench)
+endif()
