@@ -1,1 +1,3 @@
 add_subdirectory(aircraft)
+add_subdirectory(sensors)
+add_subdirectory(target)
