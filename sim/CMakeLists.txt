@@ -1,3 +1,5 @@
 add_subdirectory(aircraft)
 add_subdirectory(wind)
 add_subdirectory(actuators)
+add_subdirectory(sensors)
+add_subdirectory(target)
