@@ -1,2 +1,3 @@
 add_subdirectory(demo)
 add_subdirectory(ground_station)
+add_subdirectory(aircraft_sim)

@@ -239,7 +239,8 @@ class AircraftSimComponent final : public Component {
   void apply_ground_commands() {
     for (const auto& c : ground_.take()) {
       if (c.command() != msg::kCmdActuatorFailure) continue;
-      if (!c.target().empty() && c.target() != ctx_.name()) continue;
+      const std::string target = c.target().to_string();
+      if (!target.empty() && target != ctx_.name()) continue;
       const int channel = static_cast<int>(c.args()[0]);
       const int kind = static_cast<int>(c.args()[1]);
       static const char* kKinds[] = {"clear", "effectiveness", "stuck", "floating"};
