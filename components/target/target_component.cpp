@@ -1,0 +1,134 @@
+// ocp.sim.Target: the pursuit target (constant velocity, moved by the descriptor's schedule or a
+// ground command) and its pseudorange and bearing measurements from the UAV (the paper's
+// sigma_R = 1 m, sigma_theta = 1 deg). Core: sim/target.
+#include "sim/target/target.hpp"
+
+#include <ocp/component.hpp>
+#include <ocp/msg/ground_traits.hpp>
+#include <ocp/msg/target_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+#include <ocp/table.hpp>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace ocp::sim {
+
+class TargetComponent final : public Component {
+ public:
+  explicit TargetComponent(ComponentContext& ctx)
+      : ctx_(ctx),
+        uav_(ctx.input<msg::VehicleState>("uav", {.max_age_s = 0.5, .description = "UAV truth: where the measurements are taken from"})),
+        ground_(ctx.input<msg::GroundCommand>("ground", {.policy = InputPolicy::kQueue, .required = false,
+                                                         .description = "kCmdMoveTarget for this instance"})),
+        measurement_(ctx.output<msg::TargetMeasurement>("measurement", {.description = "pseudorange and bearing"})),
+        truth_(ctx.output<msg::TargetState>("truth", {.required = false, .description = "the target's true state"})),
+        no_uav_(ctx.counter("steps_without_uav")),
+        rejected_(ctx.counter("rejected_commands")) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    TargetParams p;
+    id_ = static_cast<std::uint32_t>(ctx.param<std::int64_t>("id", {.default_value = 1, .min = 0.0, .max = 4.0e9}));
+    p.initial_position_ne_m = {ctx.param<double>("initial.north_m", {.unit = "m", .default_value = 0.0}),
+                               ctx.param<double>("initial.east_m", {.unit = "m", .default_value = 0.0})};
+    const double speed = ctx.param<double>("initial.speed_mps", {.unit = "m/s", .default_value = 15.0, .min = 0.0, .description = "the paper: 15 m/s"});
+    const double course = ctx.param<double>("initial.course_deg", {.unit = "deg", .default_value = 0.0, .description = "from north, positive east"}) * std::numbers::pi / 180.0;
+    p.initial_velocity_ne_mps = {speed * std::cos(course), speed * std::sin(course)};
+    p.altitude_m = ctx.param<double>("altitude_m", {.unit = "m", .default_value = 0.0});
+    const ConfigNode* moves = ctx.param_table("moves", "{at_s, north_m, east_m, v_north_mps, v_east_mps}: a new position and/or velocity");
+    for (TableRow& row : table_rows(ctx, moves, "moves")) {
+      TargetCommand c;
+      c.time_s = row.get<double>("at_s", {.unit = "s", .min = 0.0});
+      const double n = row.get<double>("north_m", {.unit = "m", .default_value = nan});
+      const double e = row.get<double>("east_m", {.unit = "m", .default_value = nan});
+      const double vn = row.get<double>("v_north_mps", {.unit = "m/s", .default_value = nan});
+      const double ve = row.get<double>("v_east_mps", {.unit = "m/s", .default_value = nan});
+      if (!row.finish()) continue;
+      c.set_position = !std::isnan(n) || !std::isnan(e);
+      c.set_velocity = !std::isnan(vn) || !std::isnan(ve);
+      if (c.set_position && (std::isnan(n) || std::isnan(e))) {
+        row.error("north_m", "north_m and east_m together", "only one of them");
+        continue;
+      }
+      if (c.set_velocity && (std::isnan(vn) || std::isnan(ve))) {
+        row.error("v_north_mps", "v_north_mps and v_east_mps together", "only one of them");
+        continue;
+      }
+      c.position_ne_m = {n, e};
+      c.velocity_ne_mps = {vn, ve};
+      p.commands.push_back(c);
+    }
+    RangeBearingSensorParams s;
+    const double rate = ctx.task_rate_hz("step", 10.0);
+    s.rate_hz = rate;  // one measurement per step
+    s.latency_s = ctx.param<double>("latency_s", {.unit = "s", .default_value = 0.0, .min = 0.0, .max = 10.0});
+    s.noise.sigma = {ctx.param<double>("sigma_range_m", {.unit = "m", .default_value = 1.0, .min = 0.0}),
+                     ctx.param<double>("sigma_bearing_deg", {.unit = "deg", .default_value = 1.0, .min = 0.0}) * std::numbers::pi / 180.0};
+    s.noise.bounded = ctx.param<bool>("bounded", {.default_value = false, .description = "noise uniform in the ellipsoid 4 diag(sigma^2)"});
+    sigma_ = s.noise.sigma;
+    try {
+      trajectory_ = std::make_unique<TargetTrajectory>(p);
+      sensor_ = std::make_unique<RangeBearingSensor>(s, 1.0 / rate, ctx.seed());
+    } catch (const std::invalid_argument& e) {
+      ctx.config_error("", "parameters the target model accepts", e.what());
+    }
+    ctx.periodic("step", this, &TargetComponent::step, {.default_rate_hz = 10.0, .description = "move, measure"});
+  }
+
+ private:
+  void step(const Tick& tick) {
+    if (!trajectory_) return;
+    const double t = tick.time_s();
+    for (const auto& c : ground_.take()) {
+      if (c.command() != msg::kCmdMoveTarget) continue;
+      const std::string target = c.target().to_string();
+      if (!target.empty() && target != ctx_.name()) continue;
+      TargetCommand m;
+      m.time_s = t;
+      m.set_position = std::isfinite(c.args()[0]) && std::isfinite(c.args()[1]);
+      m.position_ne_m = {c.args()[0], c.args()[1]};
+      m.set_velocity = std::isfinite(c.args()[2]) && std::isfinite(c.args()[3]);
+      m.velocity_ne_mps = {c.args()[2], c.args()[3]};
+      if (!trajectory_->command(m)) rejected_.increment();
+    }
+    const TargetState<double> x = trajectory_->state_at(t);
+    if (truth_.bound()) {
+      msg::TargetState ts;
+      ts.target_id(id_);
+      ts.position_m({x(0), x(1), trajectory_->altitude_m()});
+      ts.velocity_mps({x(2), x(3), 0.0});
+      truth_.publish(ts);
+    }
+    const auto* uav = uav_.latest();
+    if (uav == nullptr || !uav_.fresh()) {
+      no_uav_.increment();
+      return;
+    }
+    const RangeBearingMeasurement m = sensor_->step(t, x, Eigen::Vector2d(uav->x_m(), uav->y_m()));
+    if (!m.valid) return;
+    msg::TargetMeasurement out;
+    out.target_id(id_);
+    out.range_m(m.range_m);
+    out.bearing_rad(m.bearing_rad);
+    out.sigma_range_m(sigma_(0));
+    out.sigma_bearing_rad(sigma_(1));
+    out.uav_position_m({uav->x_m(), uav->y_m(), uav->h_m()});
+    measurement_.publish(out);
+  }
+
+  ComponentContext& ctx_;
+  Input<msg::VehicleState> uav_;
+  Input<msg::GroundCommand> ground_;
+  Output<msg::TargetMeasurement> measurement_;
+  Output<msg::TargetState> truth_;
+  Counter no_uav_, rejected_;
+  std::unique_ptr<TargetTrajectory> trajectory_;
+  std::unique_ptr<RangeBearingSensor> sensor_;
+  Eigen::Vector2d sigma_ = Eigen::Vector2d::Zero();
+  std::uint32_t id_ = 1;
+};
+
+}  // namespace ocp::sim
+
+OCP_REGISTER_COMPONENT("ocp.sim.Target", ocp::sim::TargetComponent,
+                       "pursuit target at constant velocity; pseudorange and bearing from the UAV");
