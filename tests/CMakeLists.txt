@@ -12,3 +12,11 @@ endfunction()
 
 ocp_add_exe_test(cli_test)
 ocp_add_exe_test(distributed_test)
+
+# Missions through the real components, in this process (lockstep, real Fast DDS).
+add_executable(mission_test mission_test.cpp)
+target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core GTest::gtest_main)
+ocp_link_components(mission_test)
+target_compile_definitions(mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ocp_set_warnings(mission_test)
+gtest_discover_tests(mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)

@@ -65,3 +65,9 @@ if(_ocp_fc_tests)
   ocp_flight_computer_warnings(flight_computer_test)
   gtest_discover_tests(flight_computer_test DISCOVERY_TIMEOUT 60)
 endif()
+
+# The DDS adapter, in the top-level build only.
+if(COMMAND ocp_add_component)
+  ocp_add_component(ocp_flight_computer ADAPTER flight_computer_component.cpp)
+  target_link_libraries(ocp_flight_computer PUBLIC ocp_flight_computer_core)
+endif()

@@ -1,0 +1,146 @@
+// Missions flown end to end through the real components (simulator, flight computer, ground
+// station, target) in lockstep with real Fast DDS topics, checked against the numbers.
+// Each test runs on its own DDS domain.
+#include "../ocp_core/test/test_util.hpp"
+
+#include "flight_computer.hpp"
+
+#include <ocp/msg/ground_traits.hpp>
+#include <ocp/msg/target_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+namespace ocp::test {
+namespace {
+
+const std::string kWaypointFlight = std::string(OCP_SOURCE_DIR) + "/deployments/waypoint_flight.yaml";
+
+struct LegErrors {
+  double rms_m = 0.0;
+  double max_m = 0.0;
+  std::size_t samples = 0;
+  std::size_t legs_completed = 0;  // waypoint switches seen in the status
+  double airspeed_max_error_mps = 0.0;
+  double min_altitude_m = 1e9;
+};
+
+// Cross-track error on the bow-tie's two diagonals, measured from the truth against the pattern
+// geometry: the middle of each diagonal (from 250 m after its start to 200 m before its end: the
+// turn onto the leg and the anticipation of the next are excluded), and not on the first pass
+// (the entry leg from the start position). Airspeed error over the whole flight after 5 s.
+LegErrors bow_tie_errors(const RunResult& r, double airspeed_cmd) {
+  fc::BowTieCommand b{500, 0, 800, 400, 0.0, 100, 150, 25};
+  const auto wp = fc::make_bow_tie_waypoints(b);
+  std::vector<msg::VehicleState> states;
+  std::vector<msg::AutopilotStatus> status;
+  for (const auto& l : r.trace) {
+    if (l.topic == "/sim/state") states.push_back(decode<msg::VehicleState>(l));
+    if (l.topic == "/ap/status") status.push_back(decode<msg::AutopilotStatus>(l));
+  }
+  LegErrors e;
+  double sum2 = 0.0;
+  int last_index = -1;
+  std::size_t switches = 0;
+  std::size_t si = 0;
+  for (const auto& s : states) {
+    const std::int64_t t = s.header().stamp_ns();
+    while (si + 1 < status.size() && status[si + 1].header().stamp_ns() <= t) {
+      ++si;
+      const int idx = status[si].waypoint_index();
+      if (last_index >= 0 && idx != last_index) ++switches;
+      last_index = idx;
+    }
+    if (status.empty()) continue;
+    if (t > 5'000'000'000 && s.airspeed_mps() > 0)
+      e.airspeed_max_error_mps = std::max(e.airspeed_max_error_mps, std::abs(s.airspeed_mps() - airspeed_cmd));
+    e.min_altitude_m = std::min(e.min_altitude_m, s.h_m());
+    const int to = status[si].waypoint_index();
+    if ((to != 1 && to != 3) || switches < 2) continue;  // diagonals only, after the entry
+    const auto& a = wp[static_cast<std::size_t>(to - 1)];
+    const auto& c = wp[static_cast<std::size_t>(to)];
+    const double dn = c.north_m - a.north_m, de = c.east_m - a.east_m;
+    const double len = std::hypot(dn, de);
+    const double along = ((s.x_m() - a.north_m) * dn + (s.y_m() - a.east_m) * de) / len;
+    if (along < 250.0 || along > len - 200.0) continue;
+    const double cross = (-(s.x_m() - a.north_m) * de + (s.y_m() - a.east_m) * dn) / len;
+    sum2 += cross * cross;
+    e.max_m = std::max(e.max_m, std::abs(cross));
+    ++e.samples;
+  }
+  e.rms_m = e.samples ? std::sqrt(sum2 / static_cast<double>(e.samples)) : 0.0;
+  e.legs_completed = switches;
+  return e;
+}
+
+TEST(WaypointFlight, CalmAirBowTieWithinTenMetresAndOnePointFiveMetresPerSecond) {
+  const RunResult r = run_deployment(kWaypointFlight, 18,
+                                     {"components.sim.params.wind.speed_mps=0",
+                                      "components.sim.params.wind.turbulence=none"});
+  const LegErrors e = bow_tie_errors(r, 25.0);
+  std::printf("calm: diagonal cross-track rms %.2f m max %.2f m over %zu samples, %zu legs, "
+              "airspeed max error %.3f m/s\n", e.rms_m, e.max_m, e.samples, e.legs_completed,
+              e.airspeed_max_error_mps);
+  EXPECT_GT(e.samples, 5000u);
+  EXPECT_GE(e.legs_completed, 12u);  // 3 laps of 4 legs in 5 minutes
+  EXPECT_LT(e.rms_m, 10.0);
+  EXPECT_LT(e.airspeed_max_error_mps, 1.5);
+  EXPECT_GT(e.min_altitude_m, 80.0);
+}
+
+// The paper's flight-test wind: 12 m/s mean with gusts to 20 m/s (1-cos gusts of 8 m/s on top,
+// every 40 s) and light turbulence. The pattern must still be completed; the errors are reported.
+TEST(WaypointFlight, StrongWindWithGustsStillCompletesThePattern) {
+  std::vector<std::string> sets = {"components.sim.params.wind.speed_mps=12",
+                                   "components.sim.params.wind.from_deg=240",
+                                   "components.sim.params.wind.turbulence=light"};
+  std::string gusts = "components.sim.params.wind.gusts=[";
+  for (int k = 0; k < 7; ++k) {
+    // Along the mean wind (from 240 deg: blowing towards 60 deg), 8 m/s more at the peak.
+    const double to = 60.0 * std::numbers::pi / 180.0;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s{start_s: %d, duration_s: 6, amplitude_ned_mps: [%.4f, %.4f, 0]}",
+                  k ? ", " : "", 20 + 40 * k, 8 * std::cos(to), 8 * std::sin(to));
+    gusts += buf;
+  }
+  sets.push_back(gusts + "]");
+  const RunResult r = run_deployment(kWaypointFlight, 19, sets);
+  const LegErrors e = bow_tie_errors(r, 25.0);
+  double peak_wind = 0.0;
+  for (const auto& l : r.trace)
+    if (l.topic == "/sim/wind") {
+      const auto w = decode<msg::WindTruth>(l);
+      peak_wind = std::max(peak_wind, std::hypot(w.velocity_mps()[0], w.velocity_mps()[1]));
+    }
+  std::printf("wind: peak horizontal wind %.1f m/s; diagonal cross-track rms %.2f m max %.2f m, "
+              "%zu legs, airspeed max error %.3f m/s\n", peak_wind, e.rms_m, e.max_m,
+              e.legs_completed, e.airspeed_max_error_mps);
+  EXPECT_GT(peak_wind, 19.0);
+  EXPECT_GE(e.legs_completed, 8u);  // two laps at least
+  EXPECT_LT(e.max_m, 150.0);
+  EXPECT_LT(e.airspeed_max_error_mps, 8.0);
+  EXPECT_GT(e.min_altitude_m, 50.0);
+}
+
+// Same seed, same trajectory bit for bit; another seed, another turbulence.
+TEST(WaypointFlight, SameSeedBitIdenticalOtherSeedDifferent) {
+  const std::vector<std::string> base = {"stop.after_s=30"};
+  auto run = [&](int domain, const std::string& seed) {
+    auto sets = base;
+    sets.push_back("seed=" + seed);
+    return by_topic(run_deployment(kWaypointFlight, domain, sets).trace)["/sim/state"];
+  };
+  const auto a = run(20, "5");
+  const auto b = run(20, "5");
+  const auto c = run(20, "6");
+  ASSERT_EQ(a.size(), 3000u);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+}  // namespace
+}  // namespace ocp::test
