@@ -115,6 +115,24 @@ TEST(Distributed, ThreeProcessesGiveBitIdenticalTopicsToOneProcess) {
   EXPECT_EQ(topics_of({multi + ".plant"}).size(), 1u);
 }
 
+// The simulator, flight computer, target and ground station (failure injection, pop-up
+// obstacle, target move, end of mission by timeline) in three processes and in one.
+TEST(Distributed, SimulatorMissionInThreeProcessesIsBitIdenticalToOneProcess) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/tests/data/ground_and_target.yaml";
+  const std::string single = tmp("mission_single.trace");
+  const std::string multi = tmp("mission_multi.trace");
+  ASSERT_EQ(run({"launch", file, "--domain", "21", "--single-process", "--trace", single, "-q"},
+                tmp("mission_single.out")), 0)
+      << slurp(tmp("mission_single.out"));
+  ASSERT_EQ(run({"launch", file, "--domain", "21", "--trace", multi, "-q"}, tmp("mission_multi.out")), 0)
+      << slurp(tmp("mission_multi.out"));
+  const auto a = topics_of({single});
+  const auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".ground"});
+  EXPECT_EQ(a.at("/sim/state").size(), 4511u);  // ended by the timeline at 45.1 s
+  EXPECT_EQ(a.at("/ground/commands").size(), 4u);
+  EXPECT_EQ(a, b);
+}
+
 TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   const auto before = segments();
   const std::string out = tmp("kill.out");

@@ -6,6 +6,7 @@
 #include "flight_computer.hpp"
 
 #include <ocp/msg/ground_traits.hpp>
+#include <ocp/msg/planning_traits.hpp>
 #include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
@@ -140,6 +141,94 @@ TEST(WaypointFlight, SameSeedBitIdenticalOtherSeedDifferent) {
   ASSERT_EQ(a.size(), 3000u);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+}
+
+}  // namespace
+}  // namespace ocp::test
+
+namespace ocp::test {
+namespace {
+
+const std::string kGroundAndTarget = std::string(OCP_SOURCE_DIR) + "/tests/data/ground_and_target.yaml";
+
+// The ground station's timeline reaches the simulator (failure), builds the obstacle set
+// (300 m ahead of the UAV at 12 s), moves the target and ends the run; the target's
+// measurements are range and bearing from the UAV position they carry, with the paper's noise.
+TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry) {
+  const RunResult r = run_deployment(kGroundAndTarget, 22);
+  std::vector<msg::VehicleState> states;
+  std::vector<msg::Obstacles> obstacles;
+  std::vector<msg::TargetState> truth;
+  std::vector<msg::TargetMeasurement> meas;
+  std::vector<msg::GroundCommand> commands;
+  std::vector<msg::ControlSurfaces> cmd, achieved;
+  for (const auto& l : r.trace) {
+    if (l.topic == "/sim/state") states.push_back(decode<msg::VehicleState>(l));
+    if (l.topic == "/ground/obstacles") obstacles.push_back(decode<msg::Obstacles>(l));
+    if (l.topic == "/target/truth") truth.push_back(decode<msg::TargetState>(l));
+    if (l.topic == "/target/measurement") meas.push_back(decode<msg::TargetMeasurement>(l));
+    if (l.topic == "/ground/commands") commands.push_back(decode<msg::GroundCommand>(l));
+    if (l.topic == "/ap/surfaces") cmd.push_back(decode<msg::ControlSurfaces>(l));
+    if (l.topic == "/sim/surfaces") achieved.push_back(decode<msg::ControlSurfaces>(l));
+  }
+  // Ended by the timeline's end_mission at 45.05 s (due at the 10 Hz step of 45.1 s).
+  ASSERT_EQ(states.size(), 4511u);
+  ASSERT_EQ(commands.size(), 4u);
+  EXPECT_EQ(commands[0].command(), msg::kCmdActuatorFailure);
+  EXPECT_EQ(commands[0].header().stamp_ns(), 10'000'000'000);
+
+  // The failure: after it, the achieved aileron is half the servo's; in steady flight the servo
+  // sits at the command, so achieved / commanded -> 0.5 (before: 1).
+  double before = 0.0, after = 0.0;
+  int nb = 0, na = 0;
+  for (std::size_t i = 1; i < achieved.size(); ++i) {
+    const auto t = achieved[i].header().stamp_ns();
+    // The command the actuator integrated over the previous step (one-tick delay, 50 Hz).
+    const msg::ControlSurfaces* c = nullptr;
+    for (const auto& s : cmd) if (s.header().stamp_ns() < t - 20'000'000) c = &s;
+    if (c == nullptr || std::abs(c->aileron_rad()) < 0.01) continue;
+    const double q = achieved[i].aileron_rad() / c->aileron_rad();
+    if (t > 5'000'000'000 && t < 9'900'000'000) { before += q; ++nb; }
+    if (t > 10'500'000'000 && t < 30'000'000'000) { after += q; ++na; }
+  }
+  ASSERT_GT(nb, 10);
+  ASSERT_GT(na, 10);
+  EXPECT_NEAR(before / nb, 1.0, 0.15);
+  EXPECT_NEAR(after / na, 0.5, 0.1);
+
+  // The pop-up obstacle: 300 m ahead of the UAV's position and heading at 12 s.
+  const msg::VehicleState* at12 = nullptr;
+  for (const auto& s : states) if (s.header().stamp_ns() < 12'000'000'000) at12 = &s;
+  ASSERT_NE(at12, nullptr);
+  ASSERT_FALSE(obstacles.empty());
+  EXPECT_TRUE(obstacles.front().obstacles().empty());
+  const auto& o = obstacles.back().obstacles();
+  ASSERT_EQ(o.size(), 1u);
+  EXPECT_NEAR(o[0].center_m()[0], at12->x_m() + 300 * std::cos(at12->psi_rad()), 1e-6);
+  EXPECT_NEAR(o[0].center_m()[1], at12->y_m() + 300 * std::sin(at12->psi_rad()), 1e-6);
+  EXPECT_EQ(o[0].radius_m(), 40.0);
+
+  // The target moved at 20 s (command seen at the 20.1 s step): heading west at 15 m/s after.
+  EXPECT_NEAR(truth.back().velocity_mps()[1], -15.0, 1e-12);
+  EXPECT_NEAR(truth.front().velocity_mps()[0], -15.0, 1e-12);
+
+  // Measurements: range and bearing from the carried UAV position to the true target.
+  ASSERT_GT(meas.size(), 400u);
+  double sr = 0, sb = 0;
+  for (const auto& m : meas) {
+    const msg::TargetState* tt = nullptr;
+    for (const auto& t : truth) if (t.header().stamp_ns() == m.header().stamp_ns()) tt = &t;
+    ASSERT_NE(tt, nullptr);
+    const double dn = tt->position_m()[0] - m.uav_position_m()[0];
+    const double de = tt->position_m()[1] - m.uav_position_m()[1];
+    const double er = m.range_m() - std::hypot(dn, de);
+    const double eb = std::remainder(m.bearing_rad() - std::atan2(de, dn), 2 * std::numbers::pi);
+    sr += er * er;
+    sb += eb * eb;
+  }
+  const double n = static_cast<double>(meas.size());
+  EXPECT_NEAR(std::sqrt(sr / n), 1.0, 0.15);                              // sigma_R = 1 m
+  EXPECT_NEAR(std::sqrt(sb / n) * 180 / std::numbers::pi, 1.0, 0.15);     // sigma_theta = 1 deg
 }
 
 }  // namespace

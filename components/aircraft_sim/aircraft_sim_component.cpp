@@ -297,7 +297,7 @@ class AircraftSimComponent final : public Component {
     pending_mask_ = 0;
   }
 
-  ComponentContext& ctx_;
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::ControlSurfaces> command_;
   Input<msg::GroundCommand> ground_;
   Output<msg::VehicleState> state_;

@@ -186,7 +186,7 @@ class FlightComputerComponent final : public Component {
     }
   }
 
-  ComponentContext& ctx_;
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::VehicleState> state_;
   Input<msg::SensorReport> sensors_;
   Input<msg::Waypoints> waypoints_;

@@ -186,7 +186,7 @@ class GroundStationComponent final : public Component {
     }
   }
 
-  ComponentContext& ctx_;
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::VehicleState> uav_;
   Output<msg::GroundCommand> commands_;
   Output<msg::Obstacles> obstacles_;

@@ -116,7 +116,7 @@ class TargetComponent final : public Component {
     measurement_.publish(out);
   }
 
-  ComponentContext& ctx_;
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::VehicleState> uav_;
   Input<msg::GroundCommand> ground_;
   Output<msg::TargetMeasurement> measurement_;

@@ -126,6 +126,10 @@ ParamInfo describe_param(const std::string& key, const ParamSpec<T>& spec);
 
 }  // namespace detail
 
+/// What a component's constructor gets: ports, tasks, parameters, counters. The object passed
+/// to the constructor is a temporary; a component that logs, reports anomalies or requests a
+/// stop at run time keeps a copy (cheap: it refers to the container's slot, which lives as long
+/// as the component).
 class ComponentContext {
  public:
   explicit ComponentContext(detail::ComponentSlot& slot) : slot_(slot) {}
