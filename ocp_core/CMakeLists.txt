@@ -12,7 +12,7 @@ add_library(ocp_api STATIC
   src/component.cpp
   src/deployment.cpp)
 target_include_directories(ocp_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types PRIVATE yaml-cpp)
+target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types ocp_msgs PRIVATE yaml-cpp)
 ocp_set_warnings(ocp_api)
 
 # ocp_core: the container (DDS binding, executor) on top of the API.

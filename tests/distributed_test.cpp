@@ -115,8 +115,9 @@ TEST(Distributed, ThreeProcessesGiveBitIdenticalTopicsToOneProcess) {
   EXPECT_EQ(topics_of({multi + ".plant"}).size(), 1u);
 }
 
-// The simulator, flight computer, target and ground station (failure injection, pop-up
-// obstacle, target move, end of mission by timeline) in three processes and in one.
+// The simulator, flight computer, target and ground station (start and stop of a component,
+// failure injection, pop-up obstacle, target move, end of mission by timeline) in three
+// processes and in one.
 TEST(Distributed, SimulatorMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/tests/data/ground_and_target.yaml";
   const std::string single = tmp("mission_single.trace");
@@ -129,7 +130,8 @@ TEST(Distributed, SimulatorMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   const auto a = topics_of({single});
   const auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".ground"});
   EXPECT_EQ(a.at("/sim/state").size(), 4511u);  // ended by the timeline at 45.1 s
-  EXPECT_EQ(a.at("/ground/commands").size(), 4u);
+  EXPECT_EQ(a.at("/ground/commands").size(), 6u);
+  EXPECT_EQ(a.at("/target/measurement").size(), 350u);  // started and stopped by the timeline
   EXPECT_EQ(a, b);
 }
 

@@ -173,9 +173,15 @@ TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry)
   }
   // Ended by the timeline's end_mission at 45.05 s (due at the 10 Hz step of 45.1 s).
   ASSERT_EQ(states.size(), 4511u);
-  ASSERT_EQ(commands.size(), 4u);
-  EXPECT_EQ(commands[0].command(), msg::kCmdActuatorFailure);
-  EXPECT_EQ(commands[0].header().stamp_ns(), 10'000'000'000);
+  ASSERT_EQ(commands.size(), 6u);
+  EXPECT_EQ(commands[1].command(), msg::kCmdActuatorFailure);
+  EXPECT_EQ(commands[1].header().stamp_ns(), 10'000'000'000);
+
+  // The target starts stopped (enabled: false), is started by the command at 5 s and stopped by
+  // the one at 40 s (control_topic): it runs at its 10 Hz steps from 5.1 s to 40.0 s.
+  ASSERT_EQ(meas.size(), 350u);
+  EXPECT_EQ(meas.front().header().stamp_ns(), 5'100'000'000);
+  EXPECT_EQ(meas.back().header().stamp_ns(), 40'000'000'000);
 
   // The failure: after it, the achieved aileron is half the servo's; in steady flight the servo
   // sits at the command, so achieved / commanded -> 0.5 (before: 1).
@@ -213,7 +219,6 @@ TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry)
   EXPECT_NEAR(truth.front().velocity_mps()[0], -15.0, 1e-12);
 
   // Measurements: range and bearing from the carried UAV position to the true target.
-  ASSERT_GT(meas.size(), 400u);
   double sr = 0, sb = 0;
   for (const auto& m : meas) {
     const msg::TargetState* tt = nullptr;

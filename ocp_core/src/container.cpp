@@ -427,6 +427,13 @@ struct Container::Impl {
       auto& slot = *inst.slot;
       if (slot.failed) continue;
       slot.clock.now_ns = t;
+      if (slot.poll_control) slot.poll_control();
+      if (slot.paused) {
+        // Stopped: no task runs; what message tasks would have seen is dropped, not queued.
+        for (auto& task : slot.tasks)
+          if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
+        continue;
+      }
       for (auto& task : slot.tasks) {
         const bool due = task->kind == detail::TaskKind::kPeriodic
                              ? (k % task->divisor == 0)
@@ -706,6 +713,11 @@ struct Container::Impl {
       if (slot.failed) return;
       slot.clock.now_ns = t;
       for (auto& in : slot.inputs) in->drain();
+      if (slot.poll_control) slot.poll_control();
+      if (slot.paused) {
+        if (task.kind == detail::TaskKind::kMessage) task.trigger->mark_seen();
+        return;
+      }
       if (task.kind == detail::TaskKind::kMessage && task.trigger->unseen() == 0) return;
       slot.clock.current_task = &task.stats;
       const auto t0 = Clock::now();

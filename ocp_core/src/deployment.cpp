@@ -1,6 +1,7 @@
 // Descriptor loading and validation. Every check runs before anything starts; every problem is
 // reported with the file:line:column of the text that causes it.
 #include <ocp/deployment.hpp>
+#include <ocp/msg/ground_traits.hpp>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -20,7 +21,8 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
                                            "seed",       "clock",       "stop",    "health",
-                                           "dds",        "processes",   "components"};
+                                           "dds",        "processes",   "components",
+                                           "control_topic"};
 
 std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
   std::string s;
@@ -65,6 +67,35 @@ std::string closest_types(const std::string& type) {
   }
   if (near.empty()) return "none is registered";
   return "closest: " + join(near);
+}
+
+/// Declares the framework's control input on a slot and the function the executor calls before
+/// the slot's tasks: start and stop commands stamped before now, addressed to this instance.
+void add_control_port(detail::ComponentSlot& slot, const std::string& topic) {
+  detail::PortInfo info{"_control", TypeSupport<msg::GroundCommand>::kName, true, false,
+                        InputPolicy::kQueue, std::numeric_limits<double>::infinity(), 64,
+                        "start/stop commands (control_topic)", topic};
+  auto port = std::make_unique<detail::InputPort<msg::GroundCommand>>(std::move(info), &slot.clock);
+  auto* raw = port.get();
+  slot.inputs.push_back(std::move(port));
+  detail::ComponentSlot* s = &slot;
+  slot.poll_control = [s, raw]() {
+    for (const auto& c : raw->take()) {
+      if (c.target().to_string() != s->name) continue;
+      const double t = to_seconds(s->clock.now_ns);
+      if (c.command() == msg::kCmdStopComponent && !s->paused) {
+        s->paused = true;
+        s->anomaly = "stopped by ground command " + std::to_string(c.command_id()) + " at t=" +
+                     std::to_string(t) + " s";
+        s->logger->info("{}", s->anomaly);
+      } else if (c.command() == msg::kCmdStartComponent && s->paused) {
+        s->paused = false;
+        s->anomaly = "started by ground command " + std::to_string(c.command_id()) + " at t=" +
+                     std::to_string(t) + " s";
+        s->logger->info("{}", s->anomaly);
+      }
+    }
+  };
 }
 
 /// Reports keys of `map` not in `allowed`.
@@ -316,6 +347,14 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
     }
   }
 
+  if (const auto* n = tree.find("control_topic")) {
+    if (!n->is_scalar() || !valid_topic(n->text()))
+      d.add(n->loc(), "control_topic", "a topic name like /ground/commands", n->describe());
+    else
+      cfg.control_topic = n->text();
+    cfg.control_loc = n->loc();
+  }
+
   const ConfigNode* comps = tree.find("components");
   if (comps == nullptr) {
     d.add(tree.loc(), "components", "a map of component instances", "nothing");
@@ -330,7 +369,15 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
       if (!valid_name(e.key))
         d.add(e.key_loc, path, "a lower_snake_case instance name", "'" + e.key + "'");
       if (!expect_map(e.value, path, d)) continue;
-      check_keys(e.value, path, {"type", "tasks", "params", "ports"}, d);
+      check_keys(e.value, path, {"type", "enabled", "tasks", "params", "ports"}, d);
+      if (const auto* en = e.value.find("enabled")) {
+        try {
+          c.enabled = detail::convert_param<bool>(*en, path + ".enabled", {});
+        } catch (const ConfigError& err) {
+          d.add(err.diagnostic());
+        }
+        c.enabled_loc = en->loc();
+      }
       if (const auto* t = e.value.find("type")) {
         if (auto s = get_string(*t, path + ".type", d)) c.type = *s;
         c.type_loc = t->loc();
@@ -616,6 +663,32 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
         std::sort(t.processes.begin(), t.processes.end());
       }
     }
+    // The deployment's control topic: a framework-owned queue input per component, read by the
+    // executor before the component's tasks (docs/architecture.md, "Starting and stopping").
+    if (!cfg.control_topic.empty()) {
+      add_control_port(slot, cfg.control_topic);
+      auto [it, inserted] = topic_types.emplace(
+          cfg.control_topic, FirstBinding{TypeSupport<msg::GroundCommand>::kName, "control_topic", cfg.control_loc});
+      if (!inserted && it->second.type != TypeSupport<msg::GroundCommand>::kName) {
+        d.add(cfg.control_loc, "control_topic",
+              "a topic of type " + std::string(TypeSupport<msg::GroundCommand>::kName),
+              cfg.control_topic + " of type " + it->second.type + " (as bound by " + it->second.who + ")");
+      } else {
+        TopicInfo& t = a->topics_[cfg.control_topic];
+        t.name = cfg.control_topic;
+        t.type_name = TypeSupport<msg::GroundCommand>::kName;
+        t.readers.emplace_back(c.name, "_control");
+        if (std::find(t.processes.begin(), t.processes.end(), slot.process) == t.processes.end()) {
+          t.processes.push_back(slot.process);
+          std::sort(t.processes.begin(), t.processes.end());
+        }
+      }
+    } else if (!c.enabled) {
+      d.add(c.enabled_loc, path + ".enabled",
+            "a control_topic in the deployment (how else would the component be started?)",
+            "enabled: false without one");
+    }
+    slot.paused = !c.enabled;
     for (const auto& p : slot.inputs) {
       if (p->info().required && p->info().topic.empty())
         d.add(c.loc, path + ".ports." + p->info().name,

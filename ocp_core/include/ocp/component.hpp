@@ -109,6 +109,10 @@ struct ComponentSlot {
   bool failed = false;
   std::function<void(const std::string&)> request_stop;
   std::map<std::string, double> configured_rates;  // tasks: {name: {rate_hz}} of the descriptor
+  // Start/stop through the deployment's control topic: the executor calls poll_control before
+  // the slot's tasks (under the slot's lock in real time) and skips them while paused.
+  std::function<void()> poll_control;
+  bool paused = false;
 };
 
 /// Stable 32-bit FNV-1a hash, used for source ids and seeds.

@@ -59,6 +59,10 @@ struct ComponentConfig {
   ConfigNode params;
   SourceLoc params_loc;
   std::vector<PortBinding> ports;
+  /// false: the component starts stopped (its tasks idle) until a start command arrives on the
+  /// deployment's control topic.
+  bool enabled = true;
+  SourceLoc enabled_loc;
 };
 
 struct DeploymentConfig {
@@ -71,6 +75,10 @@ struct DeploymentConfig {
   StopConfig stop;
   double health_rate_hz = 1.0;
   DdsConfig dds;
+  /// Ground commands (idl/ground.idl) on this topic start and stop components: kCmdStopComponent
+  /// and kCmdStartComponent whose target is the instance name. "" : no control topic.
+  std::string control_topic;
+  SourceLoc control_loc;
   /// Process name -> component names, in descriptor order; empty: one process "main".
   std::vector<std::pair<std::string, std::vector<std::string>>> processes;
   std::vector<ComponentConfig> components;

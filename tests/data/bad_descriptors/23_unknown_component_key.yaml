@@ -4,4 +4,4 @@ components:
     type: ocp.demo.FirstOrderPlant
     parameters: {gain: 2}
     ports: {command: /c, measurement: /m}
-# expect: {file}:5:5: error: components.plant.parameters: expected one of the keys type, tasks, params, ports, found the unknown key 'parameters'
+# expect: {file}:5:5: error: components.plant.parameters: expected one of the keys type, enabled, tasks, params, ports, found the unknown key 'parameters'
