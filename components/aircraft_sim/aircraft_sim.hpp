@@ -12,7 +12,9 @@
 //
 // Ground contact, leaving the model's domain and a non-finite state are not errors of the
 // simulator: they are reported in the step's status (the component turns them into health and,
-// for a crash, the end of the run); the state is frozen at the last valid one.
+// for a crash, the end of the run). After a crash or a non-finite integration the state stays
+// at the last valid one; steps outside the model's domain (airspeed, pitch) are flagged and
+// still integrated.
 #pragma once
 
 #include "sim/actuators/actuator_bank.hpp"

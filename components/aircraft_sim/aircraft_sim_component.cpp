@@ -92,7 +92,7 @@ ActuatorParams read_actuators(ComponentContext& ctx) {
     const std::string unit = c == 0 ? "N" : "rad";
     ch.position_min = ctx.param<double>(k + "min", {.unit = unit, .default_value = ch.position_min});
     ch.position_max = ctx.param<double>(k + "max", {.unit = unit, .default_value = ch.position_max});
-    ch.rate_max_per_s = ctx.param<double>(k + "rate_max", {.unit = unit + "/s", .default_value = ch.rate_max_per_s, .min = 0.0});
+    ch.rate_max_per_s = ctx.param<double>(k + "rate_max", {.unit = unit + "/s", .default_value = ch.rate_max_per_s, .min = 1e-9});
     ch.lag_time_constant_s = ctx.param<double>(k + "lag_s", {.unit = "s", .default_value = ch.lag_time_constant_s, .min = 0.0});
   }
   return a;
@@ -241,8 +241,11 @@ class AircraftSimComponent final : public Component {
       if (c.command() != msg::kCmdActuatorFailure) continue;
       const std::string target = c.target().to_string();
       if (!target.empty() && target != ctx_.name()) continue;
-      const int channel = static_cast<int>(c.args()[0]);
-      const int kind = static_cast<int>(c.args()[1]);
+      const double ch_arg = c.args()[0], kind_arg = c.args()[1];
+      const bool in_range = std::isfinite(ch_arg) && std::isfinite(kind_arg) && ch_arg >= 0 &&
+                            ch_arg < 5 && kind_arg >= 0 && kind_arg < 4;
+      const int channel = in_range ? static_cast<int>(ch_arg) : -1;
+      const int kind = in_range ? static_cast<int>(kind_arg) : -1;
       static const char* kKinds[] = {"clear", "effectiveness", "stuck", "floating"};
       const auto f = (kind >= 0 && kind < 4) ? make_failure(kKinds[kind], c.args()[2], 0.0) : std::nullopt;
       if (f && sim_->inject_failure(channel, *f)) {

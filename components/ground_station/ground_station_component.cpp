@@ -106,6 +106,12 @@ std::optional<Event> read_event(TableRow& row, std::uint32_t id) {
       e.args[1] = row.get<double>("east_m", {.unit = "m", .default_value = nan});
       e.args[2] = row.get<double>("v_north_mps", {.unit = "m/s", .default_value = nan});
       e.args[3] = row.get<double>("v_east_mps", {.unit = "m/s", .default_value = nan});
+      if (std::isnan(e.args[0]) != std::isnan(e.args[1]))
+        row.error("north_m", "north_m and east_m together", "only one of them");
+      else if (std::isnan(e.args[2]) != std::isnan(e.args[3]))
+        row.error("v_north_mps", "v_north_mps and v_east_mps together", "only one of them");
+      else if (std::isnan(e.args[0]) && std::isnan(e.args[2]))
+        row.error("v_north_mps", "a new position, a new velocity or both", "neither");
       break;
   }
   if (!row.finish()) return std::nullopt;
@@ -154,7 +160,14 @@ class GroundStationComponent final : public Component {
       warned_ = true;
     }
     msg::Obstacles out;
-    for (const auto& o : map_.at(tick.time_s())) {
+    const auto now = map_.at(tick.time_s());
+    if (now.size() > kMaxObstacles && !warned_full_) {
+      ctx_.report_anomaly(std::to_string(now.size()) + " obstacles: only the first " +
+                          std::to_string(kMaxObstacles) + " fit the Obstacles message");
+      warned_full_ = true;
+    }
+    for (const auto& o : now) {
+      if (out.obstacles().size() == kMaxObstacles) break;
       msg::Obstacle m;
       m.id(o.id);
       m.center_m({o.north_m, o.east_m});
@@ -194,6 +207,8 @@ class GroundStationComponent final : public Component {
   Timeline timeline_;
   ObstacleMap map_;
   bool warned_ = false;
+  bool warned_full_ = false;
+  static constexpr std::size_t kMaxObstacles = 32;  // idl/planning.idl: sequence<Obstacle, 32>
 };
 
 }  // namespace ocp::gs

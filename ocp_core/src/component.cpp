@@ -77,7 +77,8 @@ void ComponentContext::request_stop(const std::string& reason) {
 void ComponentContext::config_error(const std::string& key, const std::string& expected,
                                     const std::string& found, const SourceLoc* where) {
   slot_.diagnostics->add(where ? *where : slot_.params_loc,
-                         "components." + slot_.name + ".params." + key, expected, found);
+                         "components." + slot_.name + ".params" + (key.empty() ? "" : "." + key),
+                         expected, found);
 }
 
 ComponentRegistry& ComponentRegistry::instance() {
