@@ -2,6 +2,7 @@
 // (inner loops, guidance, modes). The mode and its pattern come from the descriptor; at run
 // time the payload may stream way points (external mode) or surface commands (pass-through,
 // with fallback on timeout), and the ground station may send goto / loiter commands.
+#include "excitation.hpp"
 #include "flight_computer.hpp"
 
 #include <ocp/component.hpp>
@@ -10,6 +11,7 @@
 #include <ocp/msg/vehicle_traits.hpp>
 #include <ocp/table.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -96,6 +98,12 @@ class FlightComputerComponent final : public Component {
       ctx.config_error("autopilot", "parameters the flight computer accepts", e.what());
     }
     external_mode_ = mode == "external";
+    excitation_.start_s = ctx.param<double>("excitation.start_s", {.unit = "s", .default_value = 10.0, .min = 0.0, .description = "first doublet (system identification)"});
+    excitation_.spacing_s = ctx.param<double>("excitation.spacing_s", {.unit = "s", .default_value = 10.0, .min = 0.01, .description = "between doublets; channels take turns: elevator, aileron, rudder"});
+    excitation_.pulse_s = ctx.param<double>("excitation.pulse_s", {.unit = "s", .default_value = 0.5, .min = 0.001, .description = "half-width of a doublet"});
+    excitation_.elevator_rad = kDeg * ctx.param<double>("excitation.elevator_deg", {.unit = "deg", .default_value = 0.0, .description = "doublet amplitude; 0: none"});
+    excitation_.aileron_rad = kDeg * ctx.param<double>("excitation.aileron_deg", {.unit = "deg", .default_value = 0.0});
+    excitation_.rudder_rad = kDeg * ctx.param<double>("excitation.rudder_deg", {.unit = "deg", .default_value = 0.0});
     ctx.periodic("control", this, &FlightComputerComponent::control, {.default_rate_hz = 50.0, .description = "guidance and inner loops"});
   }
 
@@ -125,10 +133,15 @@ class FlightComputerComponent final : public Component {
     if (!st.nav_valid) nav_invalid_.increment();
     if (st.passthrough_timed_out) passthrough_timeouts_.increment();
     msg::ControlSurfaces out;
+    // Doublets on top of the loops' commands (not in pass-through: the payload commands then).
+    const auto ex = (excitation_.enabled() && st.mode != Mode::kPassThrough && st.nav_valid)
+                        ? excitation_at(excitation_, t)
+                        : std::array<double, 3>{0.0, 0.0, 0.0};
+    const auto& prm = fc_->params();
     out.thrust_n(r.command.thrust_n);
-    out.elevator_rad(r.command.elevator_rad);
-    out.aileron_rad(r.command.aileron_rad);
-    out.rudder_rad(r.command.rudder_rad);
+    out.elevator_rad(std::clamp(r.command.elevator_rad + ex[0], -prm.elevator_limit_rad, prm.elevator_limit_rad));
+    out.aileron_rad(std::clamp(r.command.aileron_rad + ex[1], -prm.aileron_limit_rad, prm.aileron_limit_rad));
+    out.rudder_rad(std::clamp(r.command.rudder_rad + ex[2], -prm.rudder_limit_rad, prm.rudder_limit_rad));
     out.flap_rad(r.command.flap_rad);
     surfaces_.publish(out);
     msg::AutopilotStatus a;
@@ -199,6 +212,7 @@ class FlightComputerComponent final : public Component {
   SurfaceCommands last_;
   double external_altitude_m_ = 100.0;
   bool external_mode_ = false;
+  ExcitationParams excitation_;
 };
 
 }  // namespace ocp::fc

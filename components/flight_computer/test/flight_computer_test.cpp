@@ -6,6 +6,7 @@
 //
 // The measured numbers are printed ("[measured] ...") and copied into README.md.
 #include "flight_computer.hpp"
+#include "excitation.hpp"
 
 #include "sim/aircraft/aircraft_model.hpp"
 #include "sim/aircraft/trim.hpp"
@@ -862,6 +863,34 @@ TEST(ClosedLoop, HoldKeepsCourseAltitudeAndAirspeedFromTrim) {
   });
   EXPECT_LT(course.max_abs, 0.1);
   EXPECT_LT(altitude.max_abs, 0.1);
+}
+
+TEST(Excitation, DoubletsTakeTurnsAndIntegrateToZero) {
+  ExcitationParams p;
+  p.start_s = 10.0;
+  p.spacing_s = 5.0;
+  p.pulse_s = 0.5;
+  p.elevator_rad = 0.03;
+  p.aileron_rad = 0.02;
+  p.rudder_rad = 0.01;
+  EXPECT_EQ(excitation_at(p, 9.99)[0], 0.0);
+  EXPECT_EQ(excitation_at(p, 10.2)[0], 0.03);
+  EXPECT_EQ(excitation_at(p, 10.7)[0], -0.03);
+  EXPECT_EQ(excitation_at(p, 11.2)[0], 0.0);
+  EXPECT_EQ(excitation_at(p, 15.1)[1], 0.02);   // aileron next
+  EXPECT_EQ(excitation_at(p, 15.1)[0], 0.0);
+  EXPECT_EQ(excitation_at(p, 20.6)[2], -0.01);  // then rudder
+  EXPECT_EQ(excitation_at(p, 25.1)[0], 0.03);   // the cycle repeats
+  // Each doublet has zero mean: sum over a full cycle at 100 Hz.
+  std::array<double, 3> sum{};
+  for (int k = 0; k < 1500; ++k) {
+    const auto e = excitation_at(p, 10.0 + 0.005 + k * 0.01);
+    for (int i = 0; i < 3; ++i) sum[static_cast<std::size_t>(i)] += e[static_cast<std::size_t>(i)];
+  }
+  for (double v : sum) EXPECT_NEAR(v, 0.0, 1e-12);
+  ExcitationParams off;
+  EXPECT_FALSE(off.enabled());
+  EXPECT_EQ(excitation_at(off, 50.0)[1], 0.0);
 }
 
 }  // namespace
