@@ -15,6 +15,7 @@
 #include <cinttypes>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <random>
 
@@ -91,7 +92,8 @@ std::string self_exe() {
 
 /// Runs the components placed in one process as a follower of the launcher's clock.
 int cmd_container(const LoadArgs& a, const std::string& process, const std::string& run_id,
-                  int participant_id, const std::string& trace, double match_timeout, bool quiet) {
+                  int participant_id, const std::string& trace, const std::string& out,
+                  double match_timeout, bool quiet) {
   ocp::DeploymentConfig cfg;
   {
     // Validate the whole deployment, keep only this process's components.
@@ -118,6 +120,7 @@ int cmd_container(const LoadArgs& a, const std::string& process, const std::stri
   opts.run_id = run_id;
   opts.participant_id = participant_id;
   opts.trace_path = trace;
+  opts.output_dir = out;
   opts.distributed = true;
   opts.match_timeout_s = match_timeout > 0 ? match_timeout : cfg.dds.match_timeout_s;
   opts.interrupted = &g_interrupted;
@@ -136,8 +139,17 @@ int cmd_container(const LoadArgs& a, const std::string& process, const std::stri
   return sum.failed ? 1 : 0;
 }
 
-int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, bool quiet,
-               bool single_process, double match_timeout) {
+int cmd_launch(const LoadArgs& a, const std::string& trace, const std::string& out,
+               double stop_after, bool quiet, bool single_process, double match_timeout) {
+  if (!out.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec) {
+      std::fprintf(stderr, "error: --out %s: cannot create the directory: %s\n", out.c_str(),
+                   ec.message().c_str());
+      return kExitConfig;
+    }
+  }
   auto assembly = load(a);
   if (!assembly) return kExitConfig;
   const auto& cfg = assembly->config();
@@ -150,6 +162,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
     lo.sets = a.sets;
     lo.domain = a.domain;
     lo.trace_path = trace;
+    lo.output_dir = out;
     lo.stop_after_s = stop_after;
     lo.quiet = quiet;
     lo.progress = isatty(STDERR_FILENO) && !quiet;
@@ -160,6 +173,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, double stop_after, b
 
   ocp::RunOptions opts;
   opts.trace_path = trace;
+  opts.output_dir = out;
   opts.stop_after_s = stop_after;
   opts.interrupted = &g_interrupted;
   opts.match_timeout_s = match_timeout > 0 ? match_timeout : cfg.dds.match_timeout_s;
@@ -298,6 +312,8 @@ int main(int argc, char** argv) {
                      "seconds to wait for every port to match before failing the start")
       ->check(CLI::PositiveNumber);
   launch->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
+  std::string out;
+  launch->add_option("--out", out, "directory for the components' artefacts (reports, tables)");
   launch->add_option("--stop-after", stop_after, "stop after this many logical seconds")
       ->check(CLI::PositiveNumber);
   launch->add_flag("-q,--quiet", quiet, "print only the one-line summary and warnings");
@@ -317,6 +333,7 @@ int main(int argc, char** argv) {
                         "DDS participant id (well-known ports), given by the launcher")
       ->check(CLI::Range(-1, 119));
   container->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
+  container->add_option("--out", out, "directory for the components' artefacts");
   container->add_option("--match-timeout", match_timeout, "seconds to wait for every port to match")
       ->check(CLI::PositiveNumber);
   container->add_flag("-q,--quiet", quiet, "no health table at the end");
@@ -352,9 +369,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : kExitConfig;
   }
-  if (*launch) return cmd_launch(launch_args, trace, stop_after, quiet, single, match_timeout);
+  if (*launch) return cmd_launch(launch_args, trace, out, stop_after, quiet, single, match_timeout);
   if (*container)
-    return cmd_container(container_args, process, run_id, participant_id, trace, match_timeout, quiet);
+    return cmd_container(container_args, process, run_id, participant_id, trace, out, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
   if (*list) return cmd_list();
   if (*topics) return ocp::print_topics(idomain, discover_s, sample_s);

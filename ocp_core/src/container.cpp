@@ -194,6 +194,7 @@ struct Container::Impl {
   void connect() {
     const auto& cfg = assembly.config();
     if (!opts.trace_path.empty()) trace = std::make_unique<TraceSink>(opts.trace_path);
+    for (auto& inst : assembly.instances()) inst.slot->output_dir = opts.output_dir;
     DdsOptions dopts;
     dopts.participant_name = cfg.name + "/" + opts.process;
     dopts.participant_id = opts.participant_id;

@@ -399,6 +399,10 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       argv.push_back("--trace");
       argv.push_back(opts.trace_path + "." + p);
     }
+    if (!opts.output_dir.empty()) {
+      argv.push_back("--out");
+      argv.push_back(opts.output_dir);
+    }
     if (opts.quiet) argv.push_back("--quiet");
     children.push_back(spawn(p, argv));
   }

@@ -113,6 +113,7 @@ struct ComponentSlot {
   // the slot's tasks (under the slot's lock in real time) and skips them while paused.
   std::function<void()> poll_control;
   bool paused = false;
+  std::string output_dir;                     // RunOptions::output_dir, set by the container
 };
 
 /// Stable 32-bit FNV-1a hash, used for source ids and seeds.
@@ -228,6 +229,13 @@ class ComponentContext {
   /// component to read with the helpers in config_node.hpp. Keys inside it are not checked by
   /// the loader; the component reports its own errors with ConfigError.
   const ConfigNode* param_table(const std::string& key, std::string description = {});
+
+  /// Where this component may write an artefact named `file` (a report, a table): the run's
+  /// output directory (`ocp launch --out DIR`) / <instance>.<file>; "" when the run has none.
+  /// Valid from start() on (the container sets the directory after construction).
+  std::string output_path(const std::string& file) const {
+    return slot_.output_dir.empty() ? std::string() : slot_.output_dir + "/" + slot_.name + "." + file;
+  }
 
   /// A health counter shown on the health topic as name=value.
   Counter counter(const std::string& name);

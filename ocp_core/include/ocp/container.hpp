@@ -20,6 +20,7 @@ struct RunOptions {
   std::string run_id;             ///< DDS partition isolating this run; "" = "ocp"
   int participant_id = -1;        ///< set by the launcher for its containers; -1: automatic
   std::string trace_path;         ///< if set: every published sample, one line each
+  std::string output_dir;         ///< where components write artefacts (ctx.output_path); "" = none
   double stop_after_s = 0.0;      ///< overrides stop.after_s when > 0
   double match_timeout_s = 10.0;  ///< how long to wait for every port to match
   double delivery_timeout_s = 5.0;

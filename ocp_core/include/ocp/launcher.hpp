@@ -16,6 +16,7 @@ struct LaunchOptions {
   std::vector<std::string> sets;  ///< --set overrides, passed on
   int domain = -1;                ///< --domain override, passed on
   std::string trace_path;         ///< each container writes <trace_path>.<process>
+  std::string output_dir;         ///< passed on (--out): where components write artefacts
   double stop_after_s = 0.0;
   bool quiet = false;
   bool progress = false;          ///< a progress line on the terminal
