@@ -1,0 +1,336 @@
+// ocp.spf.SrSpf: the paper's square-root sigma point filter (Appendix A) as a component, with
+// three models chosen in the descriptor:
+//   aircraft_aero    the primary approach: 12 states + the 22 Table 2 derivatives (34 states)
+//   aircraft_coeffs  the two-step method's online part: 12 states + C_D .. C_n (18 states); the
+//                    least-squares fit to the derivatives runs at the end of the run
+//   target           constant-velocity target from pseudorange and bearing (4 states)
+// Core: sr_spf.hpp (filter), aero_model.hpp, two_step.hpp, target_tracker.hpp.
+#include "sr_spf.hpp"
+#include "aero_model.hpp"
+#include "target_tracker.hpp"
+#include "two_step.hpp"
+
+#include <ocp/component.hpp>
+#include <ocp/msg/estimation_traits.hpp>
+#include <ocp/msg/target_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <optional>
+
+namespace ocp::spf {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+sim::SensorSample to_sample(const msg::SensorReport& r) {
+  sim::SensorSample s;
+  s.time_s = to_seconds(r.header().stamp_ns());
+  s.valid_mask = r.valid_mask();
+  for (int i = 0; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    s.gyro_radps(i) = r.gyro_radps()[k];
+    s.accel_mps2(i) = r.accel_mps2()[k];
+    s.gps_position_m(i) = r.gps_position_m()[k];
+    s.gps_velocity_mps(i) = r.gps_velocity_mps()[k];
+  }
+  s.airspeed_mps = r.airspeed_mps();
+  s.alpha_rad = r.alpha_rad();
+  s.beta_rad = r.beta_rad();
+  s.baro_altitude_m = r.baro_altitude_m();
+  return s;
+}
+
+/// Packs a lower-triangular matrix row by row (idl/estimation.idl).
+void pack_lower(const Mat& S, std::vector<double>& out) {
+  out.clear();
+  for (Eigen::Index i = 0; i < S.rows(); ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) out.push_back(S(i, j));
+}
+
+/// The 12 aircraft states from the first sensor report: what a filter started cold can claim.
+aircraft::StateVector<double> initial_aircraft_state(const sim::SensorSample& s,
+                                                     double heading_rad) {
+  using namespace ocp::aircraft;
+  StateVector<double> x = StateVector<double>::Zero();
+  x(kV) = std::isfinite(s.airspeed_mps) ? s.airspeed_mps : 25.0;
+  x(kAlpha) = std::isfinite(s.alpha_rad) ? s.alpha_rad : 0.0;
+  x(kBeta) = std::isfinite(s.beta_rad) ? s.beta_rad : 0.0;
+  x(kTheta) = x(kAlpha);  // level flight: theta = alpha
+  x(kP) = std::isfinite(s.gyro_radps(0)) ? s.gyro_radps(0) : 0.0;
+  x(kQ) = std::isfinite(s.gyro_radps(1)) ? s.gyro_radps(1) : 0.0;
+  x(kR) = std::isfinite(s.gyro_radps(2)) ? s.gyro_radps(2) : 0.0;
+  x(kPsi) = heading_rad;
+  if (s.gps_position_m.allFinite()) {
+    x(kX) = s.gps_position_m(0);
+    x(kY) = s.gps_position_m(1);
+    x(kH) = s.gps_position_m(2);
+  } else if (std::isfinite(s.baro_altitude_m)) {
+    x(kH) = s.baro_altitude_m;
+  }
+  return x;
+}
+
+}  // namespace
+
+class SrSpfComponent final : public Component {
+ public:
+  explicit SrSpfComponent(ComponentContext& ctx)
+      : ctx_(ctx),
+        sensors_(ctx.input<msg::SensorReport>("sensors", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "sensor reports (aircraft models): each one is a filter step"})),
+        surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.required = false, .description = "commanded surfaces (aircraft models): the filter's u"})),
+        target_in_(ctx.input<msg::TargetMeasurement>("target_measurement", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "pseudorange and bearing (target model)"})),
+        estimate_(ctx.output<msg::StateEstimate>("estimate", {.required = false, .description = "mean and square-root covariance, NIS"})),
+        target_out_(ctx.output<msg::TargetEstimate>("target", {.required = false, .description = "target track (target model)"})),
+        recoveries_(ctx.counter("recoveries")),
+        updates_(ctx.counter("updates")),
+        steps_(ctx.counter("steps")) {
+    const auto model = ctx.param<std::string>("model", {.description = "which estimation model", .choices = {"aircraft_aero", "aircraft_coeffs", "target"}});
+    sigma_f_ = ctx.param<double>("sigma_f", {.default_value = std::sqrt(3.0), .min = 1e-3, .description = "sigma-point scaling of eq. (5)"});
+    if (model == "target") {
+      model_ = Model::kTarget;
+      TargetTrackerParams tp;
+      tp.accel_sigma_mps2 = ctx.param<double>("target.accel_sigma_mps2", {.unit = "m/s^2", .default_value = tp.accel_sigma_mps2, .min = 0.0});
+      tp.initial_velocity_sigma_mps = ctx.param<double>("target.initial_velocity_sigma_mps", {.unit = "m/s", .default_value = tp.initial_velocity_sigma_mps, .min = 1e-3});
+      tp.sigma_range_m = ctx.param<double>("target.sigma_range_m", {.unit = "m", .default_value = 1.0, .min = 1e-6});
+      tp.sigma_bearing_rad = kDeg * ctx.param<double>("target.sigma_bearing_deg", {.unit = "deg", .default_value = 1.0, .min = 1e-6});
+      tp.sigma_f = sigma_f_;
+      target_id_ = static_cast<std::uint32_t>(ctx.param<std::int64_t>("target.id", {.default_value = 1, .min = 0.0, .max = 4.0e9}));
+      try {
+        tracker_.emplace(tp);
+      } catch (const std::invalid_argument& e) {
+        ctx.config_error("target", "parameters the tracker accepts", e.what());
+      }
+      ctx.periodic("step", this, &SrSpfComponent::step_target, {.default_rate_hz = 10.0, .description = "predict, update with the measurements received"});
+      return;
+    }
+    model_ = model == "aircraft_coeffs" ? Model::kCoeffs : Model::kAero;
+    // What the filter knows of the aircraft: every parameter, from the descriptor (defaults:
+    // the project's values). The 22 derivatives (aero model) are estimated instead, from priors.
+    std::map<std::string, double> known;
+    for (const auto& info : aircraft::aircraft_param_info())
+      known[info.key] = ctx.param<double>("known." + info.key, {.unit = info.unit, .default_value = info.default_value, .description = "the filter's model (not the simulator's truth)"});
+    const Derivatives table2 = table2_defaults();
+    for (int i = 0; i < kNumDerivatives; ++i)
+      prior_(i) = ctx.param<double>("prior." + table2_keys()[static_cast<std::size_t>(i)], {.unit = "1/rad", .default_value = table2(i), .description = "initial guess"});
+    const double prior_fraction = ctx.param<double>("prior_sigma_fraction", {.default_value = 0.3, .min = 0.0, .description = "1-sigma of each initial guess, as a fraction of |guess|"});
+    const double prior_floor = ctx.param<double>("prior_sigma_floor", {.unit = "1/rad", .default_value = 0.01, .min = 1e-9});
+    AeroProcessNoise pn;
+    pn.derivative_fraction_per_sqrt_s = ctx.param<double>("process.derivative_fraction_per_sqrt_s", {.unit = "1/sqrt(s)", .default_value = pn.derivative_fraction_per_sqrt_s, .min = 0.0, .description = "random-walk intensity of the derivatives, fraction of |prior|"});
+    pn.derivative_floor = ctx.param<double>("process.derivative_floor", {.unit = "1/rad", .default_value = pn.derivative_floor, .min = 0.0});
+    pn.airspeed_mps2 = ctx.param<double>("process.airspeed_mps2", {.unit = "m/s^2", .default_value = pn.airspeed_mps2, .min = 0.0});
+    pn.flow_angle_radps = ctx.param<double>("process.flow_angle_radps", {.unit = "rad/s", .default_value = pn.flow_angle_radps, .min = 0.0});
+    pn.body_rate_radps2 = ctx.param<double>("process.body_rate_radps2", {.unit = "rad/s^2", .default_value = pn.body_rate_radps2, .min = 0.0});
+    pn.attitude_radps = ctx.param<double>("process.attitude_radps", {.unit = "rad/s", .default_value = pn.attitude_radps, .min = 0.0});
+    pn.position_mps = ctx.param<double>("process.position_mps", {.unit = "m/s", .default_value = pn.position_mps, .min = 0.0});
+    coeff_sigma_per_sqrt_s_ = ctx.param<double>("process.coefficient_per_sqrt_s", {.unit = "1/sqrt(s)", .default_value = 0.02, .min = 0.0, .description = "aircraft_coeffs: random walk of C_D .. C_n"});
+    fault_at_s_ = ctx.param<double>("input_fault.at_s", {.unit = "s", .default_value = -1.0, .description = "from this time on the aileron signal given to the filter is scaled (the paper's failure report); < 0: never"});
+    fault_aileron_scale_ = ctx.param<double>("input_fault.aileron_scale", {.default_value = 1.0, .description = "0.5: the paper's experiment 2"});
+    const double rate = ctx.task_rate_hz("step", 20.0);
+    cfg_.dt_s = 1.0 / rate;
+    cfg_.rk4_substeps = static_cast<int>(ctx.param<std::int64_t>("rk4_substeps", {.default_value = 1, .min = 1.0, .max = 20.0}));
+    try {
+      cfg_.known = aircraft::aircraft_params_from_map(known);
+      if (model_ == Model::kAero) {
+        aero_.emplace(cfg_);
+        filter_.emplace(kAeroNumStates, kAeroNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_});
+        const auto q = aero_process_noise_sigma(pn, prior_, cfg_.dt_s);
+        sqrt_Q_ = q.asDiagonal();
+        derivative_sigma_ = derivative_sigma(prior_, prior_fraction, prior_floor);
+      } else {
+        coeffs_.emplace(cfg_);
+        filter_.emplace(kCoeffNumStates, kCoeffNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_});
+        Eigen::Matrix<double, kCoeffNumStates, 1> q;
+        const auto qa = aero_process_noise_sigma(pn, prior_, cfg_.dt_s);
+        q.head<kNumAircraftStates>() = qa.head<kNumAircraftStates>();
+        q.tail<kNumCoefficients>().setConstant(coeff_sigma_per_sqrt_s_ * std::sqrt(cfg_.dt_s));
+        sqrt_Q_ = q.asDiagonal();
+      }
+      sqrt_R_ = measurement_noise_sqrt(default_measurement_noise_sigma());
+    } catch (const std::invalid_argument& e) {
+      ctx.config_error("", "parameters the estimation model accepts", e.what());
+    }
+    ctx.periodic("step", this, &SrSpfComponent::step_aircraft, {.default_rate_hz = 20.0, .description = "one SR-SPF step per sensor report received"});
+  }
+
+  void stop() override {
+    if (model_ == Model::kTarget || !filter_ || !started_) return;
+    std::string text = report();
+    ctx_.log().info("\n{}", text);
+    const std::string path = ctx_.output_path("derivatives.md");
+    if (!path.empty()) std::ofstream(path) << text;
+  }
+
+ private:
+  enum class Model { kAero, kCoeffs, kTarget };
+
+  void step_aircraft(const Tick& tick) {
+    if (!filter_) return;
+    aircraft::InputVector<double> u = aircraft::InputVector<double>::Zero();
+    if (const auto* s = surfaces_.latest()) {
+      u << s->thrust_n(), s->elevator_rad(), s->aileron_rad(), s->rudder_rad(), s->flap_rad();
+      if (fault_at_s_ >= 0.0 && tick.time_s() >= fault_at_s_) u(aircraft::kAileron) *= fault_aileron_scale_;
+    }
+    for (const auto& r : sensors_.take()) {
+      const sim::SensorSample s = to_sample(r);
+      if (!started_) {
+        start_from(s);
+        continue;
+      }
+      const std::uint32_t mask = s.valid_mask;
+      const Vec y = select_measurement(s, mask);
+      const Vec uu = u;
+      ProcessFn f;
+      MeasurementFn h;
+      if (aero_) {
+        f = [&](const Vec& x, const Vec& w) { return aero_->f(x, uu, w); };
+        h = [&](const Vec& x, const Vec& v) { return aero_->h(x, uu, v, mask); };
+      } else {
+        f = [&](const Vec& x, const Vec& w) { return coeffs_->f(x, uu, w); };
+        h = [&](const Vec& x, const Vec& v) { return coeffs_->h(x, uu, v, mask); };
+      }
+      const bool measure = y.size() > 0 && y.allFinite();
+      const StepReport rep = filter_->step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &y : nullptr, sqrt_R_);
+      steps_.increment();
+      if (rep.updated) updates_.increment();
+      if (rep.recovered) {
+        recoveries_.increment();
+        ctx_.report_anomaly("SR-SPF step at t=" + std::to_string(s.time_s) + " s: " + rep.message);
+      }
+      last_nis_ = rep.nis;
+      last_innovation_dim_ = rep.innovation_dim;
+      status_ = rep.recovered ? 1u : 0u;
+      if (coeffs_ && !rep.recovered) samples_.push_back(two_step_sample(filter_->x(), uu));
+    }
+    if (started_) publish_estimate();
+  }
+
+  void start_from(const sim::SensorSample& s) {
+    const Vec gv = s.gps_velocity_mps;
+    const double heading = gv.allFinite() && std::hypot(gv(0), gv(1)) > 1.0 ? std::atan2(gv(1), gv(0)) : 0.0;
+    const aircraft::StateVector<double> xa = initial_aircraft_state(s, heading);
+    const AircraftStateSigma sa = default_initial_state_sigma();
+    if (aero_) {
+      Vec x0(kAeroNumStates);
+      x0.head<kNumAircraftStates>() = xa;
+      x0.tail<kNumDerivatives>() = prior_;
+      filter_->reset(x0, aero_initial_sqrt_covariance(sa, derivative_sigma_));
+    } else {
+      Vec x0(kCoeffNumStates);
+      x0.head<kNumAircraftStates>() = xa;
+      const auto c = coefficients_at(cfg_.known, xa, aircraft::InputVector<double>::Zero());
+      for (int i = 0; i < kNumCoefficients; ++i) x0(kNumAircraftStates + i) = c[static_cast<std::size_t>(i)];
+      Mat S0 = Mat::Zero(kCoeffNumStates, kCoeffNumStates);
+      S0.topLeftCorner<kNumAircraftStates, kNumAircraftStates>() = sa.asDiagonal();
+      for (int i = 0; i < kNumCoefficients; ++i) S0(kNumAircraftStates + i, kNumAircraftStates + i) = 0.05;
+      filter_->reset(x0, S0);
+    }
+    started_ = true;
+  }
+
+  void publish_estimate() {
+    msg::StateEstimate e;
+    e.model(aero_ ? msg::kModelAircraftAero : msg::kModelAircraftCoeffs);
+    const Vec& x = filter_->x();
+    e.dim(static_cast<std::uint16_t>(x.size()));
+    e.mean().assign(x.data(), x.data() + x.size());
+    pack_lower(filter_->S(), e.sqrt_covariance());
+    e.nis(std::isfinite(last_nis_) ? last_nis_ : -1.0);
+    e.innovation_dim(static_cast<std::uint16_t>(last_innovation_dim_));
+    e.status(status_);
+    estimate_.publish(e);
+  }
+
+  std::string report() {
+    char line[200];
+    std::string out;
+    if (aero_) {
+      out += "| derivative | SR-SPF | 2 sigma |\n|---|---|---|\n";
+      const Mat P = filter_->covariance();
+      for (int i = 0; i < kNumDerivatives; ++i) {
+        const int k = derivative_state(i);
+        std::snprintf(line, sizeof line, "| %s | %.4f | %.4f |\n", table2_keys()[static_cast<std::size_t>(i)].c_str(),
+                      filter_->x()(k), 2.0 * std::sqrt(P(k, k)));
+        out += line;
+      }
+    } else {
+      const TwoStepFit fit = fit_derivatives(samples_, cfg_.known);
+      out += "| derivative | two-step | 2 SE |\n|---|---|---|\n";
+      for (const auto& key : table2_keys()) {
+        const auto v = fit.value.find(key);
+        const auto se = fit.std_error.find(key);
+        std::snprintf(line, sizeof line, "| %s | %.4f | %.4f |\n", key.c_str(),
+                      v != fit.value.end() ? v->second : std::nan(""),
+                      se != fit.std_error.end() ? 2.0 * se->second : std::nan(""));
+        out += line;
+      }
+      out += "\n" + fit.message + " (" + std::to_string(fit.samples) + " samples)\n";
+    }
+    return out;
+  }
+
+  void step_target(const Tick& tick) {
+    if (!tracker_) return;
+    const double dt = tick.period_s();
+    std::optional<TargetMeasurement> m;
+    for (const auto& z : target_in_.take()) {
+      if (!std::isfinite(z.range_m()) || !std::isfinite(z.bearing_rad())) continue;
+      m = TargetMeasurement{z.range_m(), z.bearing_rad(), Eigen::Vector2d(z.uav_position_m()[0], z.uav_position_m()[1])};
+    }
+    // One prediction per step; the newest measurement of the step updates it.
+    const StepReport rep = tracker_->step(dt, m);
+    steps_.increment();
+    if (rep.updated) updates_.increment();
+    if (rep.recovered) {
+      recoveries_.increment();
+      ctx_.report_anomaly("target step at t=" + std::to_string(tick.time_s()) + " s: " + rep.message);
+    }
+    if (!tracker_->initialized()) return;
+    msg::TargetEstimate t;
+    t.target_id(target_id_);
+    const Eigen::Vector4d x = tracker_->state();
+    t.position_m({x(0), x(1)});
+    t.velocity_mps({x(2), x(3)});
+    std::vector<double> packed;
+    pack_lower(tracker_->sqrt_covariance(), packed);
+    std::array<double, 10> a{};
+    std::copy(packed.begin(), packed.end(), a.begin());
+    t.sqrt_covariance(a);
+    target_out_.publish(t);
+  }
+
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
+  Input<msg::SensorReport> sensors_;
+  Input<msg::ControlSurfaces> surfaces_;
+  Input<msg::TargetMeasurement> target_in_;
+  Output<msg::StateEstimate> estimate_;
+  Output<msg::TargetEstimate> target_out_;
+  Counter recoveries_, updates_, steps_;
+  Model model_ = Model::kAero;
+  double sigma_f_ = std::sqrt(3.0);
+  AeroModelConfig cfg_;
+  std::optional<AeroModel> aero_;
+  std::optional<CoeffModel> coeffs_;
+  std::optional<SrSpf> filter_;
+  std::optional<TargetTracker> tracker_;
+  Derivatives prior_ = Derivatives::Zero();
+  Derivatives derivative_sigma_ = Derivatives::Zero();
+  Mat sqrt_Q_, sqrt_R_;
+  double coeff_sigma_per_sqrt_s_ = 0.02;
+  double fault_at_s_ = -1.0, fault_aileron_scale_ = 1.0;
+  bool started_ = false;
+  double last_nis_ = std::nan("");
+  int last_innovation_dim_ = 0;
+  std::uint32_t status_ = 0;
+  std::vector<TwoStepSample> samples_;
+  std::uint32_t target_id_ = 1;
+};
+
+}  // namespace ocp::spf
+
+OCP_REGISTER_COMPONENT("ocp.spf.SrSpf", ocp::spf::SrSpfComponent,
+                       "square-root sigma point filter (Appendix A): aircraft states + Table 2 "
+                       "derivatives, the two-step coefficients, or a pursuit target");
