@@ -1,0 +1,116 @@
+// Google Benchmark of the SR-SPF (README.md, "Benchmarks"):
+//   BM_TargetTrackerStep   one target-tracker step (n = 4, n_w = 2, n_v = 2: 17 sigma points),
+//                          prediction and range/bearing update
+//   BM_SrSpfStep34         one generic step with n = 34, n_w = 34, n_v = 16 (n_a = 84, 169 sigma
+//                          points) and cheap placeholder models f = x + 0.01 sin(x) + w,
+//                          h = 16 rows of x + 0.01 x^2 + v: the filter's own cost; arg 1:
+//                          with the 16-row update, 0: prediction only. Labels give sigma_f.
+//   BM_PlaceholderModels34 the placeholder f and h calls alone (169 + 169), to subtract.
+#include "sr_spf.hpp"
+#include "target_tracker.hpp"
+
+#include "sim/sensors/noise.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <optional>
+
+namespace {
+
+using ocp::spf::Mat;
+using ocp::spf::Vec;
+
+constexpr int kN = 34;
+constexpr int kNw = 34;
+constexpr int kNv = 16;
+
+Vec placeholder_f(const Vec& x, const Vec& w) { return x + 0.01 * x.array().sin().matrix() + w; }
+
+Vec placeholder_h(const Vec& x, const Vec& v) {
+  return x.head(kNv) + 0.01 * x.head(kNv).cwiseAbs2() + v;
+}
+
+void BM_TargetTrackerStep(benchmark::State& state) {
+  ocp::spf::TargetTracker tracker;
+  ocp::sim::NoiseRng rng(1);
+  double t = 0.0;
+  Eigen::Vector2d target(500.0, 200.0);
+  const Eigen::Vector2d v(-10.0, 11.0);
+  auto measure = [&](double time) {
+    const Eigen::Vector2d uav(300.0 * std::cos(0.08 * time), 300.0 * std::sin(0.08 * time));
+    const Eigen::Vector2d d = target + v * time - uav;
+    ocp::spf::TargetMeasurement m;
+    m.range_m = d.norm() + rng.normal();
+    m.bearing_rad = std::atan2(d(1), d(0)) + 0.017 * rng.normal();
+    m.uav_position_ne_m = uav;
+    return m;
+  };
+  tracker.step(0.1, measure(t));
+  for (int k = 0; k < 100; ++k) tracker.step(0.1, measure(t += 0.1));  // converge first
+  int failed = 0;
+  for (auto _ : state) {
+    const std::optional<ocp::spf::TargetMeasurement> m = measure(t += 0.1);
+    const ocp::spf::StepReport r = tracker.step(0.1, m);
+    failed += r.recovered ? 1 : 0;
+    benchmark::DoNotOptimize(tracker.filter().x().data());
+  }
+  state.counters["recovered_steps"] = failed;
+}
+BENCHMARK(BM_TargetTrackerStep)->Unit(benchmark::kMicrosecond);
+
+void BM_SrSpfStep34(benchmark::State& state) {
+  const bool with_update = state.range(0) != 0;
+  ocp::spf::SrSpfOptions options;
+  options.sigma_f = state.range(1) == 0 ? std::sqrt(3.0) : std::sqrt(84.0);
+  ocp::spf::SrSpf filter(kN, kNw, kNv, options);
+  filter.reset(Vec::Constant(kN, 0.1), 0.1 * Mat::Identity(kN, kN));
+  const Mat sQ = 0.01 * Mat::Identity(kNw, kNw);
+  const Mat sR = 0.05 * Mat::Identity(kNv, kNv);
+  const ocp::spf::ProcessFn f = placeholder_f;
+  const ocp::spf::MeasurementFn h = placeholder_h;
+  ocp::sim::NoiseRng rng(3);
+  Vec xt = Vec::Constant(kN, 0.1);
+  Vec y(kNv);
+  int failed = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Vec w(kNw), v(kNv);
+    for (int i = 0; i < kNw; ++i) w(i) = 0.01 * rng.normal();
+    for (int i = 0; i < kNv; ++i) v(i) = 0.05 * rng.normal();
+    xt = placeholder_f(xt, w);
+    y = placeholder_h(xt, v);
+    state.ResumeTiming();
+    const ocp::spf::StepReport r =
+        with_update ? filter.step(f, sQ, &h, &y, sR) : filter.step(f, sQ, nullptr, nullptr, sR);
+    failed += r.recovered ? 1 : 0;
+    benchmark::DoNotOptimize(filter.x().data());
+  }
+  state.counters["recovered_steps"] = failed;
+  state.SetLabel(state.range(1) == 0 ? "sigma_f=sqrt(3), W0c<0" : "sigma_f=sqrt(n_a), W0c=2");
+}
+BENCHMARK(BM_SrSpfStep34)
+    ->ArgsProduct({{1, 0}, {0, 1}})
+    ->ArgNames({"update", "sf"})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_PlaceholderModels34(benchmark::State& state) {
+  const ocp::spf::ProcessFn f = placeholder_f;
+  const ocp::spf::MeasurementFn h = placeholder_h;
+  const Vec x = Vec::Constant(kN, 0.1);
+  const Vec w = Vec::Constant(kNw, 0.01);
+  const Vec v = Vec::Constant(kNv, 0.01);
+  for (auto _ : state) {
+    for (int i = 0; i < 169; ++i) {
+      Vec a = f(x, w);
+      benchmark::DoNotOptimize(a.data());
+      Vec b = h(a, v);
+      benchmark::DoNotOptimize(b.data());
+    }
+  }
+}
+BENCHMARK(BM_PlaceholderModels34)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

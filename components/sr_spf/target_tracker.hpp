@@ -1,0 +1,96 @@
+// The paper's target tracker ("Pursuit of a Moving Target Using SR-SPF + SPP": a constant-
+// velocity target observed through a pseudorange, sigma_R = 1 m, and a bearing, sigma_theta =
+// 1 deg, the SR-SPF run at 10 Hz) on the generic SR-SPF (sr_spf.hpp, eqs. A1-A10).
+//
+//   state        x = [north, east, v_north, v_east]   [m, m, m/s, m/s]  (ocp::sim::TargetStateIndex)
+//   process      x_{k+1} = F(dt) x_k + G(dt) w,  G = [dt^2/2 I; dt I],  w ~ N(0, sigma_a^2 I_2)
+//                (discrete white-noise acceleration; F from sim/target's constant_velocity_step)
+//   measurement  y = [R, theta] + v,  v ~ N(0, diag(sigma_R^2, sigma_theta^2)), with R and theta
+//                the horizontal range and the bearing from north (positive east) from the UAV's
+//                (north, east) given with each measurement (sim/target's range_bearing, the same
+//                function the simulator measures with); the bearing residual is wrapped to
+//                (-pi, pi] (wrap_angle), also between sigma points.
+//   n = 4, n_w = 2, n_v = 2: n_a = 8, 17 sigma points.
+//
+// Inputs per step: dt and an optional measurement (range, bearing, UAV position). Outputs: state,
+// its square-root covariance, the StepReport (for the component's health). No threads, no time
+// of its own: the caller's step defines time (a step predicts by dt, then updates).
+//
+// Initialization: the first measurement sets the position to uav + R [cos theta, sin theta] with
+// the polar-to-Cartesian covariance (sigma_R^2 along the line of sight, (R^2 + sigma_R^2)
+// sigma_theta^2 across it: the second-order term keeps it positive definite at R = 0) and the
+// velocity to 0 with initial_velocity_sigma_mps on each axis. Steps before it do nothing.
+#pragma once
+
+#include "sr_spf.hpp"
+
+#include <Eigen/Core>
+
+#include <optional>
+
+namespace ocp::spf {
+
+struct TargetTrackerParams {
+  double accel_sigma_mps2 = 0.5;             // process noise, white acceleration per axis [m/s^2]
+  double initial_velocity_sigma_mps = 20.0;  // per axis, at initialization [m/s]
+  double sigma_range_m = 1.0;                // paper: sigma_R = 1 m
+  double sigma_bearing_rad = 0.017453292519943295;  // paper: sigma_theta = 1 deg
+  double sigma_f = 1.7320508075688772;       // eq. (5) scaling; sqrt(3): W0c = 0.958 > 0 at n_a = 8
+  double reject_inflation = 1.0;             // SrSpfOptions::reject_inflation
+};
+
+/// Throws std::invalid_argument naming the field ("TargetTrackerParams.sigma_range_m = -1:
+/// expected a finite value > 0").
+void validate_target_tracker_params(const TargetTrackerParams& params);
+
+/// One pseudorange/bearing measurement, taken at the end of the step it is passed to.
+struct TargetMeasurement {
+  double range_m = 0.0;      // horizontal range [m]
+  double bearing_rad = 0.0;  // from north, positive east [rad] (any branch; wrapped internally)
+  Eigen::Vector2d uav_position_ne_m = Eigen::Vector2d::Zero();  // UAV (north, east) [m]
+};
+
+class TargetTracker {
+ public:
+  static constexpr int kStates = 4;
+  static constexpr int kProcessNoise = 2;
+  static constexpr int kMeasurementNoise = 2;
+
+  /// Validates (throws std::invalid_argument naming the field).
+  explicit TargetTracker(const TargetTrackerParams& params = {});
+
+  /// Predict by dt_s (> 0 and finite once initialized; 0 is allowed: update only), then update
+  /// with m when given. Before the first measurement: nothing (report.predicted = false); the
+  /// first measurement initializes the state (report.message says so). Never throws.
+  StepReport step(double dt_s, const std::optional<TargetMeasurement>& m);
+
+  bool initialized() const { return initialized_; }
+  /// Forget the track (the next measurement initializes again).
+  void reset() { initialized_ = false; }
+
+  /// [north, east, v_north, v_east]; zeros before initialization.
+  Eigen::Vector4d state() const { return filter_.x(); }
+  /// Lower-triangular S with P = S S^T.
+  Eigen::Matrix4d sqrt_covariance() const { return filter_.S(); }
+  Eigen::Matrix4d covariance() const { return filter_.covariance(); }
+
+  const TargetTrackerParams& params() const { return params_; }
+  const SrSpf& filter() const { return filter_; }
+
+  /// The initial (x, S) the tracker uses for a first measurement (a pure function, for tests).
+  static std::pair<Eigen::Vector4d, Eigen::Matrix4d> initial_estimate(
+      const TargetTrackerParams& params, const TargetMeasurement& m);
+
+ private:
+  TargetTrackerParams params_;
+  SrSpf filter_;
+  bool initialized_ = false;
+  // Read by the model functions, which step() binds to `this` (a capture small enough for
+  // std::function's inline storage: no allocation, and copies of the tracker stay valid).
+  double dt_s_ = 0.0;
+  Eigen::Vector2d uav_ne_m_ = Eigen::Vector2d::Zero();
+  Mat sqrt_Q_, sqrt_R_;
+  Vec y_;
+};
+
+}  // namespace ocp::spf
