@@ -42,18 +42,19 @@ std::string size_of(const Mat& m) {
 
 }  // namespace
 
-SigmaWeights sigma_weights(int n_a, double sigma_f) {
+SigmaWeights sigma_weights(int n_a, double sigma_f, double beta) {
   if (n_a < 1) bad_config("n_a", std::to_string(n_a), ">= 1");
   if (!std::isfinite(sigma_f) || sigma_f <= 0.0) {
     bad_config("sigma_f", show(sigma_f), "a finite value > 0");
   }
+  if (!std::isfinite(beta)) bad_config("beta", show(beta), "a finite value");
   const double sf2 = sigma_f * sigma_f;
   const double n = static_cast<double>(n_a);
   SigmaWeights w;
   w.n_a = n_a;
   w.sigma_f = sigma_f;
   w.mean0 = (sf2 - n) / sf2;            // eq. (6)
-  w.cov0 = w.mean0 + 3.0 - sf2 / n;     // eq. (6)
+  w.cov0 = w.mean0 + 1.0 - sf2 / n + beta;  // eq. (6): beta = 2
   w.other = 1.0 / (2.0 * sf2);          // eq. (6)
   return w;
 }
@@ -127,7 +128,7 @@ SrSpf::SrSpf(int n, int nw, int nv, const SrSpfOptions& options)
     bad_config("SrSpfOptions.reject_inflation", show(options.reject_inflation),
                "a finite value >= 1");
   }
-  weights_ = sigma_weights(n_a_, options.sigma_f);  // throws for a bad sigma_f
+  weights_ = sigma_weights(n_a_, options.sigma_f, options.beta);  // throws for bad values
   sqrt_w_ = std::sqrt(weights_.other);
   sqrt_abs_w0c_ = std::sqrt(std::abs(weights_.cov0));
   sign_w0c_ = weights_.cov0 > 0.0 ? 1.0 : (weights_.cov0 < 0.0 ? -1.0 : 0.0);

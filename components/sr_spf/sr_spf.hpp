@@ -68,18 +68,25 @@ struct SigmaWeights {
   int n_a = 0;
   double sigma_f = 0.0;
   double mean0 = 0.0;  // W0m = (sf^2 - n_a) / sf^2
-  double cov0 = 0.0;   // W0c = W0m + 3 - sf^2 / n_a
+  double cov0 = 0.0;   // W0c = W0m + 3 - sf^2 / n_a (beta = 2)
   double other = 0.0;  // W = 1 / (2 sf^2), points 1 .. 2 n_a (mean and covariance)
 };
 
-/// Throws std::invalid_argument for n_a < 1 or a non-finite or non-positive sigma_f.
-SigmaWeights sigma_weights(int n_a, double sigma_f);
+/// Throws std::invalid_argument for n_a < 1, a non-finite or non-positive sigma_f or a
+/// non-finite beta. beta = 2 is eq. (6); in general W0c = W0m + 1 - sf^2 / n_a + beta (the
+/// scaled unscented transform's beta).
+SigmaWeights sigma_weights(int n_a, double sigma_f, double beta = 2.0);
 
 struct SrSpfOptions {
   /// Distance of the sigma points from the mean, in standard deviations (eq. 5). sqrt(3):
   /// Julier's sf^2 = n + kappa = 3, which matches the Gaussian's fourth moment along each axis.
   /// W0c is then > 0 for n_a <= 11 and < 0 above (e.g. -24 at n_a = 84: one downdate per step).
   double sigma_f = 1.7320508075688772;
+  /// W0c = W0m + 1 - sf^2 / n_a + beta; the paper's eq. (6) is beta = 2 (optimal for Gaussian
+  /// priors). For beta >= 0 the weighted covariances of A7/A8 are positive semi-definite for
+  /// any point values (README, "Why a downdate rarely fails"), so a downdate fails only by
+  /// rounding; beta < 0 removes that guarantee (sr_spf_test forces a failure with beta = -10).
+  double beta = 2.0;
   /// The 2 n_v points that perturb only v have the (x, w) of point 0, so f gives the same value
   /// there: it is copied instead of evaluated (2 n_v fewer f calls). Exact for a pure f; switch
   /// off for an f with side effects (call counters in tests).

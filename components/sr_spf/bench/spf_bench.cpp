@@ -5,7 +5,9 @@
 //                          points) and cheap placeholder models f = x + 0.01 sin(x) + w,
 //                          h = 16 rows of x + 0.01 x^2 + v: the filter's own cost; arg 1:
 //                          with the 16-row update, 0: prediction only. Labels give sigma_f.
-//   BM_PlaceholderModels34 the placeholder f and h calls alone (169 + 169), to subtract.
+//   BM_PlaceholderModels34 the placeholder f and h calls of one updating step alone (137 f: the
+//                          2 n_v points that perturb only v reuse point 0's f; 169 h), to
+//                          subtract: step - models = the filter's own cost.
 #include "sr_spf.hpp"
 #include "target_tracker.hpp"
 
@@ -102,7 +104,7 @@ void BM_PlaceholderModels34(benchmark::State& state) {
   const Vec v = Vec::Constant(kNv, 0.01);
   for (auto _ : state) {
     for (int i = 0; i < 169; ++i) {
-      Vec a = f(x, w);
+      Vec a = i < 137 ? f(x, w) : x;
       benchmark::DoNotOptimize(a.data());
       Vec b = h(a, v);
       benchmark::DoNotOptimize(b.data());

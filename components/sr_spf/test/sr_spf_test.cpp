@@ -665,53 +665,94 @@ TEST(SrSpfRecovery, NonFiniteProcessModelRejectsTheStepAndKeepsTheEstimate) {
   EXPECT_TRUE(filter.step(pendulum_f, sQ, &h, &y, sR).updated);
 }
 
-// By SigmaWeights.WeightedCovarianceIsPositiveSemiDefiniteForAnyPoints a downdate can fail only
-// by rounding, when the true result is (nearly) singular: here an almost noise-free measurement
-// of both states with W0c < 0 (sf = 1). Which of these deterministic cases fail depends on the
-// rounding of the platform; at least one must, and every failure must fall back to the
-// prediction (and every success stay a valid factor).
-TEST(SrSpfRecovery, DowndateFailureOnANearlySingularUpdateFallsBackToThePrediction) {
+// By SigmaWeights.WeightedCovarianceIsPositiveSemiDefiniteForAnyPoints (beta = 2) a downdate
+// can fail only by rounding. Even a tiny sigma_f (the alpha = 1e-3 .. 1e-5 of many UKF
+// references: W0m = 1 - n_a / sf^2 down to -5e10, so the weighted means cancel massively) gives
+// none here: the square-root form stays a valid factor.
+TEST(SrSpfRecovery, TinySigmaScalingStaysPositiveDefinite) {
   const ProcessFn f = [](const Vec& x, const Vec& w) -> Vec {
-    Vec out = x;
-    out(0) += 0.1 * x(1) + 1e-3 * x(0) * x(0);
-    return out + w;
+    Vec out(2);
+    out(0) = x(0) + 0.3 * x(1) + 0.1 * std::sin(x(0)) + w(0);
+    out(1) = x(1) - 0.2 * x(0) + 0.05 * x(0) * x(0) + w(1);
+    return out;
   };
-  const MeasurementFn h = [](const Vec& x, const Vec& v) -> Vec { return x + v; };
-  SrSpfOptions options;
-  options.sigma_f = 1.0;
-  int failures = 0;
+  const MeasurementFn h = [](const Vec& x, const Vec& v) -> Vec {
+    Vec y(1);
+    y(0) = x(0) + 0.1 * x(1) * x(1) + v(0);
+    return y;
+  };
   for (int trial = 0; trial < 200; ++trial) {
-    const double scale = std::pow(10.0, 2.0 + 4.0 * trial / 200.0);
-    const double sigma_r = std::pow(10.0, -14.0 + 6.0 * ((trial * 37) % 200) / 200.0);
-    SrSpf a(2, 2, 2, options);
-    SrSpf b(2, 2, 2, options);
+    SrSpfOptions options;
+    options.sigma_f = std::pow(10.0, -5.0 + 2.0 * trial / 200.0);
+    SrSpf a(2, 2, 1, options);
     Mat S0(2, 2);
-    S0 << scale, 0.0, 0.3 * scale, 0.9 * scale;
+    S0 << 0.5, 0.0, 0.2, 0.3;
     Vec x0(2);
-    x0 << 0.1 * trial, -2.0;
+    x0 << 1.0 + 0.01 * trial, -2.0;
     a.reset(x0, S0);
-    b.reset(x0, S0);
-    const Mat sQ = 1e-3 * scale * Mat::Identity(2, 2);
-    const Mat sR = sigma_r * Mat::Identity(2, 2);
-    Vec y(2);
-    y << 5.0, -7.0;
-    const StepReport r = a.step(f, sQ, &h, &y, sR);
-    EXPECT_FALSE(!r.updated && !r.recovered);
-    ASSERT_TRUE(a.S().allFinite());
-    ASSERT_TRUE(is_lower_with_nonnegative_diagonal(a.S()));
-    if (r.downdate_failed) {
-      ++failures;
-      EXPECT_TRUE(r.recovered);
-      EXPECT_TRUE(r.predicted);
-      EXPECT_FALSE(r.updated);
-      EXPECT_NE(r.message.find("downdate"), std::string::npos) << r.message;
-      b.step(f, sQ, nullptr, nullptr, sR);
-      EXPECT_EQ(a.x(), b.x());
-      EXPECT_EQ(a.S(), b.S());
+    const Mat sQ = 0.05 * Mat::Identity(2, 2);
+    const Mat sR = 0.1 * Mat::Identity(1, 1);
+    const Vec y = Vec::Constant(1, 1.5);
+    for (int k = 0; k < 5; ++k) {
+      const StepReport r =
+          k % 2 == 0 ? a.step(f, sQ, &h, &y, sR) : a.step(f, sQ, nullptr, nullptr, sR);
+      ASSERT_FALSE(r.recovered) << "sigma_f " << options.sigma_f << ": " << r.message;
+      ASSERT_TRUE(is_lower_with_nonnegative_diagonal(a.S()));
+      ASSERT_GT(a.S().diagonal().minCoeff(), 0.0);
     }
   }
-  EXPECT_GT(failures, 0);
-  std::printf("nearly singular updates: %d of 200 downdates detected as failed\n", failures);
+}
+
+// With beta = -10 (W0c = -11.3 at n_a = 3, sf = 1) the guarantee is gone and a curved model
+// makes the weighted covariance indefinite by a wide margin: h = x^2 + v and f = x^2 + w at
+// x = 0 put every non-centre point on one side of the centre. Hand computation: P_yy = 0.5 (0 +
+// 2.0002 + 0.81 + 1.21) - 11.33 * 1.0002 < 0; prediction: 0.5 (2.0002 + 2) - 11.33 < 0.
+TEST(SrSpfRecovery, FailedDowndateRejectsTheMeasurementOrTheStep) {
+  SrSpfOptions options;
+  options.sigma_f = 1.0;
+  options.beta = -10.0;
+  const Mat sQ = 0.01 * Mat::Identity(1, 1);
+  const Mat sR = 0.1 * Mat::Identity(1, 1);
+  const Vec x0 = Vec::Zero(1);
+  const Mat S0 = Mat::Identity(1, 1);
+  const Vec y = Vec::Constant(1, 1e6);  // a wildly inconsistent measurement, for good measure
+
+  // The measurement's downdate (S_yy) fails: the measurement is rejected, the step predicted.
+  const ProcessFn f_linear = [](const Vec& x, const Vec& w) -> Vec { return x + w; };
+  const MeasurementFn h_square = [](const Vec& x, const Vec& v) -> Vec {
+    return x.cwiseAbs2() + v;
+  };
+  SrSpf a(1, 1, 1, options);
+  SrSpf b(1, 1, 1, options);
+  a.reset(x0, S0);
+  b.reset(x0, S0);
+  const StepReport r = a.step(f_linear, sQ, &h_square, &y, sR);
+  EXPECT_TRUE(r.downdate_failed);
+  EXPECT_TRUE(r.recovered);
+  EXPECT_TRUE(r.predicted);
+  EXPECT_FALSE(r.updated);
+  EXPECT_NE(r.message.find("P_yy downdate"), std::string::npos) << r.message;
+  EXPECT_TRUE(b.step(f_linear, sQ, nullptr, nullptr, sR).predicted);
+  EXPECT_EQ(a.x(), b.x());
+  EXPECT_EQ(a.S(), b.S());
+
+  // The prediction's downdate fails: the step is rejected and the estimate kept.
+  const ProcessFn f_square = [](const Vec& x, const Vec& w) -> Vec { return x.cwiseAbs2() + w; };
+  SrSpf c(1, 1, 1, options);
+  c.reset(x0, S0);
+  const StepReport rc = c.step(f_square, sQ, nullptr, nullptr, sR);
+  EXPECT_TRUE(rc.downdate_failed);
+  EXPECT_TRUE(rc.recovered);
+  EXPECT_FALSE(rc.predicted);
+  EXPECT_NE(rc.message.find("predicted covariance downdate"), std::string::npos) << rc.message;
+  EXPECT_EQ(c.x(), x0);
+  EXPECT_EQ(c.S(), S0);
+
+  // With the paper's beta = 2 the same models are fine.
+  SrSpf d(1, 1, 1, SrSpfOptions{1.0});
+  d.reset(x0, S0);
+  EXPECT_FALSE(d.step(f_linear, sQ, &h_square, &y, sR).recovered);
+  EXPECT_FALSE(d.step(f_square, sQ, nullptr, nullptr, sR).recovered);
 }
 
 }  // namespace

@@ -15,7 +15,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -116,22 +115,20 @@ TEST(TargetTracker, RejectsBadInputsWithoutThrowing) {
 TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
   constexpr int kRuns = 50;
   constexpr int kSteps = 600;  // 60 s
-  TargetTrackerParams params;  // defaults: sigma_a = 0.5 m/s^2, sigma_v0 = 20 m/s
-  if (std::getenv("SPF_SF")) params.sigma_f = std::atof(std::getenv("SPF_SF"));
-  if (std::getenv("SPF_SA")) params.accel_sigma_mps2 = std::atof(std::getenv("SPF_SA"));
+  const TargetTrackerParams params;  // defaults: sigma_a = 0.5 m/s^2, sigma_v0 = 20 m/s
+  // Seeds kSeedBase + run (README, "Tests": how often 95 % bounds fail by chance).
+  constexpr int kSeedBase = 100;
   std::vector<double> nees_sum(kSteps, 0.0);
-  std::vector<double> nis_bucket(10, 0.0);
   double nis_total = 0.0;
   double nis_dof = 0.0;
   for (int run = 0; run < kRuns; ++run) {
-    const int seed_base = std::getenv("SPF_SEED") ? std::atoi(std::getenv("SPF_SEED")) : 100;
-    sim::NoiseRng rng(seed_base + run);
+    sim::NoiseRng rng(kSeedBase + run);
     sim::TargetParams tp;
     tp.initial_position_ne_m = Eigen::Vector2d(600.0, -200.0);
     tp.initial_velocity_ne_mps = params.initial_velocity_sigma_mps *
                                  Eigen::Vector2d(rng.normal(), rng.normal());
     sim::TargetTrajectory traj(tp);
-    sim::RangeBearingSensor sensor(sim::RangeBearingSensorParams{}, kDt, 9000 + seed_base + run);
+    sim::RangeBearingSensor sensor(sim::RangeBearingSensorParams{}, kDt, 9000 + kSeedBase + run);
     TargetTracker tracker(params);
     sim::TargetState<double> truth = traj.state_at(0.0);
     int k_measured = -1;
@@ -146,7 +143,6 @@ TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
       if (r.updated) {
         nis_total += r.nis;
         nis_dof += r.innovation_dim;
-        nis_bucket[k / 60] += r.nis / (2.0 * kRuns * 60);
       }
       if (k_measured < 0) k_measured = k;
       nees_sum[k] += nees(tracker, truth);
@@ -170,12 +166,10 @@ TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
     const double avg = nees_sum[k] / kRuns;
     mean += avg / kSteps;
     if (avg >= lo && avg <= hi) ++inside;
-    if (std::getenv("SPF_DEBUG") && k % 10 == 0) std::printf("k %d nees %.3f\n", k, avg);
   }
   EXPECT_GE(inside, 0.85 * kSteps);
   EXPECT_GT(mean, lo);
   EXPECT_LT(mean, hi);
-  if (std::getenv("SPF_DEBUG")) for (double b : nis_bucket) std::printf("nis %.4f\n", b);
   const double nis_lo = test::chi_square_quantile(0.025, nis_dof);
   const double nis_hi = test::chi_square_quantile(0.975, nis_dof);
   EXPECT_GT(nis_total, nis_lo);
