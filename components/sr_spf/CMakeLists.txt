@@ -4,7 +4,8 @@
 #   ocp_sr_spf_core  static library, middleware-free (std, Eigen, and sim/target's header-only
 #                    model functions through ocp_target): the generic SR-SPF and the target tracker
 #   sr_spf_test      GoogleTest executable (unless OCP_BUILD_TESTS or BUILD_TESTING is off)
-#   spf_bench        Google Benchmark executable (only when the benchmark package is found)
+#   spf_bench        Google Benchmark executable (only when the benchmark package is found and
+#                    OCP_BUILD_BENCH is not off)
 #
 # Works from the top-level build (sim/ is added before components/, so ocp_target exists) and
 # from a scratch top-level project, where this file adds sim/target (and through it sim/sensors)
@@ -67,10 +68,15 @@ if(_ocp_sr_spf_tests)
   gtest_discover_tests(sr_spf_test DISCOVERY_TIMEOUT 60)
 endif()
 
-if(NOT TARGET benchmark::benchmark)
+# The benchmark: when the benchmark package is found, unless the top level switched benchmarks off.
+set(_ocp_sr_spf_bench ON)
+if(DEFINED OCP_BUILD_BENCH AND NOT OCP_BUILD_BENCH)
+  set(_ocp_sr_spf_bench OFF)
+endif()
+if(_ocp_sr_spf_bench AND NOT TARGET benchmark::benchmark)
   find_package(benchmark QUIET)
 endif()
-if(TARGET benchmark::benchmark)
+if(_ocp_sr_spf_bench AND TARGET benchmark::benchmark)
   add_executable(spf_bench bench/spf_bench.cpp)
   target_link_libraries(spf_bench PRIVATE ocp_sr_spf_core benchmark::benchmark)
   ocp_sr_spf_warnings(spf_bench)

@@ -8,6 +8,8 @@
 //   BM_PlaceholderModels34 the placeholder f and h calls of one updating step alone (137 f: the
 //                          2 n_v points that perturb only v reuse point 0's f; 169 h), to
 //                          subtract: step - models = the filter's own cost.
+//   BM_Triangularize       orth{} alone (Householder QR of the transposed deviations): 168 x 34
+//                          (A8) and 168 x 16 (S_yy).
 #include "sr_spf.hpp"
 #include "target_tracker.hpp"
 
@@ -112,6 +114,19 @@ void BM_PlaceholderModels34(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlaceholderModels34)->Unit(benchmark::kMicrosecond);
+
+void BM_Triangularize(benchmark::State& state) {
+  const int cols = static_cast<int>(state.range(0));
+  ocp::sim::NoiseRng rng(5);
+  const Mat At = Mat::NullaryExpr(168, cols, [&] { return rng.normal(); });
+  Eigen::HouseholderQR<Mat> qr(168, cols);
+  Mat L;
+  for (auto _ : state) {
+    ocp::spf::triangularize(At, qr, L);
+    benchmark::DoNotOptimize(L.data());
+  }
+}
+BENCHMARK(BM_Triangularize)->Arg(34)->Arg(16)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
