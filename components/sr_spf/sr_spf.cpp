@@ -386,16 +386,32 @@ StepReport SrSpf::run(const ProcessFn& f, const Mat& sqrt_Q, const MeasurementFn
   }
 
   std::string why;
-  if (!propagate(f, sqrt_Q, why)) {  // (A10), (A1), (A3), (A5)
+  bool propagated = false;
+  try {
+    propagated = propagate(f, sqrt_Q, why);  // (A10), (A1), (A3), (A5)
+  } catch (const std::exception& e) {
+    why = std::string("f threw: ") + e.what();
+  } catch (...) {
+    why = "f threw";
+  }
+  if (!propagated) {
     report.non_finite = why.find("not finite") != std::string::npos;
-    report.invalid_input = !report.non_finite;
+    report.invalid_input = why.find("rows") != std::string::npos;
     return reject_step(why);
   }
 
   const bool measure = h != nullptr && static_cast<bool>(*h) && y != nullptr;
   if (measure) report.innovation_dim = static_cast<int>(y->size());
   if (measure && y->size() > 0) {
-    if (update(*h, *y, sqrt_R, residual, report)) {  // (A2), (A4), (A6), (A7), (A8)
+    bool updated = false;
+    try {
+      updated = update(*h, *y, sqrt_R, residual, report);  // (A2), (A4), (A6), (A7), (A8)
+    } catch (const std::exception& e) {
+      report.message = std::string("measurement rejected: h or the residual threw: ") + e.what();
+    } catch (...) {
+      report.message = "measurement rejected: h or the residual threw";
+    }
+    if (updated) {
       x_.swap(x_new_);
       S_.swap(S_new_);
       report.predicted = true;
@@ -424,7 +440,8 @@ StepReport SrSpf::step(const ProcessFn& f, const Mat& sqrt_Q, const MeasurementF
   try {
     return run(f, sqrt_Q, h, y, sqrt_R, residual);
   } catch (const std::exception& e) {
-    // A user function threw (or an allocation failed): x_ and S_ were not touched.
+    // Exceptions of f, h and the residual are handled in run(); this is the rest (an allocation
+    // failure): x_ and S_ were not touched.
     StepReport report;
     report.recovered = true;
     try {

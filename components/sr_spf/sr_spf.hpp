@@ -36,8 +36,9 @@
 //     the S_yy or S_xx downdate not positive definite, a non-finite gain): the measurement is
 //     rejected and the step is a prediction-only step from the same propagated points;
 //     A bad sqrt_R or y (size, non-finite values) rejects the measurement the same way.
-//   - the prediction fails (f non-finite or of the wrong size, the predicted downdate fails, a
-//     bad sqrt_Q): the step is rejected, x is kept and S is kept, multiplied by
+//     So does an exception thrown by h or the residual.
+//   - the prediction fails (f non-finite, of the wrong size or throwing, the predicted downdate
+//     fails, a bad sqrt_Q): the step is rejected, x is kept and S is kept, multiplied by
 //     SrSpfOptions::reject_inflation (1 by default: unchanged); the time index does not advance.
 //   StepReport says which (recovered, downdate_failed, non_finite, invalid_input, message); the
 //   component counts it in its health.

@@ -58,6 +58,11 @@ TargetTracker::TargetTracker(const TargetTrackerParams& params)
   y_ = Vec::Zero(sim::kRangeBearingDim);
 }
 
+void TargetTracker::reset() {
+  initialized_ = false;
+  filter_.reset(Vec::Zero(kStates), Mat::Zero(kStates, kStates));
+}
+
 std::pair<Eigen::Vector4d, Eigen::Matrix4d> TargetTracker::initial_estimate(
     const TargetTrackerParams& p, const TargetMeasurement& m) {
   const double r = m.range_m;

@@ -65,8 +65,8 @@ class TargetTracker {
   StepReport step(double dt_s, const std::optional<TargetMeasurement>& m);
 
   bool initialized() const { return initialized_; }
-  /// Forget the track (the next measurement initializes again).
-  void reset() { initialized_ = false; }
+  /// Forget the track (the next measurement initializes again; state and covariance read 0).
+  void reset();
 
   /// [north, east, v_north, v_east]; zeros before initialization.
   Eigen::Vector4d state() const { return filter_.x(); }

@@ -661,6 +661,21 @@ TEST(SrSpfRecovery, NonFiniteProcessModelRejectsTheStepAndKeepsTheEstimate) {
   EXPECT_TRUE(filter.step(f_short, sQ, nullptr, nullptr, sR).invalid_input);
   EXPECT_EQ(filter.x(), x_before);
   EXPECT_EQ(filter.S(), S_before);
+  // A throwing h rejects only the measurement.
+  const MeasurementFn h_throw = [](const Vec&, const Vec&) -> Vec {
+    throw std::runtime_error("h boom");
+  };
+  SrSpf c(kN, kNw, kNv);
+  SrSpf d(kN, kNw, kNv);
+  c.reset(pendulum_x0(), pendulum_S0());
+  d.reset(pendulum_x0(), pendulum_S0());
+  const StepReport rh = c.step(pendulum_f, sQ, &h_throw, &y, sR);
+  EXPECT_TRUE(rh.recovered);
+  EXPECT_TRUE(rh.predicted);
+  EXPECT_NE(rh.message.find("h boom"), std::string::npos) << rh.message;
+  d.step(pendulum_f, sQ, nullptr, nullptr, sR);
+  EXPECT_EQ(c.x(), d.x());
+  EXPECT_EQ(c.S(), d.S());
   // And the filter still works afterwards.
   EXPECT_TRUE(filter.step(pendulum_f, sQ, &h, &y, sR).updated);
 }

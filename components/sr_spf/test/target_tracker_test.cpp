@@ -107,6 +107,13 @@ TEST(TargetTracker, RejectsBadInputsWithoutThrowing) {
   EXPECT_TRUE(r.recovered);
   EXPECT_TRUE(r.predicted);  // the measurement was rejected, the prediction done
   EXPECT_FALSE(r.updated);
+  t.reset();
+  EXPECT_FALSE(t.initialized());
+  EXPECT_EQ(t.state(), Eigen::Vector4d::Zero());
+  m.bearing_rad = 1.0;
+  t.step(kDt, m);
+  EXPECT_TRUE(t.initialized());
+  EXPECT_NEAR(t.state()(sim::kTargetNorth), 200.0 * std::cos(1.0), 1e-9);
 }
 
 // Truth moving by the tracker's own model (white acceleration, sigma_a per axis, constant over
