@@ -321,10 +321,6 @@ TEST(Triangularize, GivesTheLowerFactorOfTheGramMatrix) {
 
 // ---------------------------------------------------------------------------------------------
 
-struct OracleCase {
-  double sigma_f;
-};
-
 class SrSpfVsFullCovariance : public ::testing::TestWithParam<double> {};
 
 TEST_P(SrSpfVsFullCovariance, EqualsTheFullCovarianceFilterStepByStep) {
