@@ -6,6 +6,11 @@
 //   wind   w = [w_N w_E w_D]                              (paper eq. 34's w_k)
 //   xdot = dynamics(x, u, w, params)       continuous time
 //   x_{k+1} = rk4_step(x, u, w, params, dt)  paper eq. (34) as one RK4 step with u, w held
+//   c = aero_coefficients(x, u, params)      the six coefficients of eq. (35)
+//   dynamics_from_coefficients(x, u, c, w, params), rk4_step_from_coefficients(...),
+//   specific_force_from_coefficients(x, u, c, params): the same equations with the six
+//     coefficient values given (the SR-SPF's "two-step" estimator carries them as states);
+//     dynamics() is dynamics_from_coefficients() at c = aero_coefficients(), one implementation
 //
 // Frames and units (SI, angles in rad):
 //  - earth frame: local North-East-Down, flat earth, constant gravity; the position states are
@@ -127,6 +132,42 @@ struct ForcesAndMoments {
   Vector3<T> moment_body_nm;    // rolling, pitching, yawing moment about the CG, body axes
 };
 
+/// The six non-dimensional coefficients of eq. (35) at (x, u) with the derivatives of p: the
+/// aerodynamic model alone (no loads). Needs only V, alpha, beta and the rates of x.
+template <typename T, typename P>
+AeroCoefficientValues<T> aero_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                           const AircraftParamsT<P>& p) {
+  const AeroCoefficientsT<P>& a = p.aero;
+  const T& airspeed = x(kV);
+  const T& alpha = x(kAlpha);
+  const T& beta = x(kBeta);
+  const T& de = u(kElevator);
+  const T& da = u(kAileron);
+  const T& dr = u(kRudder);
+  const T& df = u(kFlap);
+
+  // Non-dimensional rates of eq. (35): p b / 2V, q c / 2V, r b / 2V.
+  const T half_over_v = 0.5 / airspeed;
+  const T p_hat = x(kP) * p.wing_span_m * half_over_v;
+  const T q_hat = x(kQ) * p.mean_chord_m * half_over_v;
+  const T r_hat = x(kR) * p.wing_span_m * half_over_v;
+
+  // Eq. (35), expanded about zero.
+  AeroCoefficientValues<T> c;
+  c.c_lift = a.c_lift_0 + a.c_lift_alpha * alpha + a.c_lift_q * q_hat + a.c_lift_delta_e * de +
+             a.c_lift_delta_f * df;
+  c.c_drag = a.c_drag_0 + a.c_drag_alpha * alpha + a.c_drag_delta_e * de + a.c_drag_delta_f * df +
+             a.c_drag_k * (c.c_lift * c.c_lift);
+  c.c_side = a.c_side_beta * beta + a.c_side_p * p_hat + a.c_side_r * r_hat + a.c_side_delta_r * dr;
+  c.c_roll = a.c_roll_beta * beta + a.c_roll_p * p_hat + a.c_roll_r * r_hat +
+             a.c_roll_delta_a * da + a.c_roll_delta_r * dr;
+  c.c_pitch = a.c_pitch_0 + a.c_pitch_alpha * alpha + a.c_pitch_q * q_hat +
+              a.c_pitch_delta_e * de + a.c_pitch_delta_f * df;
+  c.c_yaw = a.c_yaw_beta * beta + a.c_yaw_p * p_hat + a.c_yaw_r * r_hat + a.c_yaw_delta_a * da +
+            a.c_yaw_delta_r * dr;
+  return c;
+}
+
 namespace detail {
 
 // Sines and cosines of the five angles, computed once per evaluation.
@@ -166,45 +207,23 @@ struct BodyToNed {
   }
 };
 
+// Loads from given values of the six coefficients (eq. 35's left-hand sides): the one place
+// where coefficients become forces and moments, shared by the eq. (35) model (dynamics()) and
+// the estimators that carry the coefficients themselves (dynamics_from_coefficients()).
 template <typename T, typename P>
-ForcesAndMoments<T> forces_and_moments(const StateVector<T>& x, const InputVector<T>& u,
-                                       const Trig<T>& t, const AircraftParamsT<P>& p) {
+ForcesAndMoments<T> loads_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                            const AeroCoefficientValues<T>& c, const Trig<T>& t,
+                                            const AircraftParamsT<P>& p) {
   using std::cos;
   using std::sin;
-  const AeroCoefficientsT<P>& a = p.aero;
   const T& airspeed = x(kV);
-  const T& alpha = x(kAlpha);
-  const T& beta = x(kBeta);
   const T& thrust = u(kThrust);
-  const T& de = u(kElevator);
-  const T& da = u(kAileron);
-  const T& dr = u(kRudder);
-  const T& df = u(kFlap);
 
   ForcesAndMoments<T> out;
+  out.coefficients = c;
   const T rho = air_density(x(kH), p);
   out.dynamic_pressure_pa = 0.5 * rho * airspeed * airspeed;
   const T qs = out.dynamic_pressure_pa * p.wing_area_m2;
-
-  // Non-dimensional rates of eq. (35): p b / 2V, q c / 2V, r b / 2V.
-  const T half_over_v = 0.5 / airspeed;
-  const T p_hat = x(kP) * p.wing_span_m * half_over_v;
-  const T q_hat = x(kQ) * p.mean_chord_m * half_over_v;
-  const T r_hat = x(kR) * p.wing_span_m * half_over_v;
-
-  // Eq. (35), expanded about zero.
-  AeroCoefficientValues<T>& c = out.coefficients;
-  c.c_lift = a.c_lift_0 + a.c_lift_alpha * alpha + a.c_lift_q * q_hat + a.c_lift_delta_e * de +
-             a.c_lift_delta_f * df;
-  c.c_drag = a.c_drag_0 + a.c_drag_alpha * alpha + a.c_drag_delta_e * de + a.c_drag_delta_f * df +
-             a.c_drag_k * (c.c_lift * c.c_lift);
-  c.c_side = a.c_side_beta * beta + a.c_side_p * p_hat + a.c_side_r * r_hat + a.c_side_delta_r * dr;
-  c.c_roll = a.c_roll_beta * beta + a.c_roll_p * p_hat + a.c_roll_r * r_hat +
-             a.c_roll_delta_a * da + a.c_roll_delta_r * dr;
-  c.c_pitch = a.c_pitch_0 + a.c_pitch_alpha * alpha + a.c_pitch_q * q_hat +
-              a.c_pitch_delta_e * de + a.c_pitch_delta_f * df;
-  c.c_yaw = a.c_yaw_beta * beta + a.c_yaw_p * p_hat + a.c_yaw_r * r_hat + a.c_yaw_delta_a * da +
-            a.c_yaw_delta_r * dr;
 
   out.drag_n = qs * c.c_drag;
   out.side_n = qs * c.c_side;
@@ -233,22 +252,42 @@ ForcesAndMoments<T> forces_and_moments(const StateVector<T>& x, const InputVecto
 
 }  // namespace detail
 
+/// Aerodynamic and thrust loads at (x, u) from given coefficient values c (the six left-hand
+/// sides of eq. 35, e.g. an estimator's coefficient states); p's aerodynamic derivatives are not
+/// used.
+template <typename T, typename P>
+ForcesAndMoments<T> forces_and_moments_from_coefficients(const StateVector<T>& x,
+                                                         const InputVector<T>& u,
+                                                         const AeroCoefficientValues<T>& c,
+                                                         const AircraftParamsT<P>& p) {
+  return detail::loads_from_coefficients(x, u, c, detail::Trig<T>(x), p);
+}
+
 /// Aerodynamic and thrust loads at (x, u) (also the accelerometer model's input).
 template <typename T, typename P>
 ForcesAndMoments<T> forces_and_moments(const StateVector<T>& x, const InputVector<T>& u,
                                        const AircraftParamsT<P>& p) {
-  return detail::forces_and_moments(x, u, detail::Trig<T>(x), p);
+  return forces_and_moments_from_coefficients(x, u, aero_coefficients(x, u, p), p);
+}
+
+/// Specific force from given coefficient values c, body axes [m/s^2] (see
+/// forces_and_moments_from_coefficients()).
+template <typename T, typename P>
+Vector3<T> specific_force_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                            const AeroCoefficientValues<T>& c,
+                                            const AircraftParamsT<P>& p) {
+  const ForcesAndMoments<T> fm = forces_and_moments_from_coefficients(x, u, c, p);
+  const T inv_mass = 1.0 / T(p.mass_kg);
+  Vector3<T> out;
+  for (int i = 0; i < 3; ++i) out(i) = fm.force_body_n(i) * inv_mass;
+  return out;
 }
 
 /// Specific force (what an ideal accelerometer at the CG measures), body axes [m/s^2].
 template <typename T, typename P>
 Vector3<T> specific_force_body(const StateVector<T>& x, const InputVector<T>& u,
                                const AircraftParamsT<P>& p) {
-  const ForcesAndMoments<T> fm = forces_and_moments(x, u, p);
-  const T inv_mass = 1.0 / T(p.mass_kg);
-  Vector3<T> out;
-  for (int i = 0; i < 3; ++i) out(i) = fm.force_body_n(i) * inv_mass;
-  return out;
+  return specific_force_from_coefficients(x, u, aero_coefficients(x, u, p), p);
 }
 
 /// Air-relative velocity in body axes (u, v, w) [m/s].
@@ -277,14 +316,18 @@ Vector3<T> ground_velocity_ned(const StateVector<T>& x, const Vector3<T>& wind_n
   return out;
 }
 
-/// xdot = f(x, u, w, wdot): wind-rate form (see the header comment for how the wind enters).
+/// xdot with the six coefficients of eq. (35) given as values c instead of computed from p's
+/// derivatives (the "two-step" estimator carries them as states); otherwise exactly dynamics()
+/// (wind-rate form), which is this function at c = aero_coefficients(x, u, p).
 template <typename T, typename P>
-StateVector<T> dynamics(const StateVector<T>& x, const InputVector<T>& u,
-                        const Vector3<T>& wind_ned_mps, const Vector3<T>& wind_rate_ned_mps2,
-                        const AircraftParamsT<P>& p) {
+StateVector<T> dynamics_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                          const AeroCoefficientValues<T>& c,
+                                          const Vector3<T>& wind_ned_mps,
+                                          const Vector3<T>& wind_rate_ned_mps2,
+                                          const AircraftParamsT<P>& p) {
   const detail::Trig<T> t(x);
   const detail::BodyToNed<T> cnb(t);
-  const ForcesAndMoments<T> fm = detail::forces_and_moments(x, u, t, p);
+  const ForcesAndMoments<T> fm = detail::loads_from_coefficients(x, u, c, t, p);
 
   const T& airspeed = x(kV);
   const T& pr = x(kP);
@@ -374,6 +417,24 @@ StateVector<T> dynamics(const StateVector<T>& x, const InputVector<T>& u,
   return xdot;
 }
 
+/// dynamics_from_coefficients() in a steady wind.
+template <typename T, typename P>
+StateVector<T> dynamics_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                          const AeroCoefficientValues<T>& c,
+                                          const Vector3<T>& wind_ned_mps,
+                                          const AircraftParamsT<P>& p) {
+  return dynamics_from_coefficients(x, u, c, wind_ned_mps, Vector3<T>::Zero().eval(), p);
+}
+
+/// xdot = f(x, u, w, wdot): wind-rate form (see the header comment for how the wind enters).
+template <typename T, typename P>
+StateVector<T> dynamics(const StateVector<T>& x, const InputVector<T>& u,
+                        const Vector3<T>& wind_ned_mps, const Vector3<T>& wind_rate_ned_mps2,
+                        const AircraftParamsT<P>& p) {
+  return dynamics_from_coefficients(x, u, aero_coefficients(x, u, p), wind_ned_mps,
+                                    wind_rate_ned_mps2, p);
+}
+
 /// xdot = f(x, u, w): steady uniform wind (enters the position kinematics only).
 template <typename T, typename P>
 StateVector<T> dynamics(const StateVector<T>& x, const InputVector<T>& u,
@@ -381,14 +442,14 @@ StateVector<T> dynamics(const StateVector<T>& x, const InputVector<T>& u,
   return dynamics(x, u, wind_ned_mps, Vector3<T>::Zero().eval(), p);
 }
 
-/// One classical fourth-order Runge-Kutta step of dt_s with u held and the wind varying as
-/// w(t0 + tau) = w + wdot tau over the step (wdot = 0: steady wind).
-template <typename T, typename P>
-StateVector<T> rk4_step(const StateVector<T>& x, const InputVector<T>& u,
-                        const Vector3<T>& wind_ned_mps, const Vector3<T>& wind_rate_ned_mps2,
-                        const AircraftParamsT<P>& p, double dt_s) {
-  // Coefficient-wise updates (no Eigen scalar-times-matrix with a double) so that every scalar
-  // type works without extra Eigen traits.
+namespace detail {
+
+// One classical RK4 step of dt_s of xdot = rhs(x, w, wdot) with the wind varying as
+// w(t0 + tau) = w + wdot tau over the step. Coefficient-wise updates (no Eigen scalar-times-matrix
+// with a double) so that every scalar type works without extra Eigen traits.
+template <typename T, typename Rhs>
+StateVector<T> rk4(const StateVector<T>& x, const Vector3<T>& wind_ned_mps,
+                   const Vector3<T>& wind_rate_ned_mps2, double dt_s, const Rhs& rhs) {
   const auto add_scaled = [](const StateVector<T>& a, const StateVector<T>& b, double s) {
     StateVector<T> out;
     for (int i = 0; i < kNumStates; ++i) out(i) = a(i) + b(i) * s;
@@ -400,17 +461,52 @@ StateVector<T> rk4_step(const StateVector<T>& x, const InputVector<T>& u,
     return out;
   };
   const double h = dt_s;
-  const StateVector<T> k1 = dynamics(x, u, wind_ned_mps, wind_rate_ned_mps2, p);
-  const StateVector<T> k2 =
-      dynamics(add_scaled(x, k1, 0.5 * h), u, wind_at(0.5 * h), wind_rate_ned_mps2, p);
-  const StateVector<T> k3 =
-      dynamics(add_scaled(x, k2, 0.5 * h), u, wind_at(0.5 * h), wind_rate_ned_mps2, p);
-  const StateVector<T> k4 = dynamics(add_scaled(x, k3, h), u, wind_at(h), wind_rate_ned_mps2, p);
+  const StateVector<T> k1 = rhs(x, wind_ned_mps, wind_rate_ned_mps2);
+  const StateVector<T> k2 = rhs(add_scaled(x, k1, 0.5 * h), wind_at(0.5 * h), wind_rate_ned_mps2);
+  const StateVector<T> k3 = rhs(add_scaled(x, k2, 0.5 * h), wind_at(0.5 * h), wind_rate_ned_mps2);
+  const StateVector<T> k4 = rhs(add_scaled(x, k3, h), wind_at(h), wind_rate_ned_mps2);
   StateVector<T> out;
   for (int i = 0; i < kNumStates; ++i) {
     out(i) = x(i) + (k1(i) + 2.0 * k2(i) + 2.0 * k3(i) + k4(i)) * (h / 6.0);
   }
   return out;
+}
+
+}  // namespace detail
+
+/// One classical fourth-order Runge-Kutta step of dt_s with u held and the wind varying as
+/// w(t0 + tau) = w + wdot tau over the step (wdot = 0: steady wind).
+template <typename T, typename P>
+StateVector<T> rk4_step(const StateVector<T>& x, const InputVector<T>& u,
+                        const Vector3<T>& wind_ned_mps, const Vector3<T>& wind_rate_ned_mps2,
+                        const AircraftParamsT<P>& p, double dt_s) {
+  return detail::rk4(x, wind_ned_mps, wind_rate_ned_mps2, dt_s,
+                     [&](const StateVector<T>& xs, const Vector3<T>& w, const Vector3<T>& wd) {
+                       return dynamics(xs, u, w, wd, p);
+                     });
+}
+
+/// RK4 step of dynamics_from_coefficients(): u and the coefficient values c held over the step
+/// (as an estimator's random-walk coefficient states are), the wind as in rk4_step().
+template <typename T, typename P>
+StateVector<T> rk4_step_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                          const AeroCoefficientValues<T>& c,
+                                          const Vector3<T>& wind_ned_mps,
+                                          const Vector3<T>& wind_rate_ned_mps2,
+                                          const AircraftParamsT<P>& p, double dt_s) {
+  return detail::rk4(x, wind_ned_mps, wind_rate_ned_mps2, dt_s,
+                     [&](const StateVector<T>& xs, const Vector3<T>& w, const Vector3<T>& wd) {
+                       return dynamics_from_coefficients(xs, u, c, w, wd, p);
+                     });
+}
+
+/// rk4_step_from_coefficients() in a steady wind.
+template <typename T, typename P>
+StateVector<T> rk4_step_from_coefficients(const StateVector<T>& x, const InputVector<T>& u,
+                                          const AeroCoefficientValues<T>& c,
+                                          const Vector3<T>& wind_ned_mps,
+                                          const AircraftParamsT<P>& p, double dt_s) {
+  return rk4_step_from_coefficients(x, u, c, wind_ned_mps, Vector3<T>::Zero().eval(), p, dt_s);
 }
 
 /// RK4 step in a steady wind.
