@@ -81,3 +81,10 @@ if(_ocp_sr_spf_bench AND TARGET benchmark::benchmark)
   target_link_libraries(spf_bench PRIVATE ocp_sr_spf_core benchmark::benchmark)
   ocp_sr_spf_warnings(spf_bench)
 endif()
+
+# The aircraft estimation models (aero.cmake) and the DDS adapter, in the top-level build.
+if(COMMAND ocp_add_component)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/aero.cmake)
+  ocp_add_component(ocp_sr_spf ADAPTER sr_spf_component.cpp)
+  target_link_libraries(ocp_sr_spf PUBLIC ocp_sr_spf_core ocp_sr_spf_aero)
+endif()
