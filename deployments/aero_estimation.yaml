@@ -17,7 +17,7 @@ components:
       wind: {speed_mps: 0, turbulence: light}
   autopilot:
     params:
-      excitation: {start_s: 5, spacing_s: 4, pulse_s: 0.4, elevator_deg: 3, aileron_deg: 5, rudder_deg: 5}
+      excitation: {start_s: 5, spacing_s: 4, pulse_s: 0.25, elevator_deg: 3, aileron_deg: 5, rudder_deg: 5}
   spf:
     type: ocp.spf.SrSpf
     tasks: {step: {rate_hz: 20}}
@@ -47,6 +47,9 @@ components:
         C_n_delta_r: 0.034
         C_n_delta_a: -0.017
       prior_sigma_fraction: 0.3
+      process:                     # tuned on this flight (docs/results.md)
+        body_rate_radps2: 0.3          # p, q, r: turbulence and the actuators' rate limits
+        derivative_fraction_per_sqrt_s: 0.03
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:
     type: ocp.spf.SrSpf

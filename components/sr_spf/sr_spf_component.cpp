@@ -15,7 +15,9 @@
 #include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
+#include <array>
 #include <cmath>
+#include <deque>
 #include <cstdio>
 #include <fstream>
 #include <numbers>
@@ -81,7 +83,7 @@ class SrSpfComponent final : public Component {
   explicit SrSpfComponent(ComponentContext& ctx)
       : ctx_(ctx),
         sensors_(ctx.input<msg::SensorReport>("sensors", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "sensor reports (aircraft models): each one is a filter step"})),
-        surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.required = false, .description = "commanded surfaces (aircraft models): the filter's u"})),
+        surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.policy = InputPolicy::kQueue, .depth = 64, .required = false, .description = "commanded surfaces (aircraft models): the filter's u, averaged over each step as the plant held them"})),
         target_in_(ctx.input<msg::TargetMeasurement>("target_measurement", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "pseudorange and bearing (target model)"})),
         estimate_(ctx.output<msg::StateEstimate>("estimate", {.required = false, .description = "mean and square-root covariance, NIS"})),
         target_out_(ctx.output<msg::TargetEstimate>("target", {.required = false, .description = "target track (target model)"})),
@@ -129,6 +131,15 @@ class SrSpfComponent final : public Component {
     coeff_sigma_per_sqrt_s_ = ctx.param<double>("process.coefficient_per_sqrt_s", {.unit = "1/sqrt(s)", .default_value = 0.02, .min = 0.0, .description = "aircraft_coeffs: random walk of C_D .. C_n"});
     fault_at_s_ = ctx.param<double>("input_fault.at_s", {.unit = "s", .default_value = -1.0, .description = "from this time on the aileron signal given to the filter is scaled (the paper's failure report); < 0: never"});
     fault_aileron_scale_ = ctx.param<double>("input_fault.aileron_scale", {.default_value = 1.0, .description = "0.5: the paper's experiment 2"});
+    const auto lags = ctx.param<std::vector<double>>("actuator_lag_s", {.unit = "s", .default_value = std::vector<double>{0.25, 0.02, 0.02, 0.02, 0.0}, .min = 0.0, .max = 10.0,
+        .description = "the filter's actuator model: first-order lag per input (thrust, elevator, aileron, rudder, flap); the simulator's defaults", .size = 5});
+    for (std::size_t c = 0; c < 5; ++c) lag_s_[c] = lags[c];
+    // The simulator's step at t_j uses the newest command stamped before t_j (one 0.01 s tick
+    // later) and holds the actuator output of the step's end over the step (half a step
+    // earlier on average): 0.005 s net at 100 Hz. Damping derivatives are sensitive to it
+    // (docs/results.md: C_m_q came out -1.3 with 0 and -7.3 with 0.01 against -4.58).
+    delay_ns_ = static_cast<TimeNs>(std::llround(1e9 * ctx.param<double>("input_delay_s", {.unit = "s", .default_value = 0.005, .min = 0.0, .max = 1.0,
+        .description = "from a command's stamp to its effect on the plant, before the actuator lag"})));
     const double rate = ctx.task_rate_hz("step", 20.0);
     cfg_.dt_s = 1.0 / rate;
     cfg_.rk4_substeps = static_cast<int>(ctx.param<std::int64_t>("rk4_substeps", {.default_value = 1, .min = 1.0, .max = 20.0}));
@@ -149,7 +160,8 @@ class SrSpfComponent final : public Component {
         q.tail<kNumCoefficients>().setConstant(coeff_sigma_per_sqrt_s_ * std::sqrt(cfg_.dt_s));
         sqrt_Q_ = q.asDiagonal();
       }
-      sqrt_R_ = measurement_noise_sqrt(default_measurement_noise_sigma());
+      const double wind_allowance = ctx.param<double>("gps_wind_allowance_mps", {.unit = "m/s", .default_value = 1.0, .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});
+      sqrt_R_ = measurement_noise_sqrt(with_wind_allowance(default_measurement_noise_sigma(), wind_allowance));
     } catch (const std::invalid_argument& e) {
       ctx.config_error("", "parameters the estimation model accepts", e.what());
     }
@@ -167,19 +179,71 @@ class SrSpfComponent final : public Component {
  private:
   enum class Model { kAero, kCoeffs, kTarget };
 
-  void step_aircraft(const Tick& tick) {
+  /// The input the plant applied over [t0, t1), averaged, per channel: the commands' zero-order
+  /// hold, delayed by the plant's one tick, through the actuator's first-order lag (exact for
+  /// piecewise-constant commands: over a piece of length h from y0 towards c the lagged signal
+  /// averages c + (y0 - c) tau / h (1 - exp(-h / tau)), and ends at c + (y0 - c) exp(-h / tau)).
+  /// Rate limits are not modelled. With the input fault, the aileron signal the filter is given
+  /// is scaled from fault_at_s on.
+  aircraft::InputVector<double> held_input(TimeNs t0, TimeNs t1) {
+    aircraft::InputVector<double> u;
+    const TimeNs a = t0 - delay_ns_, b = t1 - delay_ns_;
+    for (int c = 0; c < kNumInputs; ++c) {
+      const double tau = lag_s_[static_cast<std::size_t>(c)];
+      double y = lag_state_(c);
+      double current = held_(c);
+      double sum = 0.0;
+      std::size_t i = 0;
+      TimeNs from = a;
+      while (from < b) {
+        while (i < commands_.size() && commands_[i].first <= from) current = commands_[i++].second(c);
+        TimeNs until = b;
+        if (i < commands_.size() && commands_[i].first < until) until = commands_[i].first;
+        const double h = to_seconds(until - from);
+        if (tau > 0.0) {
+          const double e = std::exp(-h / tau);
+          sum += h * current + (y - current) * tau * (1.0 - e);
+          y = current + (y - current) * e;
+        } else {
+          sum += h * current;
+          y = current;
+        }
+        from = until;
+      }
+      u(c) = b > a ? sum / to_seconds(b - a) : y;
+      lag_state_(c) = y;
+    }
+    // Consume the commands in force before b: the next interval starts there.
+    while (!commands_.empty() && commands_.front().first <= b) {
+      held_ = commands_.front().second;
+      commands_.pop_front();
+    }
+    if (fault_at_s_ >= 0.0 && to_seconds(t0) >= fault_at_s_) u(aircraft::kAileron) *= fault_aileron_scale_;
+    return u;
+  }
+
+  void step_aircraft(const Tick&) {
     if (!filter_) return;
-    aircraft::InputVector<double> u = aircraft::InputVector<double>::Zero();
-    if (const auto* s = surfaces_.latest()) {
-      u << s->thrust_n(), s->elevator_rad(), s->aileron_rad(), s->rudder_rad(), s->flap_rad();
-      if (fault_at_s_ >= 0.0 && tick.time_s() >= fault_at_s_) u(aircraft::kAileron) *= fault_aileron_scale_;
+    for (const auto& c : surfaces_.take()) {
+      aircraft::InputVector<double> u;
+      u << c.thrust_n(), c.elevator_rad(), c.aileron_rad(), c.rudder_rad(), c.flap_rad();
+      if (!u.allFinite()) continue;
+      if (!lag_initialized_) {  // the actuators start where the first command puts them (trim)
+        held_ = lag_state_ = u;
+        lag_initialized_ = true;
+      }
+      commands_.emplace_back(c.header().stamp_ns(), u);
     }
     for (const auto& r : sensors_.take()) {
       const sim::SensorSample s = to_sample(r);
+      const TimeNs stamp = r.header().stamp_ns();
       if (!started_) {
         start_from(s);
+        last_stamp_ = stamp;
         continue;
       }
+      const aircraft::InputVector<double> u = held_input(last_stamp_, stamp);
+      last_stamp_ = stamp;
       const std::uint32_t mask = s.valid_mask;
       const Vec y = select_measurement(s, mask);
       const Vec uu = u;
@@ -326,6 +390,13 @@ class SrSpfComponent final : public Component {
   int last_innovation_dim_ = 0;
   std::uint32_t status_ = 0;
   std::vector<TwoStepSample> samples_;
+  std::deque<std::pair<TimeNs, aircraft::InputVector<double>>> commands_;  // (acts from, u)
+  aircraft::InputVector<double> held_ = aircraft::InputVector<double>::Zero();       // command in force
+  aircraft::InputVector<double> lag_state_ = aircraft::InputVector<double>::Zero();  // actuator outputs
+  bool lag_initialized_ = false;
+  std::array<double, kNumInputs> lag_s_{};
+  TimeNs delay_ns_ = 0;
+  TimeNs last_stamp_ = 0;
   std::uint32_t target_id_ = 1;
 };
 
