@@ -268,6 +268,7 @@ class SrSpfComponent final : public Component {
       last_innovation_dim_ = rep.innovation_dim;
       status_ = rep.recovered ? 1u : 0u;
       if (coeffs_ && !rep.recovered) samples_.push_back(two_step_sample(filter_->x(), uu));
+      write_history(s.time_s);
     }
     if (started_) publish_estimate();
   }
@@ -293,6 +294,28 @@ class SrSpfComponent final : public Component {
       filter_->reset(x0, S0);
     }
     started_ = true;
+  }
+
+  /// One CSV line per step (with --out): time, then each estimated parameter and its 1-sigma.
+  void write_history(double t_s) {
+    if (!history_checked_) {
+      history_checked_ = true;
+      const std::string path = ctx_.output_path("history.csv");
+      if (!path.empty()) {
+        history_.open(path);
+        history_ << "t_s";
+        if (aero_) for (const auto& k : table2_keys()) history_ << "," << k << "," << k << "_sigma";
+        else for (const auto& k : coefficient_names()) history_ << "," << k << "," << k << "_sigma";
+        history_ << ",nis\n";
+      }
+    }
+    if (!history_.is_open()) return;
+    const Vec& x = filter_->x();
+    const Mat& S = filter_->S();
+    history_ << t_s;
+    for (Eigen::Index k = kNumAircraftStates; k < x.size(); ++k)
+      history_ << "," << x(k) << "," << S.row(k).norm();
+    history_ << "," << last_nis_ << "\n";
   }
 
   void publish_estimate() {
@@ -390,6 +413,8 @@ class SrSpfComponent final : public Component {
   int last_innovation_dim_ = 0;
   std::uint32_t status_ = 0;
   std::vector<TwoStepSample> samples_;
+  std::ofstream history_;
+  bool history_checked_ = false;
   std::deque<std::pair<TimeNs, aircraft::InputVector<double>>> commands_;  // (acts from, u)
   aircraft::InputVector<double> held_ = aircraft::InputVector<double>::Zero();       // command in force
   aircraft::InputVector<double> lag_state_ = aircraft::InputVector<double>::Zero();  // actuator outputs

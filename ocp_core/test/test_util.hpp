@@ -89,7 +89,8 @@ struct RunResult {
 /// returns the summary and the trace. Throws on configuration errors.
 inline RunResult run_deployment(const std::string& file, int domain,
                                 const std::vector<std::string>& sets = {},
-                                const std::string& trace_name = "trace.txt") {
+                                const std::string& trace_name = "trace.txt",
+                                const std::string& output_dir = "") {
   Diagnostics d;
   ConfigNode tree = load_descriptor_tree(file, sets, d);
   DeploymentConfig cfg = parse_deployment(tree, file, d);
@@ -97,7 +98,8 @@ inline RunResult run_deployment(const std::string& file, int domain,
   auto assembly = d.empty() ? Assembly::build(cfg, d) : nullptr;
   if (!d.empty()) throw std::runtime_error(d.str());
   RunOptions opts;
-  opts.trace_path = temp_path(std::to_string(domain) + "_" + trace_name);
+  opts.trace_path = trace_name.empty() ? std::string() : temp_path(std::to_string(domain) + "_" + trace_name);
+  opts.output_dir = output_dir;
   opts.run_id = "test-" + std::to_string(domain) + "-" + std::to_string(::getpid());
   RunResult r;
   {
@@ -106,7 +108,7 @@ inline RunResult run_deployment(const std::string& file, int domain,
     r.summary = c.run_lockstep();
     r.health_table = c.health_table();
   }
-  r.trace = read_trace(opts.trace_path);
+  if (!opts.trace_path.empty()) r.trace = read_trace(opts.trace_path);
   return r;
 }
 
