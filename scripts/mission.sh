@@ -1,19 +1,24 @@
 #!/usr/bin/env bash
 # The README's first command: installs what is missing, builds `ocp`, flies a mission.
 #   scripts/mission.sh [descriptor.yaml] [ocp launch options...]
-# Default: deployments/waypoint_flight.yaml (the SeaScan bow-tie flight, 5 min, in lockstep,
-# the simulator and the flight computer in two processes). Every published sample is written to
-# out/<deployment>/trace.<process> (topic + CDR hex per line); components write their reports
-# (an estimator's derivative table, say) to out/<deployment>/<instance>.<file>.
+# Default: deployments/aero_estimation.yaml (the paper's experiment 1: the SeaScan bow-tie flight,
+# 5 min in light turbulence, with the SR-SPF estimating the 22 aerodynamic derivatives; in
+# lockstep, the simulator, the flight computer and the payload in three processes), then the
+# derivative table. Components write their reports (the estimators' derivative tables and
+# histories) to out/<deployment>/<instance>.<file>; add `--trace out/x` to also keep every
+# published sample (topic + CDR hex per line, one file per process).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$here/scripts/install_deps.sh"
 bash "$here/scripts/build.sh" --target ocp >/dev/null
-descriptor="${1:-$here/deployments/waypoint_flight.yaml}"
+descriptor="${1:-$here/deployments/aero_estimation.yaml}"
 shift || true
 name="$(basename "$descriptor" .yaml)"
 out="${OCP_OUT_DIR:-$here/out}/$name"
 mkdir -p "$out"
-"${OCP_BUILD_DIR:-$here/build}/ocp_core/cli/ocp" launch "$descriptor" --trace "$out/trace" --out "$out" "$@"
-echo "outputs: $(ls "$out"/trace* | tr '\n' ' ')"
-echo "  one line per published sample: topic, CDR payload in hex (decode with the IDL in idl/)"
+"${OCP_BUILD_DIR:-$here/build}/ocp_core/cli/ocp" launch "$descriptor" --out "$out" "$@"
+for table in "$out"/*.derivatives.md; do
+  [ -e "$table" ] || continue
+  echo; echo "$(basename "$table" .derivatives.md): derivatives at the end of the flight ($table)"; cat "$table"
+done
+echo; echo "outputs: $(ls "$out"/* | tr '\n' ' ')"

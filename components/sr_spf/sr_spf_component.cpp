@@ -171,9 +171,13 @@ class SrSpfComponent final : public Component {
   void stop() override {
     if (model_ == Model::kTarget || !filter_ || !started_) return;
     std::string text = report();
-    ctx_.log().info("\n{}", text);
     const std::string path = ctx_.output_path("derivatives.md");
-    if (!path.empty()) std::ofstream(path) << text;
+    if (path.empty()) {
+      ctx_.log().info("derivatives at the end of the run:\n{}", text);
+    } else {
+      std::ofstream(path) << text;
+      ctx_.log().info("derivatives at the end of the run: {}", path);
+    }
   }
 
  private:
