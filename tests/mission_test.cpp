@@ -5,6 +5,7 @@
 
 #include "flight_computer.hpp"
 
+#include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/ground_traits.hpp>
 #include <ocp/msg/planning_traits.hpp>
 #include <ocp/msg/target_traits.hpp>
@@ -235,6 +236,35 @@ TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry)
   const double n = static_cast<double>(meas.size());
   EXPECT_NEAR(std::sqrt(sr / n), 1.0, 0.15);                              // sigma_R = 1 m
   EXPECT_NEAR(std::sqrt(sb / n) * 180 / std::numbers::pi, 1.0, 0.15);     // sigma_theta = 1 deg
+
+  // The SR-SPF target tracker (10 Hz) on those measurements: its track against the truth, from
+  // 5 s after it started until the target turns at 20 s (a constant-velocity stretch, as in the
+  // paper's pursuit; the turn is an unmodelled manoeuvre the track needs time to follow).
+  double e2 = 0.0, nees = 0.0;
+  int ne = 0;
+  for (const auto& l : r.trace) {
+    if (l.topic != "/tracker/target") continue;
+    const auto est = decode<msg::TargetEstimate>(l);
+    const auto ts = est.header().stamp_ns();
+    if (ts < 10'000'000'000 || ts > 20'000'000'000) continue;
+    // The estimate published at tick ts is the track at the time of the newest measurement it
+    // used: the one stamped ts - 0.1 s (one tick of delay), of the target at that time.
+    const msg::TargetState* tt = nullptr;
+    for (const auto& t : truth) if (t.header().stamp_ns() == ts - 100'000'000) tt = &t;
+    ASSERT_NE(tt, nullptr);
+    const double dn = est.position_m()[0] - tt->position_m()[0];
+    const double de = est.position_m()[1] - tt->position_m()[1];
+    e2 += dn * dn + de * de;
+    const auto& sq = est.sqrt_covariance();  // packed lower-triangular 4x4: S00 S10 S11 S20 S21 S22 ...
+    const double var = sq[0] * sq[0] + sq[1] * sq[1] + sq[2] * sq[2];
+    nees += (dn * dn + de * de) / var;
+    ++ne;
+  }
+  ASSERT_GT(ne, 90);
+  std::printf("tracker: position error rms %.2f m over %d steps, mean normalized %.2f\n",
+              std::sqrt(e2 / ne), ne, nees / ne);
+  EXPECT_LT(std::sqrt(e2 / ne), 10.0);  // the paper's tracker: sigma about 10 m
+  EXPECT_LT(nees / ne, 6.0);             // 2 dof: about 2 when consistent
 }
 
 }  // namespace

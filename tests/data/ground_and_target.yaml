@@ -8,7 +8,7 @@ stop: {after_s: 60}
 control_topic: /ground/commands  # start_component / stop_component act on any component
 processes:
   aircraft: [sim, target]
-  avionics: [autopilot]
+  avionics: [autopilot, tracker]
   ground: [ground]
 components:
   sim:
@@ -31,3 +31,8 @@ components:
     tasks: {step: {rate_hz: 10}}
     params: {initial: {north_m: 1500, east_m: 200, speed_mps: 15, course_deg: 180}}
     ports: {uav: /sim/state, ground: /ground/commands, measurement: /target/measurement, truth: /target/truth}
+  tracker:
+    type: ocp.spf.SrSpf
+    tasks: {step: {rate_hz: 10}}
+    params: {model: target}
+    ports: {target_measurement: /target/measurement, target: /tracker/target}
