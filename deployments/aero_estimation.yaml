@@ -49,7 +49,7 @@ components:
       prior_sigma_fraction: 0.3
       process:                     # tuned on this flight (docs/results.md)
         body_rate_radps2: 0.3          # p, q, r: turbulence and the actuators' rate limits
-        derivative_fraction_per_sqrt_s: 0.03
+        derivative_fraction_per_sqrt_s: 0.05
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:
     type: ocp.spf.SrSpf
