@@ -187,6 +187,10 @@ bool SrSpf::propagate(const ProcessFn& f, const Mat& sqrt_Q, std::string& why) {
       } else if (j < n_ + nw_) {
         wi_ = s * sqrt_Q.col(j - n_);
         win = &wi_;
+        if (options_.additive_process_noise && nw_ == n_) {
+          xp_[static_cast<std::size_t>(i)] = xp_[0] + wi_;  // f(x, w) = f(x, 0) + w
+          continue;
+        }
       } else if (options_.reuse_f_for_v_points) {
         xp_[static_cast<std::size_t>(i)] = xp_[0];  // (x, w) of point 0: same f value
         continue;

@@ -92,6 +92,10 @@ struct SrSpfOptions {
   /// there: it is copied instead of evaluated (2 n_v fewer f calls). Exact for a pure f; switch
   /// off for an f with side effects (call counters in tests).
   bool reuse_f_for_v_points = true;
+  /// The model's process noise is additive, f(x, w) = f(x, 0) + w (n_w = n). The 2 n_w points
+  /// that perturb only w then give f(x, 0) + w_i: computed from point 0 instead of evaluated
+  /// (2 n_w fewer f calls, exact). The aircraft models (aero_model.hpp, two_step.hpp) are.
+  bool additive_process_noise = false;
   /// When a whole step is rejected, S is multiplied by this (>= 1) to account for the process
   /// noise of the skipped interval; 1 keeps S unchanged.
   double reject_inflation = 1.0;

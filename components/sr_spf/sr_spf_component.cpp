@@ -147,13 +147,13 @@ class SrSpfComponent final : public Component {
       cfg_.known = aircraft::aircraft_params_from_map(known);
       if (model_ == Model::kAero) {
         aero_.emplace(cfg_);
-        filter_.emplace(kAeroNumStates, kAeroNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_});
+        filter_.emplace(kAeroNumStates, kAeroNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_, .additive_process_noise = true});
         const auto q = aero_process_noise_sigma(pn, prior_, cfg_.dt_s);
         sqrt_Q_ = q.asDiagonal();
         derivative_sigma_ = derivative_sigma(prior_, prior_fraction, prior_floor);
       } else {
         coeffs_.emplace(cfg_);
-        filter_.emplace(kCoeffNumStates, kCoeffNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_});
+        filter_.emplace(kCoeffNumStates, kCoeffNumStates, kNumMeasurementRows, SrSpfOptions{.sigma_f = sigma_f_, .additive_process_noise = true});
         Eigen::Matrix<double, kCoeffNumStates, 1> q;
         const auto qa = aero_process_noise_sigma(pn, prior_, cfg_.dt_s);
         q.head<kNumAircraftStates>() = qa.head<kNumAircraftStates>();

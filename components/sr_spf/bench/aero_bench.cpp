@@ -22,7 +22,9 @@ void BM_AeroFilterStep(benchmark::State& state) {
   x0.head<kNumAircraftStates>() = trim.state;
   x0(ocp::aircraft::kH) = 100.0;
   x0.tail<kNumDerivatives>() = table2_defaults();
-  SrSpf filter(kAeroNumStates, kAeroNumStates, kNumMeasurementRows);
+  SrSpfOptions opts;
+  opts.additive_process_noise = state.range(1) != 0;
+  SrSpf filter(kAeroNumStates, kAeroNumStates, kNumMeasurementRows, opts);
   filter.reset(x0, aero_initial_sqrt_covariance(default_initial_state_sigma(), derivative_sigma(table2_defaults())));
   const Mat sqrt_Q = aero_process_noise_sqrt(model);
   const Mat sqrt_R = measurement_noise_sqrt(default_measurement_noise_sigma());
@@ -38,7 +40,7 @@ void BM_AeroFilterStep(benchmark::State& state) {
   }
   state.SetLabel(update ? "predict + 16-row update (n_a = 84, 169 sigma points)" : "prediction only");
 }
-BENCHMARK(BM_AeroFilterStep)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AeroFilterStep)->Args({1, 1})->Args({1, 0})->Args({0, 1})->ArgNames({"update", "additive_w"})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

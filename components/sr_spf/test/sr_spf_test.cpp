@@ -465,6 +465,49 @@ INSTANTIATE_TEST_SUITE_P(SigmaScalings, SrSpfVsKalman,
 // ---------------------------------------------------------------------------------------------
 // Monte Carlo consistency on the nonlinear pendulum: truth drawn from the filter's own model.
 
+// With an additive-noise model, skipping the f evaluations of the w points (f(x, 0) + w) gives
+// the same filter, and f is called 2 n_w times less.
+TEST(SrSpfAdditiveNoise, SkippingTheWPointsGivesTheSameFilterWithFewerCalls) {
+  const int n = 4;
+  int calls = 0;
+  const ProcessFn f = [&](const Vec& x, const Vec& w) {
+    ++calls;
+    Vec out(n);
+    out << x(0) + 0.1 * std::sin(x(1)), x(1) + 0.1 * x(0) * x(2), 0.95 * x(2) + 0.05 * std::cos(x(3)), x(3);
+    return (out + w).eval();
+  };
+  const MeasurementFn h = [&](const Vec& x, const Vec& v) {
+    Vec y(2);
+    y << std::atan2(x(1), 1.0 + x(0) * x(0)) + v(0), x(2) * x(3) + v(1);
+    return y;
+  };
+  Mat sqrt_Q = 0.05 * Mat::Identity(n, n);
+  sqrt_Q(2, 1) = 0.02;
+  const Mat sqrt_R = 0.1 * Mat::Identity(2, 2);
+  Vec x0(n);
+  x0 << 0.3, -0.2, 1.0, 0.5;
+  const Mat S0 = 0.3 * Mat::Identity(n, n);
+  SrSpfOptions plain, additive;
+  additive.additive_process_noise = true;
+  SrSpf a(n, n, 2, plain), b(n, n, 2, additive);
+  a.reset(x0, S0);
+  b.reset(x0, S0);
+  int calls_a = 0, calls_b = 0;
+  for (int k = 0; k < 50; ++k) {
+    Vec y(2);
+    y << 0.1 * std::sin(0.3 * k), 0.4 + 0.05 * k;
+    calls = 0;
+    a.step(f, sqrt_Q, &h, &y, sqrt_R);
+    calls_a += calls;
+    calls = 0;
+    b.step(f, sqrt_Q, &h, &y, sqrt_R);
+    calls_b += calls;
+    ASSERT_LT((a.x() - b.x()).cwiseAbs().maxCoeff(), 1e-12) << "step " << k;
+    ASSERT_LT((a.covariance() - b.covariance()).cwiseAbs().maxCoeff(), 1e-12) << "step " << k;
+  }
+  EXPECT_EQ(calls_a - calls_b, 50 * 2 * n);
+}
+
 TEST(SrSpfConsistency, NeesAndNisAreWithinChiSquareBoundsOverFiftyRuns) {
   constexpr int kRuns = 50;
   constexpr int kSteps = 200;
