@@ -15,7 +15,7 @@ ocp_add_exe_test(distributed_test)
 
 # Missions through the real components, in this process (lockstep, real Fast DDS).
 add_executable(mission_test mission_test.cpp)
-target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core GTest::gtest_main)
+target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core ocp_sr_spf_aero GTest::gtest_main)
 ocp_link_components(mission_test)
 target_compile_definitions(mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(mission_test)

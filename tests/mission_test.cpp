@@ -4,6 +4,7 @@
 #include "../ocp_core/test/test_util.hpp"
 
 #include "flight_computer.hpp"
+#include "components/sr_spf/aero_model.hpp"
 
 #include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/ground_traits.hpp>
@@ -281,13 +282,13 @@ namespace {
 const std::string kAero = std::string(OCP_SOURCE_DIR) + "/deployments/aero_estimation.yaml";
 const std::string kFailure = std::string(OCP_SOURCE_DIR) + "/deployments/aileron_failure.yaml";
 
-const std::map<std::string, double> kTable2 = {
-    {"C_D_alpha", 0.157},  {"C_D_delta_e", 0.168},  {"C_Y_beta", -0.300},   {"C_Y_r", 0.110},
-    {"C_Y_p", -0.084},     {"C_Y_delta_r", -0.148}, {"C_L_alpha", 4.95},    {"C_L_q", 0.692},
-    {"C_L_delta_f", 0.270}, {"C_l_beta", -0.121},   {"C_l_r", 0.083},       {"C_l_p", -0.601},
-    {"C_l_delta_r", -0.010}, {"C_l_delta_a", 0.411}, {"C_m_alpha", -1.01},  {"C_m_q", -4.58},
-    {"C_m_delta_e", 1.05}, {"C_n_beta", 0.034},     {"C_n_r", -0.018},      {"C_n_p", -0.039},
-    {"C_n_delta_r", 0.026}, {"C_n_delta_a", -0.013}};
+// The truth: the simulator's default aircraft, whose derivatives are Table 2's "two step" column.
+const std::map<std::string, double> kTable2 = [] {
+  std::map<std::string, double> m;
+  const spf::Derivatives d = spf::table2_defaults();
+  for (int i = 0; i < spf::kNumDerivatives; ++i) m[spf::table2_keys()[static_cast<std::size_t>(i)]] = d(i);
+  return m;
+}();
 
 /// The component's end-of-mission table: key -> (value, 2 sigma).
 std::map<std::string, std::pair<double, double>> read_table(const std::string& path) {

@@ -29,6 +29,7 @@ set(OCP_SR_SPF_CORE_SOURCES
   sr_spf.cpp
   target_tracker.cpp
 )
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/OcpStandalone.cmake)
 add_library(ocp_sr_spf_core STATIC ${OCP_SR_SPF_CORE_SOURCES})
 add_library(ocp::sr_spf_core ALIAS ocp_sr_spf_core)
 # This folder (includes read "sr_spf.hpp") and, through ocp_target, the repository root.
@@ -37,34 +38,17 @@ target_link_libraries(ocp_sr_spf_core PUBLIC ocp_target Eigen3::Eigen)
 target_compile_features(ocp_sr_spf_core PUBLIC cxx_std_17)
 set_target_properties(ocp_sr_spf_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-function(ocp_sr_spf_warnings target)
-  if(COMMAND ocp_set_warnings)
-    ocp_set_warnings(${target})
-  elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
-  endif()
-endfunction()
-ocp_sr_spf_warnings(ocp_sr_spf_core)
+ocp_standalone_warnings(ocp_sr_spf_core)
 
-set(_ocp_sr_spf_tests ON)
-if(DEFINED OCP_BUILD_TESTS AND NOT OCP_BUILD_TESTS)
-  set(_ocp_sr_spf_tests OFF)
-endif()
-if(DEFINED BUILD_TESTING AND NOT BUILD_TESTING)
-  set(_ocp_sr_spf_tests OFF)
-endif()
+ocp_standalone_tests_enabled(_ocp_sr_spf_tests)
 
 if(_ocp_sr_spf_tests)
-  if(NOT TARGET GTest::gtest_main)
-    find_package(GTest REQUIRED)
-  endif()
-  include(GoogleTest)
   add_executable(sr_spf_test
     test/sr_spf_test.cpp
     test/target_tracker_test.cpp
   )
   target_link_libraries(sr_spf_test PRIVATE ocp_sr_spf_core GTest::gtest_main)
-  ocp_sr_spf_warnings(sr_spf_test)
+  ocp_standalone_warnings(sr_spf_test)
   gtest_discover_tests(sr_spf_test DISCOVERY_TIMEOUT 60)
 endif()
 
@@ -79,7 +63,7 @@ endif()
 if(_ocp_sr_spf_bench AND TARGET benchmark::benchmark)
   add_executable(spf_bench bench/spf_bench.cpp)
   target_link_libraries(spf_bench PRIVATE ocp_sr_spf_core benchmark::benchmark)
-  ocp_sr_spf_warnings(spf_bench)
+  ocp_standalone_warnings(spf_bench)
 endif()
 
 # The aircraft estimation models (aero.cmake) and the DDS adapter, in the top-level build.
@@ -91,5 +75,5 @@ endif()
 if(COMMAND ocp_add_component AND TARGET benchmark::benchmark)
   add_executable(aero_bench bench/aero_bench.cpp)
   target_link_libraries(aero_bench PRIVATE ocp_sr_spf_core ocp_sr_spf_aero benchmark::benchmark)
-  ocp_sr_spf_warnings(aero_bench)
+  ocp_standalone_warnings(aero_bench)
 endif()

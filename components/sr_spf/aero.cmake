@@ -15,6 +15,7 @@ endif()
 
 set(_ocp_aero_dir ${CMAKE_CURRENT_LIST_DIR})
 
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/OcpStandalone.cmake)
 add_library(ocp_sr_spf_aero STATIC
   ${_ocp_aero_dir}/aero_model.cpp
   ${_ocp_aero_dir}/two_step.cpp
@@ -26,35 +27,18 @@ target_link_libraries(ocp_sr_spf_aero PUBLIC ocp_aircraft ocp_sensors)
 target_compile_features(ocp_sr_spf_aero PUBLIC cxx_std_17)
 set_target_properties(ocp_sr_spf_aero PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-function(_ocp_aero_warnings target)
-  if(COMMAND ocp_set_warnings)
-    ocp_set_warnings(${target})
-  elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
-  endif()
-endfunction()
-_ocp_aero_warnings(ocp_sr_spf_aero)
+ocp_standalone_warnings(ocp_sr_spf_aero)
 
 # Tests: built unless the top-level project switched them off (OCP_BUILD_TESTS) or CTest's
 # BUILD_TESTING is off.
-set(_ocp_aero_tests ON)
-if(DEFINED OCP_BUILD_TESTS AND NOT OCP_BUILD_TESTS)
-  set(_ocp_aero_tests OFF)
-endif()
-if(DEFINED BUILD_TESTING AND NOT BUILD_TESTING)
-  set(_ocp_aero_tests OFF)
-endif()
+ocp_standalone_tests_enabled(_ocp_aero_tests)
 
 if(_ocp_aero_tests)
-  if(NOT TARGET GTest::gtest_main)
-    find_package(GTest REQUIRED)
-  endif()
-  include(GoogleTest)
   add_executable(sr_spf_aero_test
     ${_ocp_aero_dir}/test/aero_model_test.cpp
     ${_ocp_aero_dir}/test/two_step_test.cpp
   )
   target_link_libraries(sr_spf_aero_test PRIVATE ocp_sr_spf_aero GTest::gtest_main)
-  _ocp_aero_warnings(sr_spf_aero_test)
+  ocp_standalone_warnings(sr_spf_aero_test)
   gtest_discover_tests(sr_spf_aero_test DISCOVERY_TIMEOUT 60)
 endif()

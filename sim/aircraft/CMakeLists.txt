@@ -20,6 +20,7 @@ else()
   set(OCP_AIRCRAFT_BOOST_TARGET Boost::boost)
 endif()
 
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/OcpStandalone.cmake)
 add_library(ocp_aircraft STATIC
   aircraft_params.cpp
   trim.cpp
@@ -31,35 +32,18 @@ target_link_libraries(ocp_aircraft PUBLIC Eigen3::Eigen ${OCP_AIRCRAFT_BOOST_TAR
 target_compile_features(ocp_aircraft PUBLIC cxx_std_17)
 set_target_properties(ocp_aircraft PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-function(ocp_aircraft_warnings target)
-  if(COMMAND ocp_set_warnings)
-    ocp_set_warnings(${target})
-  elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
-  endif()
-endfunction()
-ocp_aircraft_warnings(ocp_aircraft)
+ocp_standalone_warnings(ocp_aircraft)
 
 # Tests: built unless the top-level project switched them off (OCP_BUILD_TESTS) or CTest's
 # BUILD_TESTING is off.
-set(_ocp_aircraft_tests ON)
-if(DEFINED OCP_BUILD_TESTS AND NOT OCP_BUILD_TESTS)
-  set(_ocp_aircraft_tests OFF)
-endif()
-if(DEFINED BUILD_TESTING AND NOT BUILD_TESTING)
-  set(_ocp_aircraft_tests OFF)
-endif()
+ocp_standalone_tests_enabled(_ocp_aircraft_tests)
 
 if(_ocp_aircraft_tests)
-  if(NOT TARGET GTest::gtest_main)
-    find_package(GTest REQUIRED)
-  endif()
-  include(GoogleTest)
   add_executable(aircraft_model_test
     test/aircraft_model_test.cpp
     test/hyper_dual_test.cpp
   )
   target_link_libraries(aircraft_model_test PRIVATE ocp_aircraft GTest::gtest_main)
-  ocp_aircraft_warnings(aircraft_model_test)
+  ocp_standalone_warnings(aircraft_model_test)
   gtest_discover_tests(aircraft_model_test DISCOVERY_TIMEOUT 60)
 endif()

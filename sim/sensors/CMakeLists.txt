@@ -24,6 +24,7 @@ if(NOT TARGET ocp_aircraft)
   _ocp_sensors_add_aircraft()
 endif()
 
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/OcpStandalone.cmake)
 add_library(ocp_sensors STATIC
   sensor_suite.cpp
 )
@@ -34,34 +35,17 @@ target_link_libraries(ocp_sensors PUBLIC ocp_aircraft Eigen3::Eigen)
 target_compile_features(ocp_sensors PUBLIC cxx_std_17)
 set_target_properties(ocp_sensors PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-function(ocp_sensors_warnings target)
-  if(COMMAND ocp_set_warnings)
-    ocp_set_warnings(${target})
-  elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
-  endif()
-endfunction()
-ocp_sensors_warnings(ocp_sensors)
+ocp_standalone_warnings(ocp_sensors)
 
 # Tests: built unless the top-level project switched them off (OCP_BUILD_TESTS) or CTest's
 # BUILD_TESTING is off.
-set(_ocp_sensors_tests ON)
-if(DEFINED OCP_BUILD_TESTS AND NOT OCP_BUILD_TESTS)
-  set(_ocp_sensors_tests OFF)
-endif()
-if(DEFINED BUILD_TESTING AND NOT BUILD_TESTING)
-  set(_ocp_sensors_tests OFF)
-endif()
+ocp_standalone_tests_enabled(_ocp_sensors_tests)
 
 if(_ocp_sensors_tests)
-  if(NOT TARGET GTest::gtest_main)
-    find_package(GTest REQUIRED)
-  endif()
-  include(GoogleTest)
   add_executable(sensors_test
     test/sensors_test.cpp
   )
   target_link_libraries(sensors_test PRIVATE ocp_sensors GTest::gtest_main)
-  ocp_sensors_warnings(sensors_test)
+  ocp_standalone_warnings(sensors_test)
   gtest_discover_tests(sensors_test DISCOVERY_TIMEOUT 60)
 endif()

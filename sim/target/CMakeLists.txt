@@ -22,6 +22,7 @@ if(NOT TARGET ocp_sensors)
   _ocp_target_add_sensors()
 endif()
 
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/OcpStandalone.cmake)
 add_library(ocp_target STATIC
   target.cpp
 )
@@ -32,34 +33,17 @@ target_link_libraries(ocp_target PUBLIC ocp_sensors Eigen3::Eigen)
 target_compile_features(ocp_target PUBLIC cxx_std_17)
 set_target_properties(ocp_target PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-function(ocp_target_warnings target)
-  if(COMMAND ocp_set_warnings)
-    ocp_set_warnings(${target})
-  elseif(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
-  endif()
-endfunction()
-ocp_target_warnings(ocp_target)
+ocp_standalone_warnings(ocp_target)
 
 # Tests: built unless the top-level project switched them off (OCP_BUILD_TESTS) or CTest's
 # BUILD_TESTING is off.
-set(_ocp_target_tests ON)
-if(DEFINED OCP_BUILD_TESTS AND NOT OCP_BUILD_TESTS)
-  set(_ocp_target_tests OFF)
-endif()
-if(DEFINED BUILD_TESTING AND NOT BUILD_TESTING)
-  set(_ocp_target_tests OFF)
-endif()
+ocp_standalone_tests_enabled(_ocp_target_tests)
 
 if(_ocp_target_tests)
-  if(NOT TARGET GTest::gtest_main)
-    find_package(GTest REQUIRED)
-  endif()
-  include(GoogleTest)
   add_executable(target_test
     test/target_test.cpp
   )
   target_link_libraries(target_test PRIVATE ocp_target GTest::gtest_main)
-  ocp_target_warnings(target_test)
+  ocp_standalone_warnings(target_test)
   gtest_discover_tests(target_test DISCOVERY_TIMEOUT 60)
 endif()

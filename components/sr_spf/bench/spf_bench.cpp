@@ -2,10 +2,11 @@
 //   BM_TargetTrackerStep   one target-tracker step (n = 4, n_w = 2, n_v = 2: 17 sigma points),
 //                          prediction and range/bearing update
 //   BM_SrSpfStep34         one generic step with n = 34, n_w = 34, n_v = 16 (n_a = 84, 169 sigma
-//                          points) and cheap placeholder models f = x + 0.01 sin(x) + w,
-//                          h = 16 rows of x + 0.01 x^2 + v: the filter's own cost; arg 1:
+//                          points) and cheap synthetic models f = x + 0.01 sin(x) + w,
+//                          h = 16 rows of x + 0.01 x^2 + v: the filter's own cost (the real
+//                          aircraft model is stepped by aero_bench.cpp); arg 1:
 //                          with the 16-row update, 0: prediction only. Labels give sigma_f.
-//   BM_PlaceholderModels34 the placeholder f and h calls of one updating step alone (137 f: the
+//   BM_SyntheticModels34   the synthetic f and h calls of one updating step alone (137 f: the
 //                          2 n_v points that perturb only v reuse point 0's f; 169 h), to
 //                          subtract: step - models = the filter's own cost.
 //   BM_Triangularize       orth{} alone (Householder QR of the transposed deviations): 168 x 34
@@ -29,9 +30,9 @@ constexpr int kN = 34;
 constexpr int kNw = 34;
 constexpr int kNv = 16;
 
-Vec placeholder_f(const Vec& x, const Vec& w) { return x + 0.01 * x.array().sin().matrix() + w; }
+Vec synthetic_f(const Vec& x, const Vec& w) { return x + 0.01 * x.array().sin().matrix() + w; }
 
-Vec placeholder_h(const Vec& x, const Vec& v) {
+Vec synthetic_h(const Vec& x, const Vec& v) {
   return x.head(kNv) + 0.01 * x.head(kNv).cwiseAbs2() + v;
 }
 
@@ -71,8 +72,8 @@ void BM_SrSpfStep34(benchmark::State& state) {
   filter.reset(Vec::Constant(kN, 0.1), 0.1 * Mat::Identity(kN, kN));
   const Mat sQ = 0.01 * Mat::Identity(kNw, kNw);
   const Mat sR = 0.05 * Mat::Identity(kNv, kNv);
-  const ocp::spf::ProcessFn f = placeholder_f;
-  const ocp::spf::MeasurementFn h = placeholder_h;
+  const ocp::spf::ProcessFn f = synthetic_f;
+  const ocp::spf::MeasurementFn h = synthetic_h;
   ocp::sim::NoiseRng rng(3);
   Vec xt = Vec::Constant(kN, 0.1);
   Vec y(kNv);
@@ -82,8 +83,8 @@ void BM_SrSpfStep34(benchmark::State& state) {
     Vec w(kNw), v(kNv);
     for (int i = 0; i < kNw; ++i) w(i) = 0.01 * rng.normal();
     for (int i = 0; i < kNv; ++i) v(i) = 0.05 * rng.normal();
-    xt = placeholder_f(xt, w);
-    y = placeholder_h(xt, v);
+    xt = synthetic_f(xt, w);
+    y = synthetic_h(xt, v);
     state.ResumeTiming();
     const ocp::spf::StepReport r =
         with_update ? filter.step(f, sQ, &h, &y, sR) : filter.step(f, sQ, nullptr, nullptr, sR);
@@ -98,9 +99,9 @@ BENCHMARK(BM_SrSpfStep34)
     ->ArgNames({"update", "sf"})
     ->Unit(benchmark::kMicrosecond);
 
-void BM_PlaceholderModels34(benchmark::State& state) {
-  const ocp::spf::ProcessFn f = placeholder_f;
-  const ocp::spf::MeasurementFn h = placeholder_h;
+void BM_SyntheticModels34(benchmark::State& state) {
+  const ocp::spf::ProcessFn f = synthetic_f;
+  const ocp::spf::MeasurementFn h = synthetic_h;
   const Vec x = Vec::Constant(kN, 0.1);
   const Vec w = Vec::Constant(kNw, 0.01);
   const Vec v = Vec::Constant(kNv, 0.01);
@@ -113,7 +114,7 @@ void BM_PlaceholderModels34(benchmark::State& state) {
     }
   }
 }
-BENCHMARK(BM_PlaceholderModels34)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SyntheticModels34)->Unit(benchmark::kMicrosecond);
 
 void BM_Triangularize(benchmark::State& state) {
   const int cols = static_cast<int>(state.range(0));
