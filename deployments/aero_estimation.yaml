@@ -48,7 +48,7 @@ components:
         C_n_delta_a: -0.017
       prior_sigma_fraction: 0.3
       process:                     # tuned on this flight (docs/results.md)
-        body_rate_radps2: 0.3          # p, q, r: turbulence and the actuators' rate limits
+        body_rate_radps2: 0.3          # p, q, r: turbulence
         derivative_fraction_per_sqrt_s: 0.05
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:

@@ -393,19 +393,30 @@ TEST(AileronFailure, ClDeltaADoublesWhenTheSignalIsHalvedAndHalvesForATrueFailur
     run_deployment(kFailure, reported ? 25 : 26, sets, "", d);
     const auto h = read_history(d + "/spf.history.csv", "C_l_delta_a");
     const double before = mean_between(h, 142.0, 152.0);
+    // The failed value: the estimate before, doubled (signal halved) or halved (true loss).
     const double target = reported ? 2.0 * before : 0.5 * before;
-    // From 3 s after the failure, for 5 s. The issue asks for every value within 10 %; that is
-    // NOT met yet (measured: worst 23 % reported, 36 % true; docs/results.md). This asserts what
-    // is achieved, so that a regression shows: the mean within 12 % and the worst within 45 %.
-    double worst = 0.0;
-    for (const auto& [t, v] : h)
-      if (t >= 155.0 && t < 160.0) worst = std::max(worst, std::abs(v - target) / std::abs(target));
-    const double mean = mean_between(h, 155.0, 160.0);
-    std::printf("%s failure: C_l_delta_a %.4f before, target %.4f, 155-160 s mean %.4f, worst relative error %.3f\n",
-                reported ? "reported" : "true", before, target, mean, worst);
+    const double truth_target = reported ? 2.0 * 0.411 : 0.5 * 0.411;
+    // Settling: the first time from which every later estimate (to the end of the run, 148 s
+    // after the failure: every manoeuvre of the pattern) stays within 10 % of the failed value.
+    constexpr double kFailureAtS = 152.0;
+    double settled_at = kFailureAtS, worst_after = 0.0, worst_truth = 0.0;
+    for (const auto& [t, v] : h) {
+      if (t < kFailureAtS) continue;
+      const double e = std::abs(v - target) / std::abs(target);
+      if (e > 0.10) settled_at = t + 0.05;  // the next step
+      if (t >= kFailureAtS + 3.0) {
+        worst_after = std::max(worst_after, e);
+        worst_truth = std::max(worst_truth, std::abs(v - truth_target) / truth_target);
+      }
+    }
+    std::printf("%s failure: C_l_delta_a %.4f before, failed value %.4f; within 10 %% from %.2f s "
+                "(%.2f s after the failure); worst from +3 s: %.3f (against the truth's %.4f: %.3f)\n",
+                reported ? "reported" : "true", before, target, settled_at, settled_at - kFailureAtS,
+                worst_after, truth_target, worst_truth);
     EXPECT_NEAR(before, 0.411, 0.05);
-    EXPECT_LT(std::abs(mean - target) / std::abs(target), 0.12);
-    EXPECT_LT(worst, 0.45);
+    EXPECT_LE(settled_at - kFailureAtS, 3.0);  // the paper: within 3 s
+    EXPECT_LE(worst_after, 0.10);
+    EXPECT_LT(worst_truth, 0.15);
   }
 }
 

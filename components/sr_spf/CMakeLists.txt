@@ -2,7 +2,8 @@
 #
 # Targets:
 #   ocp_sr_spf_core  static library, middleware-free (std, Eigen, and sim/target's header-only
-#                    model functions through ocp_target): the generic SR-SPF and the target tracker
+#                    model functions through ocp_target): the generic SR-SPF, the target tracker
+#                    and the actuator model of the filter's input (actuator_input.hpp)
 #   sr_spf_test      GoogleTest executable (unless OCP_BUILD_TESTS or BUILD_TESTING is off)
 #   spf_bench        Google Benchmark executable (only when the benchmark package is found and
 #                    OCP_BUILD_BENCH is not off)
@@ -46,6 +47,7 @@ if(_ocp_sr_spf_tests)
   add_executable(sr_spf_test
     test/sr_spf_test.cpp
     test/target_tracker_test.cpp
+    test/actuator_input_test.cpp
   )
   target_link_libraries(sr_spf_test PRIVATE ocp_sr_spf_core GTest::gtest_main)
   ocp_standalone_warnings(sr_spf_test)

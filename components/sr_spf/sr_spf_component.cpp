@@ -6,6 +6,7 @@
 //   target           constant-velocity target from pseudorange and bearing (4 states)
 // Core: sr_spf.hpp (filter), aero_model.hpp, two_step.hpp, target_tracker.hpp.
 #include "sr_spf.hpp"
+#include "actuator_input.hpp"
 #include "aero_model.hpp"
 #include "target_tracker.hpp"
 #include "two_step.hpp"
@@ -20,6 +21,7 @@
 #include <deque>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <optional>
 
@@ -134,6 +136,9 @@ class SrSpfComponent final : public Component {
     const auto lags = ctx.param<std::vector<double>>("actuator_lag_s", {.unit = "s", .default_value = std::vector<double>{0.25, 0.02, 0.02, 0.02, 0.0}, .min = 0.0, .max = 10.0,
         .description = "the filter's actuator model: first-order lag per input (thrust, elevator, aileron, rudder, flap); the simulator's defaults", .size = 5});
     for (std::size_t c = 0; c < 5; ++c) lag_s_[c] = lags[c];
+    const auto rates = ctx.param<std::vector<double>>("actuator_rate_max", {.unit = "N/s, rad/s", .default_value = std::vector<double>{40.0, 3.5, 3.5, 3.5, 0.5}, .min = 0.0,
+        .description = "the filter's actuator model: rate limit per input (thrust, elevator, aileron, rudder, flap), 0: none; the simulator's defaults", .size = 5});
+    for (std::size_t c = 0; c < 5; ++c) rate_max_[c] = rates[c] > 0.0 ? rates[c] : std::numeric_limits<double>::infinity();
     // The simulator's step at t_j uses the newest command stamped before t_j (one 0.01 s tick
     // later) and holds the actuator output of the step's end over the step (half a step
     // earlier on average): 0.005 s net at 100 Hz. Damping derivatives are sensitive to it
@@ -184,16 +189,15 @@ class SrSpfComponent final : public Component {
   enum class Model { kAero, kCoeffs, kTarget };
 
   /// The input the plant applied over [t0, t1), averaged, per channel: the commands' zero-order
-  /// hold, delayed by the plant's one tick, through the actuator's first-order lag (exact for
-  /// piecewise-constant commands: over a piece of length h from y0 towards c the lagged signal
-  /// averages c + (y0 - c) tau / h (1 - exp(-h / tau)), and ends at c + (y0 - c) exp(-h / tau)).
-  /// Rate limits are not modelled. With the input fault, the aileron signal the filter is given
-  /// is scaled from fault_at_s on.
+  /// hold, delayed by the plant's one tick, through the actuator's first-order lag with its rate
+  /// limit (actuator_input.hpp, exact for piecewise-constant commands). With the input fault,
+  /// the aileron signal the filter is given is scaled from fault_at_s on.
   aircraft::InputVector<double> held_input(TimeNs t0, TimeNs t1) {
     aircraft::InputVector<double> u;
     const TimeNs a = t0 - delay_ns_, b = t1 - delay_ns_;
     for (int c = 0; c < kNumInputs; ++c) {
       const double tau = lag_s_[static_cast<std::size_t>(c)];
+      const double rate_max = rate_max_[static_cast<std::size_t>(c)];
       double y = lag_state_(c);
       double current = held_(c);
       double sum = 0.0;
@@ -203,15 +207,9 @@ class SrSpfComponent final : public Component {
         while (i < commands_.size() && commands_[i].first <= from) current = commands_[i++].second(c);
         TimeNs until = b;
         if (i < commands_.size() && commands_[i].first < until) until = commands_[i].first;
-        const double h = to_seconds(until - from);
-        if (tau > 0.0) {
-          const double e = std::exp(-h / tau);
-          sum += h * current + (y - current) * tau * (1.0 - e);
-          y = current + (y - current) * e;
-        } else {
-          sum += h * current;
-          y = current;
-        }
+        const ActuatorPiece piece = advance_actuator(y, current, to_seconds(until - from), tau, rate_max);
+        sum += piece.integral;
+        y = piece.end;
         from = until;
       }
       u(c) = b > a ? sum / to_seconds(b - a) : y;
@@ -272,7 +270,7 @@ class SrSpfComponent final : public Component {
       last_innovation_dim_ = rep.innovation_dim;
       status_ = rep.recovered ? 1u : 0u;
       if (coeffs_ && !rep.recovered) samples_.push_back(two_step_sample(filter_->x(), uu));
-      write_history(s.time_s);
+      write_history(s.time_s, uu);
     }
     if (started_) publish_estimate();
   }
@@ -300,8 +298,9 @@ class SrSpfComponent final : public Component {
     started_ = true;
   }
 
-  /// One CSV line per step (with --out): time, then each estimated parameter and its 1-sigma.
-  void write_history(double t_s) {
+  /// One CSV line per step (with --out): time, each estimated parameter and its 1-sigma, the NIS,
+  /// the input u the step used (after input_fault) and the estimated body rates.
+  void write_history(double t_s, const Vec& u) {
     if (!history_checked_) {
       history_checked_ = true;
       const std::string path = ctx_.output_path("history.csv");
@@ -310,7 +309,7 @@ class SrSpfComponent final : public Component {
         history_ << "t_s";
         if (aero_) for (const auto& k : table2_keys()) history_ << "," << k << "," << k << "_sigma";
         else for (const auto& k : coefficient_names()) history_ << "," << k << "," << k << "_sigma";
-        history_ << ",nis\n";
+        history_ << ",nis,u_thrust_n,u_elevator_rad,u_aileron_rad,u_rudder_rad,u_flap_rad,p_radps,q_radps,r_radps\n";
       }
     }
     if (!history_.is_open()) return;
@@ -319,7 +318,10 @@ class SrSpfComponent final : public Component {
     history_ << t_s;
     for (Eigen::Index k = kNumAircraftStates; k < x.size(); ++k)
       history_ << "," << x(k) << "," << S.row(k).norm();
-    history_ << "," << last_nis_ << "\n";
+    history_ << "," << last_nis_;
+    for (Eigen::Index c = 0; c < u.size(); ++c) history_ << "," << u(c);
+    history_ << "," << x(aircraft::kP) << "," << x(aircraft::kQ) << "," << x(aircraft::kR);
+    history_ << "\n";
   }
 
   void publish_estimate() {
@@ -424,6 +426,7 @@ class SrSpfComponent final : public Component {
   aircraft::InputVector<double> lag_state_ = aircraft::InputVector<double>::Zero();  // actuator outputs
   bool lag_initialized_ = false;
   std::array<double, kNumInputs> lag_s_{};
+  std::array<double, kNumInputs> rate_max_{};
   TimeNs delay_ns_ = 0;
   TimeNs last_stamp_ = 0;
   std::uint32_t target_id_ = 1;
