@@ -361,8 +361,20 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
   const int n = inside_two_sigma(t, kTable2, outside);
   std::printf("experiment 1: %d/22 inside 2 sigma; outside: %s\n", n, outside.c_str());
   EXPECT_GE(n, 20);
+  // The two-step fit, reported beside it: with the moment coefficients paired with the step's
+  // midpoint state, the lateral derivatives come out within 10 % (measured: 15 of 22 within
+  // 10 %; the pitch-damping pair is wrong, docs/results.md).
   const auto two = read_table(d + "/two_step.derivatives.md");
   EXPECT_EQ(two.size(), 22u);
+  int within = 0;
+  for (const auto& [key, truth] : kTable2) {
+    const auto it = two.find(key);
+    if (it != two.end() && std::abs(it->second.first - truth) <= 0.1 * std::abs(truth)) ++within;
+  }
+  std::printf("two-step: %d/22 within 10 %% of the truth\n", within);
+  EXPECT_GE(within, 14);
+  for (const char* key : {"C_l_beta", "C_l_r", "C_l_p", "C_l_delta_a", "C_n_beta", "C_n_r", "C_n_p", "C_n_delta_r", "C_n_delta_a"})
+    EXPECT_NEAR(two.at(key).first, kTable2.at(key), 0.1 * std::abs(kTable2.at(key))) << key;
 }
 
 // The same with another truth: the simulator flies different derivatives, the estimates follow.

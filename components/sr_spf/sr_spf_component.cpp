@@ -259,6 +259,7 @@ class SrSpfComponent final : public Component {
         h = [&](const Vec& x, const Vec& v) { return coeffs_->h(x, uu, v, mask); };
       }
       const bool measure = y.size() > 0 && y.allFinite();
+      if (coeffs_) x_previous_ = filter_->x();  // the two-step sample's moment alignment
       const StepReport rep = filter_->step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &y : nullptr, sqrt_R_);
       steps_.increment();
       if (rep.updated) updates_.increment();
@@ -269,7 +270,8 @@ class SrSpfComponent final : public Component {
       last_nis_ = rep.nis;
       last_innovation_dim_ = rep.innovation_dim;
       status_ = rep.recovered ? 1u : 0u;
-      if (coeffs_ && !rep.recovered) samples_.push_back(two_step_sample(filter_->x(), uu));
+      // Forces paired with the state after the update, moments with the step's midpoint (AERO.md).
+      if (coeffs_ && !rep.recovered) samples_.push_back(two_step_sample(filter_->x(), x_previous_, uu));
       write_history(s.time_s, uu);
     }
     if (started_) publish_estimate();
@@ -427,6 +429,7 @@ class SrSpfComponent final : public Component {
   bool lag_initialized_ = false;
   std::array<double, kNumInputs> lag_s_{};
   std::array<double, kNumInputs> rate_max_{};
+  Vec x_previous_;
   TimeNs delay_ns_ = 0;
   TimeNs last_stamp_ = 0;
   std::uint32_t target_id_ = 1;
