@@ -10,6 +10,7 @@ add_library(ocp_api STATIC
   src/config_node.cpp
   src/params.cpp
   src/component.cpp
+  src/serialized_port.cpp
   src/deployment.cpp)
 target_include_directories(ocp_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types ocp_msgs PRIVATE yaml-cpp)

@@ -267,6 +267,11 @@ int cmd_describe(const std::string& type) {
                 i.required ? "" : ", optional");
     if (!i.description.empty()) std::printf("       %s\n", i.description.c_str());
   }
+  if (slot.wants_globs) {
+    std::string globs;
+    for (const auto& g : slot.input_globs) globs += (globs.empty() ? "" : ", ") + g;
+    std::printf("  in   every topic matching %s (any type, serialized; set by parameters)\n", globs.c_str());
+  }
   for (const auto& p : slot.outputs) {
     const auto& i = p->info();
     std::printf("  out  %-16s %-28s%s\n", i.name.c_str(), i.type_name.c_str(),

@@ -21,6 +21,29 @@ void ComponentContext::check_port_name(const std::string& port) {
   OCP_DEMAND(n == 0, "port '" + port + "' of " + slot_.type + " is declared twice");
 }
 
+SerializedInputs ComponentContext::serialized_inputs(std::vector<std::string> topic_globs,
+                                                    SerializedInputOptions opts) {
+  OCP_DEMAND(!slot_.wants_globs, "serialized_inputs() called twice by " + slot_.type);
+  slot_.wants_globs = true;
+  slot_.input_globs = std::move(topic_globs);
+  slot_.glob_options = std::move(opts);
+  return SerializedInputs(&slot_.serialized_inputs);
+}
+
+SerializedOutput ComponentContext::serialized_output(const std::string& topic,
+                                                     const std::string& type_name,
+                                                     OutputOptions opts) {
+  for (const auto& p : slot_.outputs)
+    OCP_DEMAND(p->info().topic != topic, "two outputs of " + slot_.type + " on " + topic);
+  detail::PortInfo info{topic, type_name, false, opts.required, InputPolicy::kLatest, 0.0, 0,
+                        opts.description, topic};
+  auto p = std::make_unique<detail::SerializedOutputPort>(
+      std::move(info), &slot_.clock, detail::fnv1a32(slot_.name + "/" + topic));
+  auto* raw = p.get();
+  slot_.outputs.push_back(std::move(p));
+  return SerializedOutput(raw);
+}
+
 void ComponentContext::periodic(const std::string& task, std::function<void(const Tick&)> fn,
                                 PeriodicOptions opts) {
   OCP_DEMAND(valid_identifier(task), "task name '" + task + "' must be lower_snake_case");

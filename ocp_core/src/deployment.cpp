@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fnmatch.h>
 #include <limits>
 #include <regex>
 #include <set>
@@ -572,6 +573,17 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     SourceLoc loc;
   };
   std::map<std::string, FirstBinding> topic_types;
+  // Components that asked for serialized inputs by topic glob: resolved after the loop, when
+  // every component has declared its ports. `slot` is null for a component of another process
+  // (its readers still count for the writers here).
+  struct GlobRequest {
+    std::string component;
+    std::string process;
+    std::vector<std::string> globs;
+    SerializedInputOptions options;
+    detail::ComponentSlot* slot;
+  };
+  std::vector<GlobRequest> glob_requests;
   // The framework writes health on /ocp/health; components may read it (monitors, ground).
   topic_types.emplace("/ocp/health", FirstBinding{"ocp::msg::Health", "the framework", SourceLoc{}});
 
@@ -617,6 +629,38 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     std::vector<std::string> known(slot.params_used.begin(), slot.params_used.end());
     if (c.params.is_map()) unused_params(c.params, "", c.params_loc, used, c.name, known, d);
 
+    // Ports bound by the component itself (a replayer's serialized outputs), before the
+    // descriptor's bindings.
+    std::vector<detail::PortInfo*> self_bound;
+    for (auto& p : slot.inputs)
+      if (!p->info().topic.empty()) self_bound.push_back(&p->info());
+    for (auto& p : slot.outputs)
+      if (!p->info().topic.empty()) self_bound.push_back(&p->info());
+
+    // Registers a port's topic: every binding to a topic must agree on the type.
+    auto register_topic = [&](detail::PortInfo* info_p, const std::string& topic,
+                              const SourceLoc& loc, const std::string& key) {
+      auto [it, inserted] = topic_types.emplace(
+          topic, FirstBinding{info_p->type_name, c.name + "." + info_p->name, loc});
+      if (!inserted && it->second.type != info_p->type_name) {
+        d.add(loc, key,
+              "type " + it->second.type + " on " + topic + " (as bound by " + it->second.who +
+                  (it->second.loc.known() ? " at " + it->second.loc.str() : std::string()) + ")",
+              "port type " + info_p->type_name);
+        return;
+      }
+      TopicInfo& t = a->topics_[topic];
+      t.name = topic;
+      t.type_name = info_p->type_name;
+      (info_p->is_input ? t.readers : t.writers).emplace_back(c.name, info_p->name);
+      if (std::find(t.processes.begin(), t.processes.end(), slot.process) == t.processes.end()) {
+        t.processes.push_back(slot.process);
+        std::sort(t.processes.begin(), t.processes.end());
+      }
+    };
+    for (detail::PortInfo* info_p : self_bound)
+      register_topic(info_p, info_p->topic, c.loc, path + ".ports");
+
     // Ports: every binding names a declared port; every required port is bound.
     std::vector<std::string> port_names;
     for (const auto& p : slot.inputs) port_names.push_back(p->info().name);
@@ -645,23 +689,11 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
                 "max_age_s on the output '" + b.port + "'");
         }
       }
-      auto [it, inserted] = topic_types.emplace(
-          b.topic, FirstBinding{info_p->type_name, c.name + "." + b.port, b.loc});
-      if (!inserted && it->second.type != info_p->type_name) {
-        d.add(b.loc, path + ".ports." + b.port,
-              "type " + it->second.type + " on " + b.topic + " (as bound by " + it->second.who +
-                  (it->second.loc.known() ? " at " + it->second.loc.str() : std::string()) + ")",
-              "port type " + info_p->type_name);
-        continue;
-      }
-      TopicInfo& t = a->topics_[b.topic];
-      t.name = b.topic;
-      t.type_name = info_p->type_name;
-      (info_p->is_input ? t.readers : t.writers).emplace_back(c.name, b.port);
-      if (std::find(t.processes.begin(), t.processes.end(), slot.process) == t.processes.end()) {
-        t.processes.push_back(slot.process);
-        std::sort(t.processes.begin(), t.processes.end());
-      }
+      register_topic(info_p, b.topic, b.loc, path + ".ports." + b.port);
+    }
+    if (slot.wants_globs) {
+      glob_requests.push_back(GlobRequest{c.name, slot.process, slot.input_globs, slot.glob_options,
+                                          process.empty() || slot.process == process ? &slot : nullptr});
     }
     // The deployment's control topic: a framework-owned queue input per component, read by the
     // executor before the component's tasks (docs/architecture.md, "Starting and stopping").
@@ -750,6 +782,28 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     }
 
     if (process.empty() || slot.process == process) a->instances_.push_back(std::move(inst));
+  }
+  for (const GlobRequest& g : glob_requests) {
+    for (auto& [name, t] : a->topics_) {
+      const bool matched = std::any_of(g.globs.begin(), g.globs.end(), [&](const std::string& pat) {
+        return fnmatch(pat.c_str(), name.c_str(), 0) == 0;
+      });
+      const bool other_writer = std::any_of(t.writers.begin(), t.writers.end(),
+                                            [&](const auto& w) { return w.first != g.component; });
+      if (!matched || !other_writer) continue;
+      t.readers.emplace_back(g.component, name);
+      if (std::find(t.processes.begin(), t.processes.end(), g.process) == t.processes.end()) {
+        t.processes.push_back(g.process);
+        std::sort(t.processes.begin(), t.processes.end());
+      }
+      if (g.slot == nullptr) continue;
+      detail::PortInfo info{name, t.type_name, true, false, InputPolicy::kQueue,
+                            std::numeric_limits<double>::infinity(), g.options.depth,
+                            g.options.description, name};
+      auto port = std::make_unique<detail::SerializedInputPort>(std::move(info), &g.slot->clock);
+      g.slot->serialized_inputs.push_back(port.get());
+      g.slot->inputs.push_back(std::move(port));
+    }
   }
   const double hdiv = cfg.clock.tick_hz / cfg.health_rate_hz;
   if (std::round(hdiv) < 1 || std::abs(hdiv - std::round(hdiv)) > 1e-9 * hdiv) {

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include <algorithm>
 
 namespace ocp::test {
@@ -219,6 +222,79 @@ components:
   EXPECT_EQ(seen[99], 20.0);
   // The ramp's task count in the health sample published at tick 90 (after its 91st run).
   EXPECT_EQ(count[99], 91.0);
+}
+
+// Type-erased inputs (serialized_port.hpp): a component asking for topics by glob gets every
+// sample written on them, as the bytes Fast DDS puts on the wire (the trace records what each
+// writer wrote: the oracle), in stamp order.
+TEST(Lockstep, SerializedInputsByGlobSeeEverySampleAsWrittenInStampOrder) {
+  std::string text = read_file(kDemo);
+  text += R"(
+  tap:
+    type: test.Tap
+    tasks: {step: {rate_hz: 20}}
+    params: {topics: ["/demo/*"]}
+)";
+  const std::string file = write_file("tap.yaml", text);
+  const std::string out = temp_path("tap_out");
+  std::filesystem::create_directories(out);
+  const RunResult r = run_deployment(file, 30, {"stop.after_s=2", "processes.rec=[tap]"}, "tap_trace.txt", out);
+  // What the tap wrote: "stamp topic hex".
+  std::map<std::string, std::vector<std::vector<unsigned char>>> tapped;
+  std::ifstream in(out + "/tap.tap.txt");
+  long long stamp = 0, last = -1;
+  std::string topic, hex;
+  std::size_t n = 0;
+  while (in >> stamp >> topic >> hex) {
+    EXPECT_GE(stamp, last) << "line " << n;
+    last = stamp;
+    std::vector<unsigned char> b;
+    for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+      b.push_back(static_cast<unsigned char>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+    tapped[topic].push_back(std::move(b));
+    ++n;
+  }
+  auto written = by_topic(r.trace);
+  ASSERT_EQ(tapped.size(), 3u);  // /demo/command, /demo/measurement, /demo/setpoint
+  for (auto& [t, samples] : written) {
+    // The tap sees samples stamped before its last step (t = 1.95 s): the trace has those and
+    // the ones published at 1.95 s and later.
+    ASSERT_TRUE(tapped.count(t)) << t;
+    const auto& got = tapped.at(t);
+    ASSERT_GT(got.size(), 0u);
+    ASSERT_LE(got.size(), samples.size());
+    EXPECT_GE(got.size() + 10, samples.size()) << t;
+    for (std::size_t i = 0; i < got.size(); ++i) ASSERT_EQ(got[i], samples[i]) << t << " sample " << i;
+  }
+  EXPECT_EQ(n, tapped["/demo/command"].size() + tapped["/demo/measurement"].size() + tapped["/demo/setpoint"].size());
+}
+
+// A serialized output re-publishes bytes as a sample of its type: what a replayer does. The
+// relayed samples are the originals, stamped when the relay published them (one tick later),
+// with the original sequence numbers and source id.
+TEST(Lockstep, SerializedOutputRepublishesTheBytesWithTheStampOfNow) {
+  const std::string file = write_file("relay.yaml", R"(
+deployment: relay
+clock: {tick_hz: 100}
+stop: {after_s: 0.5}
+components:
+  ramp: {type: test.Ramp, tasks: {step: {rate_hz: 100}}, ports: {out: /t/ramp}}
+  relay: {type: test.Relay, tasks: {step: {rate_hz: 100}}, params: {from: /t/ramp, to: /t/relayed}}
+)");
+  const RunResult r = run_deployment(file, 31);
+  const auto topics = by_topic(r.trace);
+  const auto& ramp = topics.at("/t/ramp");
+  const auto& relayed = topics.at("/t/relayed");
+  ASSERT_EQ(ramp.size(), 50u);
+  ASSERT_EQ(relayed.size(), 49u);  // the last ramp sample would be relayed at t = 0.5 s
+  for (std::size_t i = 0; i < relayed.size(); ++i) {
+    const auto a = decode<msg::Signal>(TraceLine{"/t/ramp", ramp[i]});
+    const auto b = decode<msg::Signal>(TraceLine{"/t/relayed", relayed[i]});
+    EXPECT_EQ(a.value(), b.value());
+    EXPECT_EQ(b.header().stamp_ns(), a.header().stamp_ns() + 10'000'000);
+    EXPECT_EQ(b.header().seq(), a.header().seq());
+    EXPECT_EQ(b.header().source_id(), a.header().source_id());
+  }
 }
 
 }  // namespace

@@ -4,7 +4,10 @@
 #include <ocp/msg/health_traits.hpp>
 #include <ocp/msg/signal_traits.hpp>
 
+#include <fstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace ocp::test {
 
@@ -124,10 +127,55 @@ class HealthMonitor final : public Component {
   double last_count_ = -1;
 };
 
+/// Type-erased: every sample of the topics matching `topics` (globs), written at each step to
+/// <out>/<instance>.tap.txt as "stamp topic hex" lines, in the order take() gives them.
+class Tap final : public Component {
+ public:
+  explicit Tap(ComponentContext& ctx)
+      : ctx_(ctx),
+        in_(ctx.serialized_inputs(ctx.param<std::vector<std::string>>("topics", {.default_value = std::vector<std::string>{"*"}}))) {
+    ctx.periodic("step", this, &Tap::step);
+  }
+  void start() override { file_.open(ctx_.output_path("tap.txt")); }
+
+ private:
+  void step(const Tick&) {
+    for (const SerializedSample& s : in_.take()) {
+      file_ << s.stamp_ns << ' ' << s.topic << ' ';
+      static const char* kHex = "0123456789abcdef";
+      for (std::uint8_t b : s.cdr) file_ << kHex[b >> 4] << kHex[b & 15];
+      file_ << '\n';
+    }
+  }
+  ComponentContext ctx_;
+  SerializedInputs in_;
+  std::ofstream file_;
+};
+
+/// Re-publishes, on `to`, every sample of `from` it receives, as serialized bytes through a
+/// serialized output of type ocp::msg::Signal (a replayer's path, in one component).
+class Relay final : public Component {
+ public:
+  explicit Relay(ComponentContext& ctx)
+      : in_(ctx.serialized_inputs({ctx.param<std::string>("from")})),
+        out_(ctx.serialized_output(ctx.param<std::string>("to"), "ocp::msg::Signal")) {
+    ctx.periodic("step", this, &Relay::step);
+  }
+
+ private:
+  void step(const Tick&) {
+    for (SerializedSample& s : in_.take()) out_.publish(std::move(s.cdr));
+  }
+  SerializedInputs in_;
+  SerializedOutput out_;
+};
+
 }  // namespace ocp::test
 
 OCP_REGISTER_COMPONENT("test.Ramp", ocp::test::Ramp, "test: publishes its tick index");
 OCP_REGISTER_COMPONENT("test.Collect", ocp::test::Collect, "test: message-triggered queue reader");
 OCP_REGISTER_COMPONENT("test.Watch", ocp::test::Watch, "test: reports input freshness");
 OCP_REGISTER_COMPONENT("test.Thrower", ocp::test::Thrower, "test: a task that throws");
+OCP_REGISTER_COMPONENT("test.Tap", ocp::test::Tap, "test: records topics by glob, serialized");
+OCP_REGISTER_COMPONENT("test.Relay", ocp::test::Relay, "test: serialized input to serialized output");
 OCP_REGISTER_COMPONENT("test.HealthMonitor", ocp::test::HealthMonitor, "test: reads /ocp/health");

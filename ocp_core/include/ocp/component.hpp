@@ -27,6 +27,7 @@
 #include <ocp/error.hpp>
 #include <ocp/params.hpp>
 #include <ocp/port.hpp>
+#include <ocp/serialized_port.hpp>
 #include <ocp/time.hpp>
 #include <ocp/type_support.hpp>
 
@@ -114,6 +115,12 @@ struct ComponentSlot {
   std::function<void()> poll_control;
   bool paused = false;
   std::string output_dir;                     // RunOptions::output_dir, set by the container
+  // ctx.serialized_inputs(): the topic globs; the loader creates the matching ports (in
+  // `inputs`, listed in `serialized_inputs` too) once every component has declared its own.
+  std::vector<std::string> input_globs;
+  SerializedInputOptions glob_options;
+  bool wants_globs = false;
+  std::vector<SerializedInputPort*> serialized_inputs;
 };
 
 /// Stable 32-bit FNV-1a hash, used for source ids and seeds.
@@ -168,6 +175,19 @@ class ComponentContext {
     slot_.outputs.push_back(std::move(p));
     return Output<T>(raw);
   }
+
+  /// Type-erased inputs on every topic of the deployment that matches one of `topic_globs`
+  /// (fnmatch patterns without FNM_PATHNAME: "*" matches every topic, "/sim/*" every topic
+  /// under /sim) and has a writer other than this component. Which topics matched is known
+  /// from start() on (the loader resolves the globs after every component declared its ports);
+  /// at most one call per component. For recorders and monitors.
+  SerializedInputs serialized_inputs(std::vector<std::string> topic_globs,
+                                     SerializedInputOptions opts = {});
+
+  /// A type-erased output of the registered IDL type `type_name`, bound to `topic` (no
+  /// descriptor binding needed). For replayers. Throws std::invalid_argument for an unknown type.
+  SerializedOutput serialized_output(const std::string& topic, const std::string& type_name,
+                                     OutputOptions opts = {});
 
   /// A task run at the rate the descriptor sets (tasks: {name: {rate_hz: R}}).
   void periodic(const std::string& task, std::function<void(const Tick&)> fn,
