@@ -14,6 +14,7 @@ add_library(ocp_api STATIC
   src/deployment.cpp)
 target_include_directories(ocp_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types ocp_msgs PRIVATE yaml-cpp)
+target_compile_definitions(ocp_api PRIVATE OCP_VERSION="${PROJECT_VERSION}")
 ocp_set_warnings(ocp_api)
 
 # ocp_core: the container (DDS binding, executor) on top of the API.

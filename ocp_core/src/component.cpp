@@ -21,6 +21,8 @@ void ComponentContext::check_port_name(const std::string& port) {
   OCP_DEMAND(n == 0, "port '" + port + "' of " + slot_.type + " is declared twice");
 }
 
+const char* ComponentContext::framework_version() { return OCP_VERSION; }
+
 SerializedInputs ComponentContext::serialized_inputs(std::vector<std::string> topic_globs,
                                                     SerializedInputOptions opts) {
   OCP_DEMAND(!slot_.wants_globs, "serialized_inputs() called twice by " + slot_.type);

@@ -584,6 +584,7 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     detail::ComponentSlot* slot;
   };
   std::vector<GlobRequest> glob_requests;
+  const std::string descriptor_yaml = cfg.tree.to_yaml();
   // The framework writes health on /ocp/health; components may read it (monitors, ground).
   topic_types.emplace("/ocp/health", FirstBinding{"ocp::msg::Health", "the framework", SourceLoc{}});
 
@@ -606,6 +607,9 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     slot.params = c.params.is_map() ? c.params : ConfigNode::map(c.params_loc);
     slot.params_loc = c.params_loc;
     slot.seed = mix_seed(cfg.seed, c.name);
+    slot.deployment_name = cfg.name;
+    slot.deployment_yaml = descriptor_yaml;
+    slot.deployment_seed = cfg.seed;
     slot.logger = component_logger(c.name);
     slot.diagnostics = &d;
     for (const TaskConfig& t : c.tasks)

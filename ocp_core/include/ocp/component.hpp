@@ -121,6 +121,10 @@ struct ComponentSlot {
   SerializedInputOptions glob_options;
   bool wants_globs = false;
   std::vector<SerializedInputPort*> serialized_inputs;
+  // The deployment, for components that document a run (the recorder): set by the loader.
+  std::string deployment_name;
+  std::string deployment_yaml;                // the descriptor after extends: and --set
+  std::uint64_t deployment_seed = 0;
 };
 
 /// Stable 32-bit FNV-1a hash, used for source ids and seeds.
@@ -151,6 +155,13 @@ class ComponentContext {
   /// Seed for this instance's random numbers: derived from the descriptor's seed and the
   /// instance name, so a run is reproducible and instances differ.
   std::uint64_t seed() const { return slot_.seed; }
+  /// The deployment's name, its descriptor as run (after `extends:` and `--set`, as YAML) and
+  /// its seed: what a recording stores to say how it was made.
+  const std::string& deployment_name() const { return slot_.deployment_name; }
+  const std::string& deployment_yaml() const { return slot_.deployment_yaml; }
+  std::uint64_t deployment_seed() const { return slot_.deployment_seed; }
+  /// The framework's version (the CMake project version).
+  static const char* framework_version();
   spdlog::logger& log() { return *slot_.logger; }
 
   template <class T>
@@ -256,6 +267,9 @@ class ComponentContext {
   std::string output_path(const std::string& file) const {
     return slot_.output_dir.empty() ? std::string() : slot_.output_dir + "/" + slot_.name + "." + file;
   }
+
+  /// The run's output directory (`ocp launch --out DIR`), "" when the run has none. From start() on.
+  const std::string& output_dir() const { return slot_.output_dir; }
 
   /// A health counter shown on the health topic as name=value.
   Counter counter(const std::string& name);
