@@ -15,8 +15,17 @@ target_include_directories(ocp_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ocp_api PUBLIC spdlog::spdlog ocp_types ocp_msgs PRIVATE yaml-cpp)
 ocp_set_warnings(ocp_api)
 
+# ocp_mcap: the MCAP writer and reader (std + libzstd only, no DDS): what the recorder, the
+# replayer and the comparison tools build on. libzstd-dev ships no CMake package; find it by hand.
+find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
+find_library(ZSTD_LIBRARY zstd REQUIRED)
+add_library(ocp_mcap STATIC src/mcap.cpp)
+target_include_directories(ocp_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${ZSTD_INCLUDE_DIR})
+target_link_libraries(ocp_mcap PRIVATE ${ZSTD_LIBRARY})
+ocp_set_warnings(ocp_mcap)
+
 # ocp_core: the container (DDS binding, executor) on top of the API.
 add_library(ocp_core STATIC src/dds.cpp src/container.cpp src/launcher.cpp src/idl_cdr.cpp src/introspect.cpp)
-target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs fastrtps fastcdr Threads::Threads)
+target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs ocp_mcap fastrtps fastcdr Threads::Threads)
 ocp_set_warnings(ocp_core)
 # ocp_core/test is added by the top level after components/, so its tests can link them.
