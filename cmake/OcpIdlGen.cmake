@@ -57,6 +57,12 @@ if(NOT own MATCHES "module[ \t\r\n]+ocp[ \t\r\n]*{[ \t\r\n]*module[ \t\r\n]+msg"
 endif()
 ocp_inline("${IDL}")
 string(REGEX REPLACE "\n\n+" "\n" text "${text}")
+# The text is the MCAP schema (encoding omgidl): standard readers must parse it. Foxglove's
+# omgidl parser reads decimal integer literals only.
+string(REGEX MATCH "[^A-Za-z0-9_]0[xX][0-9A-Fa-f]+" hex "${text}")
+if(hex)
+  message(FATAL_ERROR "${IDL}: hexadecimal literal '${hex}': write it in decimal (the IDL text is the MCAP schema, and @foxglove/omgidl-parser reads decimal only)")
+endif()
 
 # The structs this file declares (not those it includes).
 string(REGEX REPLACE "//[^\n]*" "" own_nocomments "${own}")

@@ -813,9 +813,9 @@ void McapWriter::close() {
   at = s.begin(kFooter);
   s.u64(summary_start);
   s.u64(summary_offset_start);
+  s.end(at, 4);
   // The summary CRC covers the summary, the summary offsets and the footer up to the CRC itself.
   s.u32(mcap_crc32(0, s.data(), s.size()));
-  s.end(at);
   s.raw(kMagic.data(), kMagic.size());
   w.write_all({{s.data(), s.size()}}, false);
   s.clear();
