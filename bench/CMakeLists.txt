@@ -22,6 +22,11 @@ target_compile_definitions(distributed_bench PRIVATE OCP_SOURCE_DIR="${PROJECT_S
 add_dependencies(distributed_bench ocp)
 ocp_set_warnings(distributed_bench)
 
+# MCAP writer throughput (1 KB samples, with and without zstd): docs/performance.md.
+add_executable(mcap_bench mcap_bench.cpp)
+target_link_libraries(mcap_bench PRIVATE ocp_mcap ocp_bench_msgs benchmark::benchmark)
+ocp_set_warnings(mcap_bench)
+
 if(TARGET ocp_aircraft_sim_core)
   add_executable(sim_bench sim_bench.cpp)
   target_link_libraries(sim_bench PRIVATE ocp_aircraft_sim_core benchmark::benchmark)

@@ -376,6 +376,39 @@ std::uint32_t mcap_crc32(std::uint32_t crc, const void* data, std::size_t size) 
   return ~c;
 }
 
+namespace {
+
+// CRC combination: appending B to A multiplies crc(A)'s polynomial by x^(8 |B|) modulo the CRC
+// polynomial, then adds crc(B). Polynomials are in the reflected form: bit 31 holds x^0.
+std::uint32_t multiply_mod_p(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t product = 0;
+  for (std::uint32_t bit = 1U << 31; bit != 0; bit >>= 1) {
+    if (a & bit) product ^= b;
+    b = (b & 1U) ? (b >> 1) ^ 0xEDB88320U : b >> 1;  // b *= x
+  }
+  return product;
+}
+
+/// x^(8 n) mod P, by squaring: powers[k] = x^(2^k).
+std::uint32_t x_to_8n(std::uint64_t n) {
+  static const auto powers = [] {
+    std::array<std::uint32_t, 64> p{};
+    p[0] = 1U << 30;  // x^1
+    for (std::size_t k = 1; k < p.size(); ++k) p[k] = multiply_mod_p(p[k - 1], p[k - 1]);
+    return p;
+  }();
+  std::uint32_t r = 1U << 31;  // x^0
+  for (std::size_t k = 3; n != 0; n >>= 1, ++k)
+    if (n & 1U) r = multiply_mod_p(powers[k % 64], r);
+  return r;
+}
+
+}  // namespace
+
+std::uint32_t mcap_crc32_combine(std::uint32_t crc_a, std::uint32_t crc_b, std::uint64_t size_b) {
+  return multiply_mod_p(x_to_8n(size_b), crc_a) ^ crc_b;
+}
+
 // =============================================================================================
 // Writer
 
@@ -440,13 +473,24 @@ struct McapWriter::Impl {
 
   /// Writes the pieces with as few system calls as the kernel allows; afterwards they are the
   /// kernel's, so a killed process no longer loses them.
-  void write_all(std::initializer_list<std::pair<const std::uint8_t*, std::size_t>> pieces, bool data_section) {
+  /// A piece to write; `crc` its CRC when the caller already has it (kNoCrc: hash it here).
+  struct Piece {
+    const std::uint8_t* data;
+    std::size_t size;
+    std::int64_t crc = kNoCrc;
+  };
+  static constexpr std::int64_t kNoCrc = -1;
+
+  void write_all(std::initializer_list<Piece> pieces, bool data_section) {
     std::array<iovec, 4> iov{};
     int n = 0;
-    for (const auto& [p, len] : pieces) {
-      if (len == 0) continue;
-      if (data_section) data_crc = mcap_crc32(data_crc, p, len);
-      iov[static_cast<std::size_t>(n++)] = iovec{const_cast<std::uint8_t*>(p), len};
+    for (const Piece& p : pieces) {
+      if (p.size == 0) continue;
+      if (data_section) {
+        data_crc = p.crc == kNoCrc ? mcap_crc32(data_crc, p.data, p.size)
+                                   : mcap_crc32_combine(data_crc, static_cast<std::uint32_t>(p.crc), p.size);
+      }
+      iov[static_cast<std::size_t>(n++)] = iovec{const_cast<std::uint8_t*>(p.data), p.size};
     }
     int first = 0;
     while (first < n) {
@@ -535,7 +579,11 @@ struct McapWriter::Impl {
     }
     ci.message_index_length = message_indexes.size();
 
-    write_all({{out.data(), out.size()}, {records, records_size}, {message_indexes.data(), message_indexes.size()}}, true);
+    // Uncompressed records were just hashed for the chunk's CRC: combine instead of hashing again.
+    const std::int64_t records_crc = compression.empty() ? static_cast<std::int64_t>(crc) : kNoCrc;
+    write_all({{out.data(), out.size()}, {records, records_size, records_crc},
+               {message_indexes.data(), message_indexes.size()}},
+              true);
     out.clear();
     sync_if(McapSync::kChunk);
 

@@ -52,6 +52,9 @@ class McapError : public std::runtime_error {
 /// CRC-32 (IEEE 802.3, reflected, the one MCAP and zlib use). Chains like zlib's crc32():
 /// mcap_crc32(mcap_crc32(0, a), b) == mcap_crc32(0, a + b).
 std::uint32_t mcap_crc32(std::uint32_t crc, const void* data, std::size_t size);
+/// The CRC of A followed by B from crc(A), crc(B) and B's length, without reading B again
+/// (what zlib's crc32_combine computes): the writer hashes an uncompressed chunk's records once.
+std::uint32_t mcap_crc32_combine(std::uint32_t crc_a, std::uint32_t crc_b, std::uint64_t size_b);
 
 enum class McapCompression { kNone, kZstd };
 
