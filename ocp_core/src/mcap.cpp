@@ -450,7 +450,7 @@ struct McapWriter::Impl {
 
   std::vector<McapSchema> schemas;
   std::vector<McapChannel> channels;
-  std::vector<McapChunkIndex> chunk_indexes;
+  Buf chunk_index_records;     // the summary's ChunkIndex records, serialized as chunks close
   std::vector<MetadataIndex> metadata_indexes;
   std::vector<AttachmentIndex> attachment_indexes;
   McapStatistics stats;
@@ -587,7 +587,19 @@ struct McapWriter::Impl {
     out.clear();
     sync_if(McapSync::kChunk);
 
-    chunk_indexes.push_back(std::move(ci));
+    // Kept serialized (a quarter of the struct's memory): a long recording has many chunks.
+    Buf& s = chunk_index_records;
+    const std::size_t r = s.begin(kChunkIndex);
+    s.u64(ci.message_start_time);
+    s.u64(ci.message_end_time);
+    s.u64(ci.chunk_start_offset);
+    s.u64(ci.chunk_length);
+    s.u16_u64_map(ci.message_index_offsets);
+    s.u64(ci.message_index_length);
+    s.str(ci.compression);
+    s.u64(ci.compressed_size);
+    s.u64(ci.uncompressed_size);
+    s.end(r);
     ++stats.chunk_count;
     durable += chunk_messages;
     chunk.clear();
@@ -813,21 +825,7 @@ void McapWriter::close() {
     s.u16_u64_map(st.channel_message_counts);
     s.end(r);
   });
-  group(kChunkIndex, [&] {
-    for (const McapChunkIndex& x : w.chunk_indexes) {
-      const std::size_t r = s.begin(kChunkIndex);
-      s.u64(x.message_start_time);
-      s.u64(x.message_end_time);
-      s.u64(x.chunk_start_offset);
-      s.u64(x.chunk_length);
-      s.u16_u64_map(x.message_index_offsets);
-      s.u64(x.message_index_length);
-      s.str(x.compression);
-      s.u64(x.compressed_size);
-      s.u64(x.uncompressed_size);
-      s.end(r);
-    }
-  });
+  group(kChunkIndex, [&] { s.raw(w.chunk_index_records.data(), w.chunk_index_records.size()); });
   group(kAttachmentIndex, [&] {
     for (const auto& x : w.attachment_indexes) {
       const std::size_t r = s.begin(kAttachmentIndex);
