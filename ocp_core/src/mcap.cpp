@@ -327,6 +327,13 @@ std::vector<std::uint8_t> chunk_records(const ChunkFields& f, const std::string&
                                         " bytes of records, found " + std::to_string(f.records_size));
     out.assign(f.records, f.records + f.records_size);
   } else if (f.compression == "zstd") {
+    // The frame says how large it decompresses (our writer's frames do): check before allocating.
+    const unsigned long long declared = ZSTD_getFrameContentSize(f.records, static_cast<std::size_t>(f.records_size));
+    if (declared == ZSTD_CONTENTSIZE_ERROR)
+      throw McapError(path, offset, "zstd Chunk record: the records are not a zstd frame");
+    if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != f.uncompressed_size)
+      throw McapError(path, offset, "zstd Chunk record: the frame holds " + std::to_string(declared) +
+                                        " bytes, the chunk says " + std::to_string(f.uncompressed_size));
     out.resize(static_cast<std::size_t>(f.uncompressed_size));
     const std::size_t r = ZSTD_decompress(out.data(), out.size(), f.records, static_cast<std::size_t>(f.records_size));
     if (ZSTD_isError(r))

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -732,6 +733,59 @@ TEST(McapCorruption, ABadSummaryCrcOrMagicIsAClearError) {
     ADD_FAILURE();
   } catch (const McapError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
+  }
+}
+
+TEST(McapCorruption, EverySingleBitFlipIsDetectedAndRecoveryNeverCrashes) {
+  // Every byte of the file is covered by a CRC (the data section's, a chunk's, the summary's)
+  // or checked as magic, so one flipped bit anywhere makes the reader throw or verify() complain.
+  TempDir tmp;
+  for (McapCompression comp : {McapCompression::kNone, McapCompression::kZstd}) {
+    const std::string path = tmp.path("flip.mcap");
+    McapWriterOptions opt;
+    opt.chunk_size_bytes = 512;
+    opt.compression = comp;
+    {
+      McapWriter w(path, opt);
+      const std::uint16_t s = w.add_schema("test::Blob", "omgidl", "module test { struct Blob { octet b; }; };");
+      const std::uint16_t a = w.add_channel("/a", "cdr", s, {{"k", "v"}});
+      const std::uint16_t b = w.add_channel("/b", "cdr", s);
+      for (std::uint64_t i = 0; i < 24; ++i) w.write(i % 3 ? a : b, i * 100, i * 100 + 1, Bytes(40, static_cast<std::uint8_t>(i)));
+      w.add_metadata("m", {{"x", "y"}});
+      w.add_attachment("att", "text/plain", 1, 2, "hello");
+      w.close();
+    }
+    const Bytes good = read_bytes(path);
+    const std::string flipped = tmp.path("flipped.mcap");
+    write_bytes(flipped, good, good.size());
+    const int fd = ::open(flipped.c_str(), O_WRONLY);
+    ASSERT_GE(fd, 0);
+    auto put = [&](std::size_t i, std::uint8_t v) {
+      ASSERT_EQ(::pwrite(fd, &v, 1, static_cast<off_t>(i)), 1);
+    };
+    std::size_t undetected = 0;
+    for (std::size_t i = 0; i < good.size(); ++i) {
+      if (i > 0) put(i - 1, good[i - 1]);
+      put(i, static_cast<std::uint8_t>(good[i] ^ (1U << (i % 8))));
+      bool detected = false;
+      try {
+        McapReader r(flipped);
+        r.read([](const McapMessageView&) {});
+        r.metadata();
+        r.attachments();
+        detected = !r.verify().empty();
+      } catch (const McapError&) {
+        detected = true;
+      }
+      if (!detected && ++undetected < 5) ADD_FAILURE() << "a flipped bit at offset " << i << " went unnoticed";
+      try {
+        McapReader::recover(flipped, [](const McapMessageView&) {});
+      } catch (const McapError&) {
+        EXPECT_LE(i, 8U) << "recover() threw for a flip outside the magic and the Header's opcode";
+      }
+    }
+    ::close(fd);
+    EXPECT_EQ(undetected, 0U);
   }
 }
 
