@@ -23,4 +23,6 @@ target_compile_definitions(ocp_core_test PRIVATE
   OCP_MCAP_CRASH_WRITER="$<TARGET_FILE:mcap_crash_writer>")
 add_dependencies(ocp_core_test mcap_crash_writer)
 ocp_set_warnings(ocp_core_test)
-gtest_discover_tests(ocp_core_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+# A test that calls GTEST_SKIP (the node cross-check without node) shows as skipped in CTest.
+gtest_discover_tests(ocp_core_test DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 120 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

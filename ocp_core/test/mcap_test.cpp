@@ -32,6 +32,10 @@
 extern char** environ;
 
 namespace ocp {
+
+/// Test names and failure messages say "none" / "zstd", not the enum's bytes.
+inline void PrintTo(McapCompression c, std::ostream* os) { *os << (c == McapCompression::kZstd ? "zstd" : "none"); }
+
 namespace {
 
 namespace fs = std::filesystem;
