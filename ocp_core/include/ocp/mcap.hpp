@@ -17,8 +17,8 @@
 //
 // Crash safety: a chunk and its message indexes go to the kernel (one writev) the moment the
 // chunk closes, so a writer killed with SIGKILL loses at most the chunk it had open: less than
-// `chunk_size_bytes` of message records plus the message being written, and at most
-// `chunk_span_ns` of log time, or whatever arrived since the owner's last flush(). Schemas,
+// `chunk_size_bytes` of message records plus the message being written, at most
+// `chunk_span_ns` of log time, and nothing written before the owner's last flush(). Schemas,
 // channels, metadata and attachments are written at once. `McapReader::recover` reads every
 // complete chunk of such a file back.
 //
