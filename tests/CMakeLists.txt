@@ -13,6 +13,16 @@ endfunction()
 ocp_add_exe_test(cli_test)
 ocp_add_exe_test(distributed_test)
 
+# Recording and replay through the executable; links the MCAP reader and the comparison.
+add_executable(recording_test recording_test.cpp)
+target_link_libraries(recording_test PRIVATE ocp_core GTest::gtest_main)
+target_compile_definitions(recording_test PRIVATE
+  OCP_EXE="$<TARGET_FILE:ocp>"
+  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(recording_test ocp)
+ocp_set_warnings(recording_test)
+gtest_discover_tests(recording_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+
 # Missions through the real components, in this process (lockstep, real Fast DDS).
 add_executable(mission_test mission_test.cpp)
 target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core ocp_sr_spf_aero GTest::gtest_main)

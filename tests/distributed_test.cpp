@@ -1,5 +1,7 @@
 // Multi-process runs of `ocp launch`, with real processes: placement invariance, a killed
 // container, a port that cannot match. Each test uses its own DDS domain.
+#include "exe_util.hpp"
+
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -21,6 +23,11 @@
 
 namespace {
 
+using ocp::test::run;
+using ocp::test::slurp;
+using ocp::test::start;
+using ocp::test::wait_exit;
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -32,37 +39,6 @@ std::string tmp(const std::string& name) {
   return (d / name).string();
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-/// Starts `ocp args...` with stdout and stderr into `out`; returns its pid.
-pid_t start(const std::vector<std::string>& args, const std::string& out) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(out.c_str(), "w");
-    dup2(fileno(f), STDOUT_FILENO);
-    dup2(fileno(f), STDERR_FILENO);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(OCP_EXE));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(OCP_EXE, argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int wait_exit(pid_t pid) {
-  int st = 0;
-  waitpid(pid, &st, 0);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
-
-int run(const std::vector<std::string>& args, const std::string& out) { return wait_exit(start(args, out)); }
 
 /// Per topic, the traced samples in order (a topic's writer lives in one process).
 std::map<std::string, std::vector<std::string>> topics_of(const std::vector<std::string>& files) {

@@ -1,8 +1,10 @@
-// The `ocp` command line: launch, validate, list, describe.
+// The `ocp` command line: launch, validate, list, describe, topics, echo, record, replay, compare.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
 #include <ocp/introspect.hpp>
 #include <ocp/launcher.hpp>
+#include <ocp/mcap.hpp>
+#include <ocp/mcap_compare.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <CLI/CLI.hpp>
@@ -16,6 +18,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <random>
 
@@ -272,6 +275,7 @@ int cmd_describe(const std::string& type) {
     for (const auto& g : slot.input_globs) globs += (globs.empty() ? "" : ", ") + g;
     std::printf("  in   every topic matching %s (any type, serialized; set by parameters)\n", globs.c_str());
   }
+  if (!slot.dynamic_outputs.empty()) std::printf("  out  %s\n", slot.dynamic_outputs.c_str());
   for (const auto& p : slot.outputs) {
     const auto& i = p->info();
     std::printf("  out  %-16s %-28s%s\n", i.name.c_str(), i.type_name.c_str(),
@@ -296,6 +300,91 @@ int cmd_describe(const std::string& type) {
     if (!p.description.empty()) std::printf("  %20s %s\n", "", p.description.c_str());
   }
   return 0;
+}
+
+/// `ocp replay FILE`: a one-component deployment (ocp.io.Replayer) run in this process.
+struct ReplayArgs {
+  std::string file;
+  std::vector<std::string> topics{"*"};
+  std::vector<std::string> remap;  // from=to
+  double start_s = 0.0, end_s = -1.0;
+  double speed = 1.0;
+  double delay_s = 0.0;
+  bool lockstep = false;
+  int domain = 0;
+  bool quiet = false;
+};
+
+std::string yaml_quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+int cmd_replay(const ReplayArgs& r) {
+  double end_log_s = 0.0;
+  try {
+    ocp::McapReader reader(r.file);
+    end_log_s = static_cast<double>(reader.statistics().message_end_time) * 1e-9;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ocp replay: %s\n", e.what());
+    return kExitConfig;
+  }
+  const double until = r.end_s >= 0 ? std::min(r.end_s, end_log_s) : end_log_s;
+  std::string y = "deployment: replay\ndescription: ocp replay " + r.file + "\n";
+  y += "domain: " + std::to_string(r.domain) + "\n";
+  if (r.lockstep) y += "clock: {mode: lockstep, tick_hz: 100, speed: max}\n";
+  else y += "clock: {mode: realtime, tick_hz: 100, speed: " + std::to_string(r.speed) + "}\n";
+  // Lockstep replays at the recorded logical times; real time from the window's first message.
+  // --delay is wall-clock seconds in real time: logical run time advances `speed` times faster.
+  const double delay_logical = r.lockstep ? r.delay_s : r.delay_s * r.speed;
+  const double run_s = r.lockstep ? until + delay_logical + 0.02 : (until - r.start_s) + delay_logical + 0.1;
+  y += "stop: {after_s: " + std::to_string(std::max(run_s, 0.05)) + "}\n";
+  y += "components:\n  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n    params:\n";
+  y += "      file: " + yaml_quoted(std::filesystem::absolute(r.file).string()) + "\n";
+  y += "      topics: [";
+  for (std::size_t i = 0; i < r.topics.size(); ++i) y += (i ? ", " : "") + yaml_quoted(r.topics[i]);
+  y += "]\n      start_s: " + std::to_string(r.start_s) + "\n";
+  if (r.end_s >= 0) y += "      end_s: " + std::to_string(r.end_s) + "\n";
+  y += std::string("      align: ") + (r.lockstep ? "log_time" : "first_message") + "\n";
+  y += "      time_shift_s: " + std::to_string(r.lockstep ? -delay_logical : delay_logical) + "\n";
+  if (!r.remap.empty()) {
+    y += "      remap:\n";
+    for (const auto& m : r.remap) {
+      const auto eq = m.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "ocp replay: --remap %s: expected from=to\n", m.c_str());
+        return kExitConfig;
+      }
+      y += "        - {from: " + yaml_quoted(m.substr(0, eq)) + ", to: " + yaml_quoted(m.substr(eq + 1)) + "}\n";
+    }
+  }
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("ocp_replay_" + std::to_string(::getpid()) + ".yaml")).string();
+  std::ofstream(path) << y;
+  LoadArgs a;
+  a.file = path;
+  const int rc = cmd_launch(a, "", "", 0.0, r.quiet, true, 0.0);
+  std::filesystem::remove(path);
+  return rc;
+}
+
+int cmd_compare(const std::string& a, const std::string& b, const std::string& tolerances) {
+  try {
+    const ocp::CompareTolerances t = tolerances.empty() ? ocp::CompareTolerances{} : ocp::CompareTolerances::load(tolerances);
+    const ocp::CompareResult r = ocp::compare_recordings(a, b, t);
+    std::fputs(r.report().c_str(), stdout);
+    return r.equal ? 0 : 1;
+  } catch (const ocp::ConfigError& e) {
+    std::fprintf(stderr, "%s\n", e.diagnostic().str().c_str());
+    return kExitConfig;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ocp compare: %s\n", e.what());
+    return kExitConfig;
+  }
 }
 
 }  // namespace
@@ -369,6 +458,36 @@ int main(int argc, char** argv) {
   echo->add_option("-n,--count", echo_count, "stop after this many samples (0: until Ctrl-C)");
   echo->add_option("--timeout", echo_timeout, "seconds to wait for a writer")->check(CLI::PositiveNumber);
 
+  ocp::RecordOptions rec;
+  auto* record = app.add_subcommand("record", "record topics of a running deployment into an MCAP file");
+  record->add_option("topics", rec.topic_globs, "topic globs (default: every topic)");
+  record->add_option("-o,--output", rec.path, "the MCAP file");
+  record->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
+  record->add_option("--duration", rec.duration_s, "seconds to record (0: until Ctrl-C or idle)")->check(CLI::NonNegativeNumber);
+  record->add_option("--idle", rec.idle_s, "stop after this many seconds without a sample")->check(CLI::NonNegativeNumber);
+  record->add_option("--discover", rec.discover_s, "seconds to listen to discovery first")->check(CLI::PositiveNumber);
+  record->add_flag("--zstd", rec.zstd, "zstd chunk compression");
+
+  ReplayArgs rep;
+  auto* replay = app.add_subcommand("replay", "publish the topics of an MCAP recording");
+  replay->add_option("file", rep.file, "the MCAP file")->required();
+  replay->add_option("--topics", rep.topics, "recorded topics to publish (globs)");
+  replay->add_option("--remap", rep.remap, "publish a recorded topic under another name: from=to (repeatable)");
+  replay->add_option("--start", rep.start_s, "window start, log time [s]")->check(CLI::NonNegativeNumber);
+  replay->add_option("--end", rep.end_s, "window end, log time [s]")->check(CLI::NonNegativeNumber);
+  replay->add_option("--speed", rep.speed, "real-time factor")->check(CLI::PositiveNumber);
+  replay->add_flag("--lockstep", rep.lockstep, "publish in logical time, as fast as possible");
+  replay->add_option("--delay", rep.delay_s, "seconds before the first message (time for subscribers to match)")
+      ->check(CLI::NonNegativeNumber);
+  replay->add_option("--domain", rep.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  replay->add_flag("-q,--quiet", rep.quiet, "print only the summary");
+
+  std::string cmp_a, cmp_b, cmp_tol;
+  auto* compare = app.add_subcommand("compare", "compare two recordings field by field (exit 0 equal, 1 diverging)");
+  compare->add_option("a", cmp_a, "recording A")->required();
+  compare->add_option("b", cmp_b, "recording B")->required();
+  compare->add_option("-t,--tolerances", cmp_tol, "YAML file of per-topic, per-field tolerances");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -385,5 +504,12 @@ int main(int argc, char** argv) {
     return ocp::echo_topic(idomain, echo_topic_name, echo_count, echo_timeout, &g_interrupted);
   }
   if (*describe) return cmd_describe(type);
+  if (*record) {
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    return ocp::record_topics(idomain, rec, &g_interrupted);
+  }
+  if (*replay) return cmd_replay(rep);
+  if (*compare) return cmd_compare(cmp_a, cmp_b, cmp_tol);
   return 0;
 }

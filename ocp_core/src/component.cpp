@@ -1,5 +1,7 @@
 #include <ocp/component.hpp>
 
+#include <filesystem>
+
 #include <algorithm>
 #include <regex>
 
@@ -22,6 +24,16 @@ void ComponentContext::check_port_name(const std::string& port) {
 }
 
 const char* ComponentContext::framework_version() { return OCP_VERSION; }
+
+std::string ComponentContext::path_param(const std::string& key, const ParamSpec<std::string>& spec) {
+  std::string value = param<std::string>(key, spec);
+  const ConfigNode* node = detail::find_param(slot_.params, key);
+  if (value.empty() || node == nullptr || !node->loc().known()) return value;
+  const std::filesystem::path p(value);
+  const std::string& file = *node->loc().file;
+  if (p.is_absolute() || file == "--set" || node->loc().line == 0) return value;
+  return (std::filesystem::path(file).parent_path() / p).lexically_normal().string();
+}
 
 SerializedInputs ComponentContext::serialized_inputs(std::vector<std::string> topic_globs,
                                                     SerializedInputOptions opts) {

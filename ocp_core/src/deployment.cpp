@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
                                            "seed",       "clock",       "stop",    "health",
                                            "dds",        "processes",   "components",
-                                           "control_topic"};
+                                           "control_topic", "record"};
 
 std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
   std::string s;
@@ -493,6 +493,54 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
               "'" + c.name + "' in none");
     }
   }
+
+  // record: {topics, file, compression, ...}: an ocp.io.Recorder instance named "recorder",
+  // in its own process ("recorder", or record.process) when the deployment has processes.
+  if (const auto* n = tree.find("record"); n && expect_map(*n, "record", d)) {
+    check_keys(*n, "record", {"topics", "exclude", "file", "compression", "zstd_level", "chunk_size_kib",
+                              "chunk_span_s", "sync", "rate_hz", "process"}, d);
+    ComponentConfig c;
+    c.name = "recorder";
+    c.type = "ocp.io.Recorder";
+    c.loc = n->loc();
+    c.type_loc = n->loc();
+    c.params_loc = n->loc();
+    c.params = ConfigNode::map(n->loc());
+    if (n->find("topics") == nullptr) d.add(n->loc(), "record.topics", "a list of topic globs", "nothing");
+    for (const auto& e : n->entries())
+      if (e.key != "rate_hz" && e.key != "process") c.params.set(e.key, e.key_loc, e.value);
+    if (!n->find("file")) {
+      c.params.set("file", n->loc(), ConfigNode::scalar(cfg.name + ".mcap", n->loc(), true));
+    }
+    TaskConfig tc;
+    tc.name = "record";
+    tc.loc = n->loc();
+    if (const auto* r = n->find("rate_hz")) {
+      if (auto v = get_positive(*r, "record.rate_hz", d)) tc.rate_hz = *v;
+      tc.loc = r->loc();
+    }
+    c.tasks.push_back(tc);
+    const bool clash = std::any_of(cfg.components.begin(), cfg.components.end(),
+                                   [](const ComponentConfig& x) { return x.name == "recorder"; });
+    if (clash) {
+      d.add(n->loc(), "record", "no component named 'recorder' (record: adds one by that name)",
+            "a component 'recorder' in components:");
+    } else {
+      std::string process = "recorder";
+      if (const auto* pn = n->find("process")) {
+        if (auto v = get_string(*pn, "record.process", d)) process = *v;
+      }
+      if (!cfg.processes.empty()) {
+        auto it = std::find_if(cfg.processes.begin(), cfg.processes.end(),
+                               [&](const auto& p) { return p.first == process; });
+        if (it == cfg.processes.end()) cfg.processes.emplace_back(process, std::vector<std::string>{});
+        it = std::find_if(cfg.processes.begin(), cfg.processes.end(),
+                          [&](const auto& p) { return p.first == process; });
+        it->second.push_back(c.name);
+      }
+      cfg.components.push_back(std::move(c));
+    }
+  }
   return cfg;
 }
 
@@ -788,11 +836,21 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
     if (process.empty() || slot.process == process) a->instances_.push_back(std::move(inst));
   }
   for (const GlobRequest& g : glob_requests) {
+    // The framework's health topic, written by every process, is there to be matched too.
+    const bool wants_health = std::any_of(g.globs.begin(), g.globs.end(), [](const std::string& pat) {
+      return fnmatch(pat.c_str(), "/ocp/health", 0) == 0;
+    });
+    if (wants_health && a->topics_.find("/ocp/health") == a->topics_.end()) {
+      TopicInfo& h = a->topics_["/ocp/health"];
+      h.name = "/ocp/health";
+      h.type_name = "ocp::msg::Health";
+    }
     for (auto& [name, t] : a->topics_) {
       const bool matched = std::any_of(g.globs.begin(), g.globs.end(), [&](const std::string& pat) {
         return fnmatch(pat.c_str(), name.c_str(), 0) == 0;
       });
-      const bool other_writer = std::any_of(t.writers.begin(), t.writers.end(),
+      const bool other_writer = name == "/ocp/health" ||
+                                std::any_of(t.writers.begin(), t.writers.end(),
                                             [&](const auto& w) { return w.first != g.component; });
       if (!matched || !other_writer) continue;
       t.readers.emplace_back(g.component, name);

@@ -2,6 +2,8 @@
 
 #include <ocp/dds.hpp>
 #include <ocp/idl_cdr.hpp>
+#include <ocp/mcap.hpp>
+#include <ocp/serialized_port.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -14,7 +16,11 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <fnmatch.h>
+
 #include <chrono>
+#include <cinttypes>
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -228,6 +234,83 @@ int echo_topic(int domain, const std::string& topic, int count, double timeout_s
     ++printed;
   }
   ts->deleteData(sample);
+  return 0;
+}
+
+int record_topics(int domain, const RecordOptions& opts, const std::atomic<bool>* interrupted) {
+  Session s(domain);
+  std::this_thread::sleep_for(std::chrono::duration<double>(opts.discover_s));
+  struct Recorded {
+    dds::DataReader* reader;
+    dds::TopicDataType* type;
+    void* sample;
+    std::uint16_t channel;
+  };
+  std::vector<Recorded> rec;
+  McapWriterOptions wo;
+  wo.compression = opts.zstd ? McapCompression::kZstd : McapCompression::kNone;
+  wo.profile = "ocp";
+  McapWriter w(opts.path, wo);
+  std::map<std::string, std::uint16_t> schemas;
+  for (const auto& [topic, seen] : s.listener.topics()) {
+    if (seen.writers.empty()) continue;
+    const bool wanted = std::any_of(opts.topic_globs.begin(), opts.topic_globs.end(), [&](const std::string& g) {
+      return fnmatch(g.c_str(), topic.c_str(), 0) == 0;
+    });
+    if (!wanted) continue;
+    const TypeInfo* ti = TypeRegistry::instance().find(seen.type);
+    if (ti == nullptr) {
+      std::fprintf(stderr, "ocp record: skipping %s: type %s is not linked into this program\n", topic.c_str(), seen.type.c_str());
+      continue;
+    }
+    dds::DataReader* r = s.reader(topic, seen.type);
+    if (r == nullptr) continue;
+    auto sc = schemas.find(seen.type);
+    if (sc == schemas.end()) sc = schemas.emplace(seen.type, w.add_schema(seen.type, "omgidl", ti->idl_text)).first;
+    dds::TopicDataType* ts = r->type().get();
+    rec.push_back(Recorded{r, ts, ts->createData(), w.add_channel(topic, "cdr", sc->second, {{"ocp.type", seen.type}})});
+  }
+  if (rec.empty()) {
+    std::fprintf(stderr, "ocp record: no topic matching the globs has a writer on domain %d\n", domain);
+    w.close();
+    return 1;
+  }
+  std::fprintf(stderr, "ocp record: recording %zu topics to %s\n", rec.size(), opts.path.c_str());
+  const auto t0 = Clock::now();
+  auto last = t0;
+  bool any = false;
+  std::uint64_t n = 0;
+  for (;;) {
+    if (interrupted && interrupted->load()) break;
+    const auto now = Clock::now();
+    if (opts.duration_s > 0 && now - t0 > std::chrono::duration<double>(opts.duration_s)) break;
+    if (any && opts.idle_s > 0 && now - last > std::chrono::duration<double>(opts.idle_s)) break;
+    bool got = false;
+    for (Recorded& x : rec) {
+      dds::SampleInfo info;
+      while (x.reader->take_next_sample(x.sample, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        rtps::SerializedPayload_t payload(x.type->getSerializedSizeProvider(x.sample)());
+        if (!x.type->serialize(x.sample, &payload)) continue;
+        std::vector<std::uint8_t> bytes(payload.data, payload.data + payload.length);
+        TimeNs stamp = 0;
+        read_header(bytes, &stamp, nullptr, nullptr);
+        const auto t = static_cast<std::uint64_t>(stamp < 0 ? 0 : stamp);
+        w.write(x.channel, t, t, bytes.data(), bytes.size());
+        ++n;
+        got = true;
+      }
+    }
+    if (got) {
+      any = true;
+      last = Clock::now();
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  for (Recorded& x : rec) x.type->deleteData(x.sample);
+  w.close();
+  std::fprintf(stderr, "ocp record: %" PRIu64 " messages to %s\n", n, opts.path.c_str());
   return 0;
 }
 

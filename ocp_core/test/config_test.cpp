@@ -123,7 +123,8 @@ TEST(Describe, EveryRegisteredTypeDeclaresPortsAndDescribesItsParameters) {
     Diagnostics d;
     Instance inst = describe_instance(type, d);
     ASSERT_NE(inst.component, nullptr) << type;
-    EXPECT_FALSE(inst.slot->inputs.empty() && inst.slot->outputs.empty() && !inst.slot->wants_globs)
+    EXPECT_FALSE(inst.slot->inputs.empty() && inst.slot->outputs.empty() && !inst.slot->wants_globs &&
+                 inst.slot->dynamic_outputs.empty())
         << type << " has no ports";
     EXPECT_FALSE(inst.slot->tasks.empty()) << type << " has no tasks";
     for (const auto& p : inst.slot->param_schema) EXPECT_FALSE(p.type.empty()) << type << "." << p.key;

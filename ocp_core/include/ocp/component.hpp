@@ -121,6 +121,7 @@ struct ComponentSlot {
   SerializedInputOptions glob_options;
   bool wants_globs = false;
   std::vector<SerializedInputPort*> serialized_inputs;
+  std::string dynamic_outputs;                // ctx.dynamic_outputs(): for `ocp describe`
   // The deployment, for components that document a run (the recorder): set by the loader.
   std::string deployment_name;
   std::string deployment_yaml;                // the descriptor after extends: and --set
@@ -200,6 +201,10 @@ class ComponentContext {
   SerializedOutput serialized_output(const std::string& topic, const std::string& type_name,
                                      OutputOptions opts = {});
 
+  /// Says, for `ocp describe`, which outputs a component declares from its parameters (a
+  /// replayer's: one per recorded topic of its file).
+  void dynamic_outputs(std::string description) { slot_.dynamic_outputs = std::move(description); }
+
   /// A task run at the rate the descriptor sets (tasks: {name: {rate_hz: R}}).
   void periodic(const std::string& task, std::function<void(const Tick&)> fn,
                 PeriodicOptions opts = {});
@@ -255,6 +260,11 @@ class ComponentContext {
       return spec.default_value ? *spec.default_value : T{};
     }
   }
+
+  /// A file-name parameter: a relative path is taken relative to the directory of the
+  /// descriptor file that sets it (so a descriptor can name its data files next to itself,
+  /// whatever the working directory); set with --set, relative to the working directory.
+  std::string path_param(const std::string& key, const ParamSpec<std::string>& spec = {});
 
   /// A structured parameter (a list of maps, say a failure schedule): the raw tree, for the
   /// component to read with the helpers in config_node.hpp. Keys inside it are not checked by

@@ -1,10 +1,11 @@
-// Live introspection of a running deployment over DDS: `ocp topics` and `ocp echo`. Both join
+// Live introspection of a running deployment over DDS: `ocp topics`, `ocp echo`, `ocp record`. They join
 // the domain as an extra participant (the project's loopback profile) and read every run's
 // partition.
 #pragma once
 
 #include <atomic>
 #include <string>
+#include <vector>
 
 namespace ocp {
 
@@ -16,5 +17,20 @@ int print_topics(int domain, double discover_s, double sample_s);
 /// samples (0: until interrupted) or `timeout_s` without a writer.
 int echo_topic(int domain, const std::string& topic, int count, double timeout_s,
                const std::atomic<bool>* interrupted);
+
+struct RecordOptions {
+  std::string path = "recording.mcap";
+  std::vector<std::string> topic_globs{"*"};
+  double discover_s = 2.0;   ///< topics are those seen within this time after joining
+  double duration_s = 0.0;   ///< 0: until interrupted, or `idle_s` without any sample
+  double idle_s = 5.0;
+  bool zstd = false;
+};
+
+/// `ocp record`: joins `domain`, records every topic matching the globs (of a type this program
+/// links) into an MCAP file with log time = the samples' header stamps, until the duration, an
+/// interruption or `idle_s` without samples once something came. Returns 0, 1 if no topic
+/// matched.
+int record_topics(int domain, const RecordOptions& opts, const std::atomic<bool>* interrupted);
 
 }  // namespace ocp

@@ -1,0 +1,155 @@
+// ocp.io.Replayer: publishes the messages of an MCAP recording on their topics (or remapped
+// ones), standing in for the components that wrote them (docs/recording.md).
+//
+// The file is opened when the component is constructed, so its topics and types are known to
+// the loader like any component's outputs: a deployment that replaces the simulator with a
+// replayer of the simulator's topics is checked before anything starts (a missing file, a topic
+// of a type this program does not link, are configuration errors).
+//
+// Timing: a message with log time L is published at the first run of the task at or after run
+// time t = L - shift, with align: log_time (the default: shift = time_shift_s, so a lockstep
+// recording replays at the logical times it was made), or t = L - L_first + time_shift_s with
+// align: first_message (the window's first message at run time time_shift_s; for recordings
+// made in real time). Its header stamp becomes the publication time; seq and source id stay as
+// recorded, so readers order samples from several recorded writers the same way. For the same
+// timing as the original lockstep run, run the task at the tick rate (the default 100 Hz).
+// In realtime mode the run time advances with the wall clock (times clock.speed).
+#include <ocp/component.hpp>
+#include <ocp/mcap.hpp>
+#include <ocp/table.hpp>
+#include <ocp/type_registry.hpp>
+
+#include <fnmatch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ocp::io {
+namespace {
+
+class Replayer final : public Component {
+ public:
+  explicit Replayer(ComponentContext& ctx) : ctx_(ctx), published_(ctx.counter("published")) {
+    file_ = ctx.path_param("file", {.description = "the MCAP recording; relative to the descriptor that names it"});
+    const auto globs = ctx.param<std::vector<std::string>>(
+        "topics", {.default_value = std::vector<std::string>{"*"}, .description = "recorded topics to publish (globs)"});
+    const double start_s = ctx.param<double>("start_s", {.unit = "s", .default_value = 0.0, .min = 0.0,
+        .description = "window: messages with log time >= this"});
+    const double end_s = ctx.param<double>("end_s", {.unit = "s", .default_value = std::numeric_limits<double>::infinity(),
+        .description = "window: messages with log time <= this"});
+    shift_ns_ = static_cast<std::int64_t>(std::llround(1e9 * ctx.param<double>("time_shift_s", {.unit = "s", .default_value = 0.0})));
+    const auto align = ctx.param<std::string>("align", {.default_value = "log_time", .choices = {"log_time", "first_message"}});
+    align_first_ = align == "first_message";
+    std::map<std::string, std::string> remap;
+    for (TableRow& row : table_rows(ctx, ctx.param_table("remap", "topic remapping: {from: /sim/sensors, to: /replay/sensors}"), "remap")) {
+      const auto from = row.get<std::string>("from");
+      const auto to = row.get<std::string>("to");
+      if (row.finish()) remap[from] = to;
+    }
+    window_start_ = static_cast<std::uint64_t>(std::llround(start_s * 1e9));
+    window_end_ = std::isfinite(end_s) ? static_cast<std::uint64_t>(std::llround(end_s * 1e9)) : UINT64_MAX;
+    ctx.dynamic_outputs("one per recorded topic of `file` that `topics` selects (remapped by `remap`), of its recorded type");
+    ctx.periodic("replay", this, &Replayer::replay, {.default_rate_hz = 100.0,
+        .description = "publishes the messages due by now; run it at the tick rate for the original timing"});
+    if (file_.empty()) return;  // the loader reports the missing parameter
+    try {
+      reader_ = std::make_unique<McapReader>(file_);
+    } catch (const std::exception& e) {
+      ctx.config_error("file", "a readable MCAP file", e.what());
+      return;
+    }
+    for (const auto& [id, ch] : reader_->channels()) {
+      const bool wanted = std::any_of(globs.begin(), globs.end(), [&](const std::string& g) {
+        return fnmatch(g.c_str(), ch.topic.c_str(), 0) == 0;
+      });
+      if (!wanted) continue;
+      const auto s = reader_->schemas().find(ch.schema_id);
+      const std::string type = s != reader_->schemas().end() ? s->second.name : std::string();
+      if (ch.message_encoding != "cdr" || TypeRegistry::instance().find(type) == nullptr) {
+        ctx.config_error("topics", "recorded topics of IDL types this program links (cdr)",
+                         ch.topic + " of type '" + type + "' (" + ch.message_encoding + ")");
+        continue;
+      }
+      const auto r = remap.find(ch.topic);
+      const std::string topic = r != remap.end() ? r->second : ch.topic;
+      outputs_.emplace(ch.topic, ctx.serialized_output(topic, type));
+      topics_.push_back(ch.topic);
+    }
+    for (const auto& [from, to] : remap)
+      if (outputs_.find(from) == outputs_.end())
+        ctx.config_error("remap", "a recorded topic that `topics` selects", "'" + from + "'");
+    if (topics_.empty()) ctx.config_error("topics", "at least one recorded topic", "none matched in " + file_);
+    // The first message of the window (for align: first_message).
+    McapReadFilter f{topics_, window_start_, window_end_};
+    std::uint64_t first = UINT64_MAX;
+    for (const McapChunkIndex& c : reader_->chunk_indexes())
+      if (c.message_end_time >= window_start_ && c.message_start_time <= window_end_)
+        first = std::min(first, std::max(c.message_start_time, window_start_));
+    if (first != UINT64_MAX) {
+      // The chunk bound is a lower bound; the exact first time comes from reading that chunk.
+      f.end_ns = std::min<std::uint64_t>(window_end_, first + 1000000000ull);
+      std::uint64_t exact = UINT64_MAX;
+      reader_->read(f, [&](const McapMessageView& m) { exact = std::min(exact, m.log_time_ns); });
+      first_log_ns_ = exact;
+    }
+  }
+
+  void start() override {
+    ctx_.log().info("replaying {} topics of {} (log time {} .. {} s)", topics_.size(), file_,
+                    static_cast<double>(window_start_) * 1e-9,
+                    window_end_ == UINT64_MAX ? std::numeric_limits<double>::infinity() : static_cast<double>(window_end_) * 1e-9);
+  }
+
+ private:
+  void replay(const Tick& tick) {
+    if (!reader_ || topics_.empty() || done_) return;
+    if (!run_start_) run_start_ = tick.time_ns;
+    const std::int64_t run_t = tick.time_ns - *run_start_;
+    // Log times due by now: L - base <= run_t.
+    const std::int64_t base = align_first_ ? static_cast<std::int64_t>(first_log_ns_) - shift_ns_ : shift_ns_;
+    const std::int64_t due = run_t + base;
+    if (due < 0) return;
+    const std::uint64_t upto = std::min<std::uint64_t>(static_cast<std::uint64_t>(due), window_end_);
+    const std::uint64_t from = next_ns_ > window_start_ ? next_ns_ : window_start_;
+    if (upto < from) return;
+    McapReadFilter f{topics_, from, upto};
+    try {
+      reader_->read(f, [&](const McapMessageView& m) {
+        auto it = outputs_.find(m.channel->topic);
+        if (it == outputs_.end()) return;
+        if (it->second.publish(std::vector<std::uint8_t>(m.data, m.data + m.size))) published_.increment();
+        else ctx_.report_anomaly("replayer: a message of " + m.channel->topic + " does not decode as its type");
+      });
+    } catch (const std::exception& e) {
+      ctx_.report_anomaly(std::string("replayer: reading failed, replay stopped: ") + e.what());
+      done_ = true;
+      return;
+    }
+    next_ns_ = upto + 1;
+    if (upto >= window_end_ || upto >= reader_->statistics().message_end_time) done_ = true;
+  }
+
+  ComponentContext ctx_;
+  Counter published_;
+  std::string file_;
+  std::unique_ptr<McapReader> reader_;
+  std::map<std::string, SerializedOutput> outputs_;  // by recorded topic
+  std::vector<std::string> topics_;
+  std::uint64_t window_start_ = 0, window_end_ = UINT64_MAX, first_log_ns_ = 0, next_ns_ = 0;
+  std::int64_t shift_ns_ = 0;
+  bool align_first_ = false;
+  bool done_ = false;
+  std::optional<TimeNs> run_start_;
+};
+
+}  // namespace
+}  // namespace ocp::io
+
+OCP_REGISTER_COMPONENT("ocp.io.Replayer", ocp::io::Replayer,
+                       "publishes an MCAP recording's topics in logical (or scaled wall-clock) time");

@@ -1,0 +1,19 @@
+# Integration test via recorded topics (mission_test, Replay.*): the target measurements of
+# recordings/tracker_run.mcap replayed into the SR-SPF target tracker, its output recorded and
+# compared with the recording's own /tracker/target (replay_tracker_tolerances.yaml).
+deployment: replay_tracker
+description: the target tracker on recorded measurements
+seed: 1
+clock: {mode: lockstep, tick_hz: 100, speed: max}
+stop: {after_s: 45.1}
+components:
+  replay:
+    type: ocp.io.Replayer
+    tasks: {replay: {rate_hz: 100}}
+    params: {file: recordings/tracker_run.mcap, topics: [/target/measurement]}
+  tracker:                         # as in ground_and_target.yaml
+    type: ocp.spf.SrSpf
+    tasks: {step: {rate_hz: 10}}
+    params: {model: target}
+    ports: {target_measurement: /target/measurement, target: /tracker/target}
+record: {topics: [/tracker/target], file: replay_tracker.mcap}

@@ -1,0 +1,49 @@
+// Helpers for tests that run the `ocp` executable (OCP_EXE) as a user does: start it with its
+// output in a file, wait for its exit status, read files.
+#pragma once
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace ocp::test {
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Starts `ocp args...` with stdout and stderr into `out`; returns its pid.
+inline pid_t start(const std::vector<std::string>& args, const std::string& out) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(out.c_str(), "w");
+    dup2(fileno(f), STDOUT_FILENO);
+    dup2(fileno(f), STDERR_FILENO);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(OCP_EXE));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(OCP_EXE, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+/// The exit status, or 128 + the signal that ended it.
+inline int wait_exit(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+inline int run(const std::vector<std::string>& args, const std::string& out) { return wait_exit(start(args, out)); }
+
+}  // namespace ocp::test

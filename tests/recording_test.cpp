@@ -1,0 +1,203 @@
+// Recording and replay through the `ocp` executable, in real processes (issue 8): the
+// descriptor's record: section, `ocp record` attached to a running deployment, the replayer
+// standing in for the simulator, `ocp replay`, and regression tests by `ocp compare` against a
+// golden recording in tests/data/recordings. Each test uses its own DDS domain.
+#include <ocp/mcap.hpp>
+#include <ocp/mcap_compare.hpp>
+#include <ocp/serialized_port.hpp>
+
+#include "exe_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using ocp::test::run;
+using ocp::test::slurp;
+using ocp::test::start;
+using ocp::test::wait_exit;
+
+namespace fs = std::filesystem;
+
+const std::string kSrc = OCP_SOURCE_DIR;
+const std::string kGolden = kSrc + "/tests/data/recordings/tracker_run.mcap";
+
+std::string tmp(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("ocp_rec_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return (d / name).string();
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string p = tmp(name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+
+std::string bytes_of(const std::string& path) { return slurp(path); }
+
+// The simulator mission of ground_and_target, every topic recorded.
+std::string record_all_descriptor() {
+  return write("record_all.yaml", "extends: " + kSrc + "/tests/data/ground_and_target.yaml\n"
+                                  "record: {topics: [\"*\"], exclude: [/ocp/health], file: all.mcap, compression: zstd}\n");
+}
+
+TEST(Recording, LockstepRecordingIsTheSameFileInFourProcessesAndInOne) {
+  const std::string file = record_all_descriptor();
+  const std::string multi = tmp("multi"), single = tmp("single");
+  ASSERT_EQ(run({"launch", file, "--domain", "32", "--out", multi, "-q"}, tmp("multi.out")), 0) << slurp(tmp("multi.out"));
+  ASSERT_EQ(run({"launch", file, "--domain", "32", "--out", single, "--single-process", "-q"}, tmp("single.out")), 0)
+      << slurp(tmp("single.out"));
+  const std::string a = multi + "/all.mcap", b = single + "/all.mcap";
+  // Byte for byte: chunk boundaries follow logical time and sizes only.
+  const std::string bytes_a = bytes_of(a), bytes_b = bytes_of(b);
+  EXPECT_GT(bytes_a.size(), 100000u);
+  EXPECT_TRUE(bytes_a == bytes_b) << "the files differ (" << bytes_a.size() << " and " << bytes_b.size() << " bytes)";
+  const ocp::CompareResult cmp = ocp::compare_recordings(a, b);
+  EXPECT_TRUE(cmp.equal) << cmp.report();
+
+  ocp::McapReader r(a);
+  EXPECT_TRUE(r.verify().empty());
+  // Every topic of the deployment with a writer: the simulator's, the autopilot's, the target's,
+  // the tracker's, the ground station's; not the framework's health (excluded: its task
+  // timings differ from run to run).
+  for (const char* t : {"/sim/state", "/sim/sensors", "/ap/surfaces", "/target/measurement", "/tracker/target",
+                        "/ground/commands", "/ground/obstacles"})
+    EXPECT_NE(r.find_channel(t), nullptr) << t;
+  EXPECT_EQ(r.find_channel("/ocp/health"), nullptr);
+  for (const auto& [id, ch] : r.channels()) {
+    EXPECT_EQ(ch.message_encoding, "cdr");
+    const auto& s = r.schemas().at(ch.schema_id);
+    EXPECT_EQ(s.encoding, "omgidl");
+    EXPECT_EQ(s.name, ch.metadata.at("ocp.type"));
+    EXPECT_NE(s.data.find("struct Header"), std::string::npos) << s.name;  // self-contained IDL
+  }
+  // The states of ticks 0 .. 4509 (the run ended by the timeline after tick 4510, whose samples
+  // no task sees, docs/recording.md), log time = the header's stamp = logical time of the tick
+  // that published it.
+  std::uint64_t states = 0;
+  bool stamps_ok = true;
+  r.read({.topics = {"/sim/state"}}, [&](const ocp::McapMessageView& m) {
+    std::vector<std::uint8_t> bytes(m.data, m.data + m.size);
+    ocp::TimeNs stamp = -1;
+    stamps_ok = stamps_ok && ocp::read_header(bytes, &stamp, nullptr, nullptr) &&
+                static_cast<std::uint64_t>(stamp) == m.log_time_ns && m.log_time_ns == states * 10'000'000ull;
+    ++states;
+  });
+  EXPECT_EQ(states, 4510u);
+  EXPECT_TRUE(stamps_ok);
+  // Metadata: the descriptor as run (after extends:), the seed, the framework version.
+  const auto meta = r.metadata();
+  ASSERT_EQ(meta.size(), 1u);
+  EXPECT_EQ(meta[0].name, "ocp.deployment");
+  EXPECT_EQ(meta[0].metadata.at("deployment"), "ground_and_target");
+  EXPECT_EQ(meta[0].metadata.at("seed"), "1");
+  EXPECT_FALSE(meta[0].metadata.at("framework_version").empty());
+  const std::string& descriptor = meta[0].metadata.at("descriptor");
+  EXPECT_NE(descriptor.find("ocp.sim.Aircraft"), std::string::npos);  // from the extended base
+  EXPECT_NE(descriptor.find("popup_obstacle"), std::string::npos);
+  EXPECT_EQ(descriptor.find("extends"), std::string::npos);
+}
+
+// The golden recording's target measurements replayed into the tracker: its output is the
+// recorded one, bit for bit (the replayer keeps the logical times, seq and source ids).
+TEST(Recording, ReplayedMeasurementsReproduceTheTrackerBitForBit) {
+  const std::string out = tmp("replay");
+  ASSERT_EQ(run({"launch", kSrc + "/tests/data/replay_tracker.yaml", "--domain", "33", "--out", out, "-q"},
+                tmp("replay.out")), 0)
+      << slurp(tmp("replay.out"));
+  const std::string got = out + "/replay_tracker.mcap";
+  // Within the tolerances file (1e-9), with `ocp compare` as a user runs it...
+  ASSERT_EQ(run({"compare", kGolden, got, "-t", kSrc + "/tests/data/replay_tracker_tolerances.yaml"}, tmp("cmp.out")), 0)
+      << slurp(tmp("cmp.out"));
+  EXPECT_NE(slurp(tmp("cmp.out")).find("recordings agree: 1 topics, 399 messages compared"), std::string::npos)
+      << slurp(tmp("cmp.out"));
+  // ... and exactly: no tolerance at all on the tracker's output.
+  ocp::CompareTolerances exact;
+  exact.ignore_topics = {"/target/measurement"};
+  const ocp::CompareResult cmp = ocp::compare_recordings(kGolden, got, exact);
+  EXPECT_TRUE(cmp.equal) << cmp.report();
+  EXPECT_EQ(cmp.topics.at("/tracker/target").max_abs_difference, 0.0);
+}
+
+// A deliberately changed parameter (the tracker's process noise, 0.5 -> 0.6 m/s^2) fails the
+// comparison, and the report names the first divergence: topic, time, message, field, values.
+TEST(Recording, AChangedParameterFailsTheComparisonWithAReadableFirstDivergence) {
+  const std::string out = tmp("replay_changed");
+  ASSERT_EQ(run({"launch", kSrc + "/tests/data/replay_tracker.yaml", "--domain", "34", "--out", out, "-q",
+                 "--set", "components.tracker.params.target.accel_sigma_mps2=0.6"},
+                tmp("replay_changed.out")), 0)
+      << slurp(tmp("replay_changed.out"));
+  EXPECT_EQ(run({"compare", kGolden, out + "/replay_tracker.mcap", "-t",
+                 kSrc + "/tests/data/replay_tracker_tolerances.yaml"}, tmp("cmp_changed.out")), 1);
+  const std::string report = slurp(tmp("cmp_changed.out"));
+  // The first estimate after the initialization from the first measurement (t = 5.2 s) is the
+  // first one the process noise touches.
+  EXPECT_NE(report.find("first divergence: topic /tracker/target at t = 5.300 s (message 1), field position_m[0]: A "),
+            std::string::npos) << report;
+  EXPECT_NE(report.find("tolerance abs 1e-09"), std::string::npos) << report;
+}
+
+// The replayer stands in for the simulator and the autopilot: their recorded sensor report and
+// surface commands drive the SR-SPF, whose estimates equal those of the original run.
+TEST(Recording, ReplayReplacesTheSimulatorForTheEstimator) {
+  const std::string base = kSrc + "/deployments/aero_estimation.yaml";
+  const std::string rec = write("aero_record.yaml",
+      "extends: " + base + "\nstop: {after_s: 20}\n"
+      "record: {topics: [/sim/sensors, /ap/surfaces, /spf/estimate], file: aero.mcap, compression: zstd}\n");
+  const std::string out1 = tmp("aero1");
+  ASSERT_EQ(run({"launch", rec, "--domain", "35", "--out", out1, "-q"}, tmp("aero1.out")), 0) << slurp(tmp("aero1.out"));
+  // The same deployment with the simulator, the autopilot and the two-step filter taken out
+  // and the replayer put in: the estimator keeps its parameters (guesses, process noise).
+  const std::string rep = write("aero_replay.yaml",
+      "extends: " + base + "\ndeployment: aero_replay\nstop: {after_s: 20}\nprocesses: null\n"
+      "components:\n  sim: null\n  autopilot: null\n  two_step: null\n"
+      "  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
+      "    params: {file: " + out1 + "/aero.mcap, topics: [/sim/sensors, /ap/surfaces]}\n"
+      "record: {topics: [/spf/estimate], file: aero.mcap}\n");
+  ASSERT_EQ(run({"launch", rep, "--domain", "35", "--out", tmp("aero2"), "-q"}, tmp("aero2.out")), 0)
+      << slurp(tmp("aero2.out"));
+  ocp::CompareTolerances t;
+  t.ignore_topics = {"/sim/sensors", "/ap/surfaces"};
+  const ocp::CompareResult cmp = ocp::compare_recordings(out1 + "/aero.mcap", tmp("aero2") + "/aero.mcap", t);
+  EXPECT_TRUE(cmp.equal) << cmp.report();
+  ASSERT_TRUE(cmp.topics.count("/spf/estimate"));
+  EXPECT_GE(cmp.topics.at("/spf/estimate").compared, 390u);  // 20 s at 20 Hz
+}
+
+// `ocp replay` in real time (x10) with `ocp record` attached: the replayed measurements arrive
+// complete and unchanged but for their stamps (wall-clock now).
+TEST(Recording, OcpReplayInRealTimeIsRecordedByOcpRecord) {
+  const std::string got = tmp("live.mcap");
+  // The recorder looks for writers for 1.5 s; the replay's first message goes out 3 s after
+  // its start, once the recorder's readers have matched.
+  const pid_t recorder = start({"record", "/target/*", "-o", got, "--domain", "36", "--discover", "1.5", "--idle", "2"},
+                               tmp("record.out"));
+  const int rc = run({"replay", kGolden, "--topics", "/target/measurement", "--speed", "10", "--delay", "3",
+                      "--domain", "36", "-q"},
+                     tmp("replay_live.out"));
+  ASSERT_EQ(rc, 0) << slurp(tmp("replay_live.out"));
+  ASSERT_EQ(wait_exit(recorder), 0) << slurp(tmp("record.out"));
+  ocp::CompareTolerances t;
+  t.ignore_topics = {"/tracker/*"};
+  t.topics.push_back({"/target/measurement", {{"log_time_ns", {0, 0, true}}, {"header.stamp_ns", {0, 0, true}}}});
+  const ocp::CompareResult cmp = ocp::compare_recordings(kGolden, got, t);
+  EXPECT_TRUE(cmp.equal) << cmp.report();
+  EXPECT_EQ(cmp.topics.at("/target/measurement").compared, 350u);
+}
+
+}  // namespace
