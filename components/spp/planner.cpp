@@ -1,0 +1,747 @@
+// The SPP planning cycle (planner.hpp): field circles, options, guard, score, outputs.
+#include "planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace ocp::spp {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double wrap_angle(double a) { return std::remainder(a, 2.0 * kPi); }  // [-pi, pi]
+
+double cross(const Vec2& a, const Vec2& b) { return a(0) * b(1) - a(1) * b(0); }
+
+double heading_of(const Vec2& d) { return std::atan2(d(1), d(0)); }
+
+bool finite(const Vec2& v) { return std::isfinite(v(0)) && std::isfinite(v(1)); }
+
+/// Turn angle from direction a to direction b, > 0 turning right (clockwise seen from above).
+double turn_angle(const Vec2& a, const Vec2& b) { return std::atan2(cross(a, b), a.dot(b)); }
+
+[[noreturn]] void bad(const std::string& field, double value, const std::string& expected) {
+  std::ostringstream s;
+  s << "PlannerOptions." << field << " = " << value << ": expected " << expected;
+  throw std::invalid_argument(s.str());
+}
+
+void positive(const std::string& field, double v) {
+  if (!(std::isfinite(v) && v > 0.0)) bad(field, v, "a finite value > 0");
+}
+void non_negative(const std::string& field, double v) {
+  if (!(std::isfinite(v) && v >= 0.0)) bad(field, v, "a finite value >= 0");
+}
+
+/// Point and heading at arc length s along an arc of signed curvature kappa (> 0 right) from
+/// (p, chi); kappa == 0: a straight line.
+void arc_point(const Vec2& p, double chi, double kappa, double s, Vec2& q, double& chi_s) {
+  chi_s = chi + kappa * s;
+  if (kappa == 0.0) {
+    q = p + s * Vec2(std::cos(chi), std::sin(chi));
+    return;
+  }
+  // d/ds (sin chi_s, -cos chi_s) / kappa = (cos chi_s, sin chi_s): the unit tangent.
+  q = p + Vec2(std::sin(chi_s) - std::sin(chi), std::cos(chi) - std::cos(chi_s)) / kappa;
+}
+
+/// Segment-by-segment guard with the option's bookkeeping.
+struct GuardState {
+  std::span<const Obstacle> obstacles;
+  double margin_m = 0.0;
+  Intrusion intrusion;
+  std::size_t segments = 0;
+  bool operator()(const Vec2& a, double ta, const Vec2& b, double tb) {
+    return check_segment(obstacles, margin_m, a, ta, b, tb, segments++, intrusion);
+  }
+};
+
+}  // namespace
+
+std::vector<LeadIn> default_lead_ins() {
+  using K = LeadIn::Kind;
+  std::vector<LeadIn> v;
+  v.push_back({K::kNone, 0.0, 1.0, 0.0});
+  v.push_back({K::kStraight, 0.0, 1.0, 60.0});
+  for (double f : {1.0, 1.3, 1.7, 2.5, 4.0}) {
+    v.push_back({K::kTangent, 2.0 * kPi, f, 0.0});
+    v.push_back({K::kTangent, -2.0 * kPi, f, 0.0});
+  }
+  for (double f : {1.0, 1.5, 2.5, 4.0}) {
+    v.push_back({K::kTangent, 2.0 * kPi, f, 60.0});
+    v.push_back({K::kTangent, -2.0 * kPi, f, 60.0});
+  }
+  return v;
+}
+
+double max_discrete_curvature(std::span<const Vec2> points, double initial_heading_rad,
+                              double jump_length_m) {
+  double kmax = 0.0;
+  Vec2 prev(std::cos(initial_heading_rad), std::sin(initial_heading_rad));
+  double prev_len = 0.0;
+  for (std::size_t k = 0; k + 1 < points.size(); ++k) {
+    const Vec2 d = points[k + 1] - points[k];
+    const double l = d.norm();
+    if (!(l > 1e-9)) continue;
+    const double ang = std::fabs(turn_angle(prev, d));
+    const double lm = prev_len > 0.0 ? 0.5 * (prev_len + l) : jump_length_m;
+    kmax = std::max(kmax, ang / lm);
+    prev = d;
+    prev_len = l;
+  }
+  return kmax;
+}
+
+void validate(const PlannerOptions& o) {
+  positive("min_turn_radius_m", o.min_turn_radius_m);
+  positive("output_dt_s", o.output_dt_s);
+  positive("integration_step_m", o.integration_step_m);
+  positive("strength_c", o.strength_c);
+  if (o.circulation_ratios.empty()) bad("circulation_ratios.size()", 0, "at least one value");
+  for (std::size_t i = 0; i < o.circulation_ratios.size(); ++i) {
+    if (!std::isfinite(o.circulation_ratios[i])) {
+      bad("circulation_ratios[" + std::to_string(i) + "]", o.circulation_ratios[i], "finite");
+    }
+  }
+  if (o.lead_ins.empty()) bad("lead_ins.size()", 0, "at least one lead-in");
+  for (std::size_t i = 0; i < o.lead_ins.size(); ++i) {
+    const LeadIn& l = o.lead_ins[i];
+    const std::string f = "lead_ins[" + std::to_string(i) + "]";
+    if (!std::isfinite(l.turn_rad)) bad(f + ".turn_rad", l.turn_rad, "finite");
+    if (!(std::isfinite(l.radius_factor) && l.radius_factor >= 1.0)) {
+      bad(f + ".radius_factor", l.radius_factor, "a finite value >= 1 (arcs at >= R_min)");
+    }
+    non_negative(f + ".straight_m", l.straight_m);
+    if (l.kind == LeadIn::Kind::kTangent && l.turn_rad == 0.0) {
+      bad(f + ".turn_rad", l.turn_rad, "a non-zero search range for a kTangent lead-in");
+    }
+  }
+  if (o.images.levels < 1 || o.images.levels > 12) bad("images.levels", o.images.levels, "1 .. 12");
+  non_negative("images.prune_weight", o.images.prune_weight);
+  non_negative("safety_margin_m", o.safety_margin_m);
+  non_negative("field_inflation", o.field_inflation);
+  non_negative("merge_gap_fraction", o.merge_gap_fraction);
+  if (o.max_repairs < 0 || o.max_repairs > 5) bad("max_repairs", o.max_repairs, "0 .. 5");
+  positive("capture_radius_m", o.capture_radius_m);
+  if (!(std::isfinite(o.max_length_factor) && o.max_length_factor >= 1.0)) {
+    bad("max_length_factor", o.max_length_factor, "a finite value >= 1");
+  }
+  if (!(o.max_turn_rad > 0.0 && o.max_turn_rad < kPi)) bad("max_turn_rad", o.max_turn_rad, "in (0, pi)");
+  if (o.max_halvings < 0 || o.max_halvings > 20) bad("max_halvings", o.max_halvings, "0 .. 20");
+  non_negative("curvature_weight", o.curvature_weight);
+  non_negative("clearance_weight", o.clearance_weight);
+  non_negative("desired_clearance_m", o.desired_clearance_m);
+  non_negative("flyable_tolerance", o.flyable_tolerance);
+  positive("waypoint_tolerance_m", o.waypoint_tolerance_m);
+  if (o.max_waypoints < 2) bad("max_waypoints", static_cast<double>(o.max_waypoints), ">= 2");
+  non_negative("waypoint_time_slack_s", o.waypoint_time_slack_s);
+  non_negative("virtual_obstacle_gap", o.virtual_obstacle_gap);
+  if (o.pursuit_refinements < 0 || o.pursuit_refinements > 10) {
+    bad("pursuit_refinements", o.pursuit_refinements, "0 .. 10");
+  }
+  positive("max_time_to_go_s", o.max_time_to_go_s);
+}
+
+const char* to_string(OptionStatus status) {
+  switch (status) {
+    case OptionStatus::kAccepted: return "accepted";
+    case OptionStatus::kEntersObstacle: return "enters an obstacle";
+    case OptionStatus::kNoSink: return "does not reach the sink";
+    case OptionStatus::kStagnation: return "stagnates";
+  }
+  return "?";
+}
+
+const char* to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kNoPath: return "no path";
+    case PlanStatus::kInvalidInput: return "invalid input";
+  }
+  return "?";
+}
+
+Planner::Planner(PlannerOptions options) : options_(std::move(options)) { validate(options_); }
+
+PlanResult Planner::plan(const UavState& uav, const Goal& goal, std::span<const Obstacle> obstacles,
+                         double t_now_s) {
+  PlanResult r;
+  r.t_plan_s = t_now_s;
+  r.altitude_m = uav.altitude_m;
+  auto invalid = [&](const std::string& why) {
+    r.status = PlanStatus::kInvalidInput;
+    r.reason = why;
+    return r;
+  };
+  if (!std::isfinite(t_now_s)) return invalid("t_now is not finite");
+  if (!finite(uav.position_ne_m) || !std::isfinite(uav.heading_rad) ||
+      !std::isfinite(uav.altitude_m)) {
+    return invalid("the UAV state is not finite");
+  }
+  if (!(std::isfinite(uav.speed_mps) && uav.speed_mps > 0.0)) {
+    return invalid("the UAV speed is not > 0 (" + std::to_string(uav.speed_mps) + " m/s)");
+  }
+  if (!finite(goal.position_ne_m) || !finite(goal.velocity_ne_mps) || !std::isfinite(goal.t_ref_s)) {
+    return invalid("the goal is not finite");
+  }
+  for (const Obstacle& o : obstacles) {
+    if (!finite(o.center_ne_m) || !finite(o.velocity_ne_mps) || !std::isfinite(o.t_ref_s) ||
+        !(std::isfinite(o.radius_m) && o.radius_m >= 0.0)) {
+      return invalid("obstacle " + std::to_string(o.id) + " is not finite or has a negative radius");
+    }
+  }
+  const double margin = options_.safety_margin_m;
+  // The UAV must be outside every guard circle now (no returned path may start inside one).
+  for (const Obstacle& o : obstacles) {
+    const double d = (uav.position_ne_m - o.center_at(t_now_s)).norm();
+    if (d < o.radius_m + margin) {
+      std::ostringstream s;
+      s << "the UAV is inside obstacle " << o.id << "'s guard circle (" << d << " m from its centre, "
+        << "guard radius " << o.radius_m + margin << " m)";
+      r.status = PlanStatus::kNoPath;
+      r.reason = s.str();
+      return r;
+    }
+  }
+
+  // The sink (step 1).
+  Vec2 sink = goal.position_ne_m;
+  Vec2 target_now = Vec2::Zero();
+  const bool pursuit = goal.kind == GoalKind::kTarget;
+  if (pursuit) {
+    target_now = goal.position_ne_m + goal.velocity_ne_mps * (t_now_s - goal.t_ref_s);
+    const Intercept ic = predict_intercept(uav.position_ne_m, uav.speed_mps, target_now,
+                                           goal.velocity_ne_mps, options_.max_time_to_go_s);
+    sink = ic.point_ne_m;
+    r.time_to_go_s = ic.time_to_go_s;
+    r.intercept_solved = ic.solved;
+  }
+
+  for (int refinement = 0;; ++refinement) {
+    r.sink_ne_m = sink;
+    // A sink inside a fixed obstacle's guard circle cannot be reached by an accepted path.
+    for (const Obstacle& o : obstacles) {
+      if (o.moving()) continue;
+      const double d = (sink - o.center_ne_m).norm();
+      if (d < o.radius_m + margin) {
+        std::ostringstream s;
+        s << "the goal" << (pursuit ? " (the target's predicted position)" : "")
+          << " is inside obstacle " << o.id << "'s guard circle (" << d << " m from its centre)";
+        r.status = PlanStatus::kNoPath;
+        r.reason = s.str();
+        r.options.clear();
+        r.best = -1;
+        return r;
+      }
+    }
+    FieldCircle virtual_circle;
+    const FieldCircle* vc = nullptr;
+    r.has_virtual_obstacle = false;
+    if (pursuit && options_.pursuit_virtual_obstacle &&
+        (sink - uav.position_ne_m).norm() > options_.capture_radius_m) {
+      virtual_circle = turn_radius_obstacle(uav.position_ne_m, uav.heading_rad, sink,
+                                            options_.min_turn_radius_m,
+                                            options_.virtual_obstacle_gap * options_.min_turn_radius_m);
+      // Only when the sink is outside it (else its images would lie in the flow).
+      if ((sink - virtual_circle.center_ne_m).norm() > virtual_circle.radius_m) {
+        vc = &virtual_circle;
+        r.has_virtual_obstacle = true;
+        r.virtual_obstacle = virtual_circle;
+      }
+    }
+    for (int repair = 0; repair <= options_.max_repairs; ++repair) {
+      plan_round(uav, sink, obstacles, t_now_s, vc, repair, r);
+      r.repairs = repair;
+      if (r.accepted > 0 || r.rejected_obstacle == 0) break;
+    }
+    if (!pursuit || r.best < 0 || refinement >= options_.pursuit_refinements) break;
+    // Pursuit: the rendezvous is when the best path ends; predict the target there and re-plan.
+    const double duration = r.options[static_cast<std::size_t>(r.best)].t_s.back() - t_now_s;
+    if (std::fabs(duration - r.time_to_go_s) < options_.output_dt_s) break;
+    r.time_to_go_s = std::min(duration, options_.max_time_to_go_s);
+    sink = target_now + goal.velocity_ne_mps * r.time_to_go_s;
+  }
+
+  if (r.best < 0) {
+    std::ostringstream s;
+    s << "no acceptable option: " << r.options.size() << " options, " << r.rejected_obstacle
+      << " entered an obstacle";
+    if (r.rejected_obstacle > 0) {
+      for (const PathOption& o : r.options) {
+        if (o.status == OptionStatus::kEntersObstacle) {
+          s << " (first: obstacle " << o.obstacle_id << " at t = " << o.violation_t_s << " s)";
+          break;
+        }
+      }
+    }
+    s << ", " << r.rejected_no_sink << " did not reach the sink, " << r.rejected_stagnation
+      << " stagnated";
+    if (options_.require_flyable && r.accepted > 0) s << ", " << r.accepted << " accepted but none flyable";
+    s << "; repair rounds: " << r.repairs;
+    r.status = PlanStatus::kNoPath;
+    r.reason = s.str();
+    return r;
+  }
+
+  // The guarantee, checked once more on exactly what is returned, independently of how it was
+  // built (a failure here would be a bug: no path rather than a bad one).
+  const Intrusion final_check = check_path(fine_points_, fine_t_, obstacles, margin);
+  if (!final_check.clear) {
+    r.status = PlanStatus::kNoPath;
+    r.reason = "internal: the best option failed the final guard check (not returned)";
+    r.best = -1;
+    return r;
+  }
+  // Trajectory: every output sample, heading by central differences, signed discrete curvature.
+  const std::size_t n = fine_points_.size();
+  r.trajectory.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    TrajectoryPoint& tp = r.trajectory[k];
+    tp.t_s = fine_t_[k];
+    tp.position_ne_m = fine_points_[k];
+    tp.speed_mps = uav.speed_mps;
+    Vec2 d;
+    if (n == 1) {
+      d = Vec2(std::cos(uav.heading_rad), std::sin(uav.heading_rad));
+    } else if (k == 0) {
+      d = fine_points_[1] - fine_points_[0];
+    } else if (k + 1 == n) {
+      d = fine_points_[k] - fine_points_[k - 1];
+    } else {
+      d = fine_points_[k + 1] - fine_points_[k - 1];
+    }
+    tp.heading_rad = d.squaredNorm() > 0.0 ? heading_of(d) : uav.heading_rad;
+    if (k > 0 && k + 1 < n) {
+      const Vec2 a = fine_points_[k] - fine_points_[k - 1];
+      const Vec2 b = fine_points_[k + 1] - fine_points_[k];
+      const double l = 0.5 * (a.norm() + b.norm());
+      tp.curvature_1pm = l > 0.0 ? turn_angle(a, b) / l : 0.0;
+    }
+  }
+  r.waypoints = decimate_to_waypoints(r.trajectory, obstacles, margin, options_.waypoint_tolerance_m,
+                                      options_.waypoint_time_slack_s);
+  if (r.waypoints.size() > options_.max_waypoints) {
+    r.waypoints.resize(options_.max_waypoints);
+    r.waypoints_truncated = true;
+  }
+  r.status = PlanStatus::kOk;
+  r.reason.clear();
+  return r;
+}
+
+namespace {
+
+/// A lead-in's geometry: straight_m along the heading, then arc_m at signed curvature kappa.
+struct LeadInGeometry {
+  Vec2 start = Vec2::Zero();
+  double chi = 0.0;
+  double straight_m = 0.0;
+  double kappa = 0.0;
+  double arc_m = 0.0;
+
+  double length() const { return straight_m + arc_m; }
+  void at(double s, Vec2& q, double& chi_s) const {
+    if (s <= straight_m) {
+      arc_point(start, chi, 0.0, s, q, chi_s);
+      return;
+    }
+    Vec2 p0;
+    double c0;
+    arc_point(start, chi, 0.0, straight_m, p0, c0);
+    arc_point(p0, chi, kappa, s - straight_m, q, chi_s);
+  }
+};
+
+/// Samples s = step, 2 step, ... < length, then length (appends; the start is not repeated).
+template <class Emit>
+bool sample_lead_in(const LeadInGeometry& g, double step, Emit&& emit) {
+  const double len = g.length();
+  if (!(len > 0.0)) return true;
+  Vec2 q;
+  double chi;
+  for (double s = step; s < len - 1e-9; s += step) {
+    g.at(s, q, chi);
+    if (!emit(q, chi, s)) return false;
+  }
+  g.at(len, q, chi);
+  return emit(q, chi, len);
+}
+
+}  // namespace
+
+void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const Obstacle> obstacles,
+                         double t_now_s, const FieldCircle* virtual_circle, int repair,
+                         PlanResult& r) {
+  const PlannerOptions& o = options_;
+  const double V = uav.speed_mps;
+  const double h_out = V * o.output_dt_s;  // output sample spacing
+  const double H = std::max(o.integration_step_m, h_out);
+  const double margin = o.safety_margin_m;
+  const double rmin = o.min_turn_radius_m;
+  const Vec2 start = uav.position_ne_m;
+
+  // Step 2: field circles. Inflate; clamp to 95 % of the UAV's and the sink's distance (a circle
+  // around either would put an image in the flow or the start inside the field; a start on the
+  // circle would run along it into the rear stagnation point); merge overlaps.
+  // Repair round r: inflation x 2^r, plus 0.1 r (so that a zero inflation grows too).
+  const double inflation = o.field_inflation * std::pow(2.0, repair) + 0.1 * repair;
+  circles_.clear();
+  for (const Obstacle& ob : obstacles) {
+    const Vec2 c0 = ob.center_at(t_now_s);
+    const double guard = ob.radius_m + margin;
+    const double limit = 0.95 * std::min((start - c0).norm(), (sink - c0).norm());
+    const double rf = std::min(guard * (1.0 + inflation), limit);
+    if (!(rf > 0.0)) continue;
+    MovingCircle mc;
+    mc.center_ne_m = c0;
+    mc.velocity_ne_mps = ob.velocity_ne_mps;
+    mc.radius_m = rf;
+    mc.t_ref_s = t_now_s;
+    circles_.push_back(mc);
+  }
+  if (o.merge_overlapping) {
+    bool merged = true;
+    while (merged) {
+      merged = false;
+      for (std::size_t i = 0; i < circles_.size() && !merged; ++i) {
+        for (std::size_t j = i + 1; j < circles_.size() && !merged; ++j) {
+          const MovingCircle& a = circles_[i];
+          const MovingCircle& b = circles_[j];
+          if (a.velocity_ne_mps != b.velocity_ne_mps) continue;  // fixed, or moving together
+          const Vec2 ab = b.center_ne_m - a.center_ne_m;
+          const double d = ab.norm();
+          if (d >= a.radius_m + b.radius_m + o.merge_gap_fraction * std::min(a.radius_m, b.radius_m)) {
+            continue;
+          }
+          MovingCircle m = a;
+          if (d + b.radius_m <= a.radius_m) {
+            m = a;
+          } else if (d + a.radius_m <= b.radius_m) {
+            m = b;
+          } else {
+            m.radius_m = 0.5 * (d + a.radius_m + b.radius_m);
+            m.center_ne_m = a.center_ne_m + (m.radius_m - a.radius_m) / d * ab;
+          }
+          // Not when the enclosing circle would swallow the UAV or the sink.
+          if ((start - m.center_ne_m).norm() <= m.radius_m ||
+              (sink - m.center_ne_m).norm() <= m.radius_m) {
+            continue;
+          }
+          circles_[i] = m;
+          circles_.erase(circles_.begin() + static_cast<std::ptrdiff_t>(j));
+          merged = true;
+        }
+      }
+    }
+  }
+  r.field_circles.clear();
+  for (const MovingCircle& c : circles_) r.field_circles.push_back({c.center_ne_m, c.radius_m});
+  const std::size_t real_circles = circles_.size();
+
+  ImageOptions images = o.images;
+  images.levels = std::min(12, images.levels + repair);
+  StreamlineOptions so;
+  so.step_m = H;
+  so.capture_radius_m = std::max(o.capture_radius_m, h_out);
+  so.max_length_m = o.max_length_factor * (sink - start).norm() + 2.0 * kPi * rmin;
+  so.max_turn_rad = o.max_turn_rad;
+  so.max_halvings = o.max_halvings;
+  const double direct = std::max((sink - start).norm(), 1e-9);
+
+  r.options.clear();
+  r.best = -1;
+  r.accepted = r.rejected_obstacle = r.rejected_no_sink = r.rejected_stagnation = 0;
+
+  for (double gamma : o.circulation_ratios) {
+    for (int with_virtual = 0; with_virtual <= (virtual_circle != nullptr ? 1 : 0); ++with_virtual) {
+      // The field of this circulation, with (eq. 36) or without the virtual circle.
+      circles_.resize(real_circles);
+      if (with_virtual) {
+        MovingCircle vcm;
+        vcm.center_ne_m = virtual_circle->center_ne_m;
+        vcm.radius_m = virtual_circle->radius_m;
+        vcm.t_ref_s = t_now_s;
+        circles_.push_back(vcm);
+      }
+      field_.reset(sink, o.strength_c, gamma, circles_, images);
+
+      for (const LeadIn& lead : o.lead_ins) {
+        // Eq. (36)'s circle goes with the options that start at the UAV (the paper's pursuit);
+        // the others turn flyably by their lead-in.
+        const bool none = lead.kind == LeadIn::Kind::kNone;
+        if (virtual_circle != nullptr && none != (with_virtual == 1)) continue;
+
+        // Lead-in (step 3).
+        LeadInGeometry geo;
+        geo.start = start;
+        geo.chi = uav.heading_rad;
+        if (lead.kind != LeadIn::Kind::kNone) geo.straight_m = lead.straight_m;
+        const double rho = lead.radius_factor * rmin;
+        const double sign = lead.turn_rad > 0.0 ? 1.0 : -1.0;
+        if (lead.kind == LeadIn::Kind::kArc) {
+          geo.kappa = sign / rho;
+          geo.arc_m = std::fabs(lead.turn_rad) * rho;
+        } else if (lead.kind == LeadIn::Kind::kTangent) {
+          // First turn theta in (0, |turn_rad|] at which the arc's heading equals the stream
+          // direction at the arc's point (at that point's time): a sign change of
+          // g(theta) = wrap(chi(theta) - stream heading), refined by bisection.
+          geo.kappa = sign / rho;
+          auto g = [&](double theta, bool& okg) {
+            Vec2 q;
+            double chi;
+            geo.at(geo.straight_m + theta * rho, q, chi);
+            Vec2 d;
+            okg = stream_direction(field_.at(t_now_s + (geo.straight_m + theta * rho) / V), q, d);
+            return okg ? wrap_angle(chi - heading_of(d)) : 0.0;
+          };
+          const double range = std::fabs(lead.turn_rad);
+          const double dth = std::min(2.5 * kPi / 180.0, range);
+          bool okg = true;
+          double th0 = 0.0;
+          double g0 = g(0.0, okg);
+          double found = -1.0;
+          double closest = 0.0;  // fallback: the sampled turn closest to tangent
+          double closest_g = okg ? std::fabs(g0) : kInf;
+          for (double th1 = dth; okg && th1 <= range + 1e-12; th1 += dth) {
+            const double g1 = g(th1, okg);
+            if (!okg) break;
+            if (std::fabs(g1) < closest_g) {
+              closest_g = std::fabs(g1);
+              closest = th1;
+            }
+            if ((g0 <= 0.0) != (g1 <= 0.0) && std::fabs(g0) < 0.5 * kPi &&
+                std::fabs(g1) < 0.5 * kPi) {
+              double lo = th0;
+              double hi = th1;
+              double glo = g0;
+              for (int it = 0; it < 40 && okg; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                const double gm = g(mid, okg);
+                if ((gm <= 0.0) == (glo <= 0.0)) {
+                  lo = mid;
+                  glo = gm;
+                } else {
+                  hi = mid;
+                }
+              }
+              found = 0.5 * (lo + hi);
+              break;
+            }
+            th0 = th1;
+            g0 = g1;
+          }
+          // No sign change in range (e.g. already tangent at theta = 0 turning the other way):
+          // the closest sampled turn; its junction jump is scored like any other.
+          if (found < 0.0) found = closest;
+          geo.arc_m = found * rho;
+        }
+
+        r.options.emplace_back();
+        PathOption& opt = r.options.back();
+        opt.lead_in = lead;
+        opt.circulation_ratio = gamma;
+        opt.virtual_obstacle = with_virtual == 1;
+        opt.lead_in_m = geo.length();
+        opt.lead_in_curvature_1pm = geo.arc_m > 0.0 ? geo.kappa : 0.0;
+        opt.points.push_back(start);
+        opt.directions.emplace_back(std::cos(uav.heading_rad), std::sin(uav.heading_rad));
+        opt.t_s.push_back(t_now_s);
+
+        GuardState guard{obstacles, margin, Intrusion{}, 0};
+        const bool lead_clear = sample_lead_in(geo, H, [&](const Vec2& q, double chi, double s) {
+          const double tq = t_now_s + s / V;
+          const bool ok = guard(opt.points.back(), opt.t_s.back(), q, tq);
+          opt.points.push_back(q);
+          opt.directions.emplace_back(std::cos(chi), std::sin(chi));
+          opt.t_s.push_back(tq);
+          return ok;
+        });
+        opt.lead_in_points = opt.points.size();
+        bool blocked = !lead_clear;
+        if (!blocked) {
+          integrate_streamline(field_, opt.points.back(), opt.t_s.back(), V, so, guard, streamline_);
+          const std::size_t m = streamline_.points.size();
+          for (std::size_t k = 1; k < m; ++k) {
+            opt.points.push_back(streamline_.points[k]);
+            opt.directions.push_back(streamline_.directions[k]);
+            opt.t_s.push_back(streamline_.t_at(k));
+          }
+          // The junction's tangent is the streamline's (for resampling); the arc's heading there
+          // enters the curvature measure below as `incoming`.
+          if (m > 0) opt.directions[opt.lead_in_points - 1] = streamline_.directions[0];
+          switch (streamline_.end) {
+            case StreamlineEnd::kAborted: blocked = true; break;
+            case StreamlineEnd::kMaxLength: opt.status = OptionStatus::kNoSink; break;
+            case StreamlineEnd::kReachedSink: opt.status = OptionStatus::kAccepted; break;
+            default: opt.status = OptionStatus::kStagnation; break;
+          }
+        }
+        if (blocked) {
+          opt.status = OptionStatus::kEntersObstacle;
+          const Intrusion& in = guard.intrusion;
+          opt.obstacle_id = obstacles[static_cast<std::size_t>(in.obstacle)].id;
+          // Segments are counted from the UAV: segment k starts at points[k] (a lead-in keeps its
+          // offending segment, the integrator does not append it).
+          opt.violation_t_s = opt.t_s[std::min(in.segment, opt.t_s.size() - 1)];
+        }
+        opt.min_clearance_m = guard.intrusion.clearance_m;
+
+        // Score (step 5): length, curvature, clearance. Heading jumps (at the UAV without a
+        // lead-in, at the junction after a fixed arc) count over one output sample spacing.
+        double len = 0.0;
+        for (std::size_t k = 0; k + 1 < opt.points.size(); ++k) {
+          len += (opt.points[k + 1] - opt.points[k]).norm();
+        }
+        double kmax = std::fabs(opt.lead_in_curvature_1pm);
+        const std::size_t j = opt.lead_in_points - 1;  // the junction (0 without a lead-in)
+        Vec2 incoming;
+        double chi_in;
+        geo.at(geo.length(), incoming, chi_in);
+        if (opt.points.size() > j + 1) {
+          kmax = std::max(kmax, std::fabs(turn_angle(Vec2(std::cos(chi_in), std::sin(chi_in)),
+                                                     opt.directions[j])) / h_out);
+          // From the junction's tangent: the first chord deviates from it by kappa l / 2.
+          const double l1 = (opt.points[j + 1] - opt.points[j]).norm();
+          kmax = std::max(kmax, max_discrete_curvature(
+                                    std::span<const Vec2>(opt.points).subspan(j),
+                                    heading_of(opt.directions[j]), std::max(0.5 * l1, 1e-9)));
+        }
+        opt.length_m = len;
+        opt.max_curvature_1pm = kmax;
+        opt.flyable = kmax * rmin <= 1.0 + o.flyable_tolerance;
+        const double clearance_term =
+            (o.desired_clearance_m > 0.0 && std::isfinite(opt.min_clearance_m))
+                ? std::max(0.0, 1.0 - opt.min_clearance_m / o.desired_clearance_m)
+                : 0.0;
+        opt.cost = len / direct + o.curvature_weight * std::max(0.0, kmax * rmin - 1.0) +
+                   o.clearance_weight * clearance_term;
+        switch (opt.status) {
+          case OptionStatus::kAccepted: ++r.accepted; break;
+          case OptionStatus::kEntersObstacle: ++r.rejected_obstacle; break;
+          case OptionStatus::kNoSink: ++r.rejected_no_sink; break;
+          case OptionStatus::kStagnation: ++r.rejected_stagnation; break;
+        }
+      }
+    }
+  }
+  circles_.resize(real_circles);
+  select_best(uav, obstacles, r);
+}
+
+void Planner::select_best(const UavState& uav, std::span<const Obstacle> obstacles, PlanResult& r) {
+  const PlannerOptions& o = options_;
+  const double V = uav.speed_mps;
+  const double h_out = V * o.output_dt_s;
+  std::vector<int> order;
+  for (std::size_t i = 0; i < r.options.size(); ++i) {
+    const PathOption& opt = r.options[i];
+    if (opt.status != OptionStatus::kAccepted) continue;
+    if (o.require_flyable && !opt.flyable) continue;
+    order.push_back(static_cast<int>(i));
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return r.options[static_cast<std::size_t>(a)].cost < r.options[static_cast<std::size_t>(b)].cost;
+  });
+  r.best = -1;
+  for (int idx : order) {
+    PathOption& opt = r.options[static_cast<std::size_t>(idx)];
+    // The output: the lead-in at the output spacing (exact arc points), then the streamline's
+    // nodes resampled by Hermite interpolation so that samples fall on t_now + k dt.
+    fine_points_.clear();
+    fine_t_.clear();
+    fine_points_.push_back(opt.points[0]);
+    fine_t_.push_back(opt.t_s[0]);
+    const double t0 = opt.t_s[0];
+    LeadInGeometry geo;
+    geo.start = opt.points[0];
+    geo.chi = uav.heading_rad;
+    geo.straight_m = opt.lead_in.kind == LeadIn::Kind::kNone ? 0.0 : opt.lead_in.straight_m;
+    geo.kappa = opt.lead_in_curvature_1pm;
+    geo.arc_m = opt.lead_in_m - geo.straight_m;
+    sample_lead_in(geo, h_out, [&](const Vec2& q, double, double s) {
+      fine_points_.push_back(q);
+      fine_t_.push_back(t0 + s / V);
+      return true;
+    });
+    const std::size_t j = opt.lead_in_points - 1;
+    resample_line_.points.assign(opt.points.begin() + static_cast<std::ptrdiff_t>(j), opt.points.end());
+    resample_line_.directions.assign(opt.directions.begin() + static_cast<std::ptrdiff_t>(j),
+                                     opt.directions.end());
+    resample_line_.s_m.clear();
+    for (std::size_t k = j; k < opt.t_s.size(); ++k) {
+      resample_line_.s_m.push_back((opt.t_s[k] - opt.t_s[j]) * V);
+    }
+    resample_line_.t0_s = opt.t_s[j];
+    resample_line_.speed_mps = V;
+    resample_line_.end = StreamlineEnd::kReachedSink;
+    const double rem = opt.lead_in_m - std::floor(opt.lead_in_m / h_out + 1e-9) * h_out;
+    const double first = rem > 1e-9 ? h_out - rem : h_out;
+    resample_streamline(resample_line_, first, h_out, fine_points_, fine_t_);
+
+    const Intrusion in = check_path(fine_points_, fine_t_, obstacles, o.safety_margin_m);
+    if (!in.clear) {
+      // The resampled curve bulged into a guard circle between the option's nodes.
+      opt.status = OptionStatus::kEntersObstacle;
+      opt.rejected_when_resampled = true;
+      opt.obstacle_id = obstacles[static_cast<std::size_t>(in.obstacle)].id;
+      opt.violation_t_s = fine_t_[in.segment];
+      --r.accepted;
+      ++r.rejected_obstacle;
+      continue;
+    }
+    // The returned trajectory's own metrics.
+    opt.min_clearance_m = in.clearance_m;
+    double len = 0.0;
+    for (std::size_t k = 0; k + 1 < fine_points_.size(); ++k) {
+      len += (fine_points_[k + 1] - fine_points_[k]).norm();
+    }
+    opt.length_m = len;
+    opt.max_curvature_1pm = max_discrete_curvature(fine_points_, uav.heading_rad, h_out);
+    opt.flyable = opt.max_curvature_1pm * o.min_turn_radius_m <= 1.0 + o.flyable_tolerance;
+    r.best = idx;
+    return;
+  }
+}
+
+std::vector<Waypoint> decimate_to_waypoints(std::span<const TrajectoryPoint> tr,
+                                            std::span<const Obstacle> obstacles, double margin_m,
+                                            double tolerance_m, double time_slack_s) {
+  std::vector<Waypoint> out;
+  if (tr.empty()) return out;
+  auto wp = [&](std::size_t k) {
+    return Waypoint{tr[k].position_ne_m, tr[k].t_s, tr[k].speed_mps};
+  };
+  auto leg_ok = [&](std::size_t a, std::size_t b) {
+    const Vec2& pa = tr[a].position_ne_m;
+    const Vec2& pb = tr[b].position_ne_m;
+    for (std::size_t k = a + 1; k < b; ++k) {
+      if (detail::point_segment_distance(tr[k].position_ne_m, pa, pb) > tolerance_m) return false;
+    }
+    for (const Obstacle& o : obstacles) {
+      const Vec2 c0 = o.center_at(tr[a].t_s - (o.moving() ? time_slack_s : 0.0));
+      const Vec2 c1 = o.center_at(tr[b].t_s + (o.moving() ? time_slack_s : 0.0));
+      if (!(segment_segment_distance(pa, pb, c0, c1) >= o.radius_m + margin_m)) return false;
+    }
+    return true;
+  };
+  out.push_back(wp(0));
+  std::size_t a = 0;
+  while (a + 1 < tr.size()) {
+    std::size_t best = a + 1;  // one segment: covered by the trajectory's own guard
+    for (std::size_t b = a + 2; b < tr.size(); ++b) {
+      if (!leg_ok(a, b)) break;
+      best = b;
+    }
+    out.push_back(wp(best));
+    a = best;
+  }
+  return out;
+}
+
+}  // namespace ocp::spp

@@ -1,0 +1,142 @@
+// Tests of the pursuit helper (pursuit.hpp: the intercept prediction and eq. 36's virtual
+// obstacle) and of the planner in pursuit (Goal::target).
+#include "planner.hpp"
+#include "pursuit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+namespace ocp::spp {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+TEST(Intercept, HeadOnAndTailChaseHaveTheClosedFormTimes) {
+  // Head on: closing speed V + v.
+  Intercept i = predict_intercept(Vec2(0, 0), 25.0, Vec2(800, 0), Vec2(-15, 0), 300.0);
+  EXPECT_TRUE(i.solved);
+  EXPECT_NEAR(i.time_to_go_s, 800.0 / 40.0, 1e-9);
+  EXPECT_NEAR((i.point_ne_m - Vec2(500, 0)).norm(), 0.0, 1e-9);
+  // Tail chase: V - v.
+  i = predict_intercept(Vec2(0, 0), 25.0, Vec2(800, 0), Vec2(15, 0), 300.0);
+  EXPECT_NEAR(i.time_to_go_s, 800.0 / 10.0, 1e-9);
+  // Crossing: |r + v t| = V t holds at the solution.
+  i = predict_intercept(Vec2(10, -20), 25.0, Vec2(500, 300), Vec2(3, -14), 300.0);
+  ASSERT_TRUE(i.solved);
+  EXPECT_NEAR((i.point_ne_m - Vec2(10, -20)).norm(), 25.0 * i.time_to_go_s, 1e-9);
+  // Equal speeds, approaching: the linear case.
+  i = predict_intercept(Vec2(0, 0), 15.0, Vec2(300, 0), Vec2(-15, 0), 300.0);
+  EXPECT_NEAR(i.time_to_go_s, 10.0, 1e-9);
+}
+
+TEST(Intercept, ATargetThatOutrunsTheUavHasNoInterceptAndTheCap) {
+  const Intercept i = predict_intercept(Vec2(0, 0), 25.0, Vec2(800, 0), Vec2(30, 0), 120.0);
+  EXPECT_FALSE(i.solved);
+  EXPECT_EQ(i.time_to_go_s, 120.0);
+  EXPECT_NEAR((i.point_ne_m - Vec2(800 + 30 * 120.0, 0)).norm(), 0.0, 1e-9);
+}
+
+TEST(Eq36, TurnDirectionIsRightForHeadingIncreasing) {
+  // Heading north (0): a sink to the east is a right turn.
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, 50)), 1);
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, -50)), -1);
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * kPi, Vec2(100, 50)), -1);   // heading east, sink north: left
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * kPi, Vec2(-100, 50)), 1);   // sink south: right
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, 0)), 0);
+}
+
+TEST(Eq36, VirtualObstacleIsBesideTheUavAwayFromTheTurn) {
+  const double r = 110.0;
+  const double gap = 11.0;
+  for (double heading : {0.0, 0.7, -2.0}) {
+    const Vec2 uav(30, -40);
+    const Vec2 h(std::cos(heading), std::sin(heading));
+    const Vec2 right(-std::sin(heading), std::cos(heading));
+    for (double side : {1.0, -1.0}) {
+      const Vec2 sink = uav + 500.0 * h + side * 300.0 * right;  // ahead, to the right (+) / left
+      const FieldCircle c = turn_radius_obstacle(uav, heading, sink, r, gap);
+      EXPECT_EQ(c.radius_m, r);
+      const Vec2 d = c.center_ne_m - uav;
+      EXPECT_NEAR(d.norm(), r + gap, 1e-9);
+      EXPECT_NEAR(d.dot(h), 0.0, 1e-9);               // abeam: the heading is tangent to it
+      EXPECT_LT(d.dot(right) * side, 0.0);            // on the side away from the turn
+    }
+  }
+}
+
+TEST(Eq36, VirtualObstacleMakesTheStreamlineStartAlongTheHeading) {
+  // The paper's point of eq. (36): without it the eq. (30) streamline from the UAV heads
+  // straight for the sink (an instantaneous turn); with it the stream direction at the UAV is
+  // nearly the heading and the path turns towards the sink with a radius of the order of R_min.
+  const double r = 110.0;
+  for (double bearing_deg : {30.0, 60.0, -45.0}) {
+    const double b = bearing_deg * kPi / 180.0;
+    const Vec2 sink = 800.0 * Vec2(std::cos(b), std::sin(b));
+    const FieldCircle c = turn_radius_obstacle(Vec2(0, 0), 0.0, sink, r, 0.1 * r);
+    FlowField with;
+    with.build(sink, 1.0, 0.0, std::span<const FieldCircle>(&c, 1));
+    FlowField without;
+    without.build(sink, 1.0, 0.0, {});
+    Vec2 dw, dn;
+    ASSERT_TRUE(stream_direction(with, Vec2(0, 0), dw));
+    ASSERT_TRUE(stream_direction(without, Vec2(0, 0), dn));
+    const double jump_with = std::fabs(std::atan2(dw(1), dw(0)));
+    const double jump_without = std::fabs(std::atan2(dn(1), dn(0)));
+    std::printf("sink at %+.0f deg: initial heading jump %.1f deg without eq. 36, %.1f deg with\n",
+                bearing_deg, jump_without * 180.0 / kPi, jump_with * 180.0 / kPi);
+    EXPECT_NEAR(jump_without, std::fabs(b), 1e-9);
+    EXPECT_LT(jump_with, 0.25 * jump_without);
+  }
+}
+
+TEST(Pursuit, SinkIsTheTargetAtThePlannedRendezvousTime) {
+  Planner planner;
+  UavState uav;
+  uav.position_ne_m = Vec2(0, 0);
+  uav.heading_rad = 0.0;
+  uav.speed_mps = 25.0;
+  // Target 900 m ahead-right moving west-southwest at 15 m/s, estimate 0.4 s old.
+  const Vec2 tp(900, 300);
+  const Vec2 tv(-6, -13.75);
+  const PlanResult r = planner.plan(uav, Goal::target(tp, tv, 9.6), {}, 10.0);
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_TRUE(r.intercept_solved);
+  EXPECT_TRUE(r.has_virtual_obstacle);
+  EXPECT_NEAR((r.sink_ne_m - (tp + tv * (0.4 + r.time_to_go_s))).norm(), 0.0, 1e-9);
+  // The refinement makes the path's duration and the time to go agree (to a sample, or to the
+  // last refinement's change).
+  const double duration = r.trajectory.back().t_s - 10.0;
+  EXPECT_NEAR(duration, r.time_to_go_s, 1.0);
+  EXPECT_NEAR((r.trajectory.back().position_ne_m - r.sink_ne_m).norm(), 0.0, 1e-9);
+}
+
+TEST(Pursuit, FirstTurnIsFlyableForTargetsAllAround) {
+  // UAV heading north at 25 m/s; a 15 m/s target 800 m away at bearings all around (the paper's
+  // pursuit starts nearly opposite); the best path's curvature against 1/R_min.
+  Planner planner;
+  int flyable = 0;
+  int n = 0;
+  double worst = 0.0;
+  for (int deg = -180; deg < 180; deg += 15) {
+    const double b = deg * kPi / 180.0;
+    UavState uav;
+    uav.speed_mps = 25.0;
+    const Vec2 tp = 800.0 * Vec2(std::cos(b), std::sin(b));
+    const Vec2 tv = 15.0 * Vec2(std::cos(b + 2.5), std::sin(b + 2.5));
+    const PlanResult r = planner.plan(uav, Goal::target(tp, tv, 0.0), {}, 0.0);
+    ASSERT_TRUE(r.ok()) << deg << ": " << r.reason;
+    const PathOption& best = r.options[static_cast<std::size_t>(r.best)];
+    worst = std::max(worst, best.max_curvature_1pm * planner.options().min_turn_radius_m);
+    flyable += best.flyable ? 1 : 0;
+    ++n;
+  }
+  std::printf("pursuit: %d of %d bearings flyable, worst kappa R_min %.3f\n", flyable, n, worst);
+  EXPECT_EQ(flyable, n);
+}
+
+}  // namespace
+}  // namespace ocp::spp
