@@ -15,7 +15,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double wrap_angle(double a) { return std::remainder(a, 2.0 * kPi); }  // [-pi, pi]
 
 double cross(const Vec2& a, const Vec2& b) { return a(0) * b(1) - a(1) * b(0); }
 
@@ -84,15 +83,21 @@ double max_discrete_curvature(std::span<const Vec2> points, double initial_headi
                               double jump_length_m) {
   double kmax = 0.0;
   Vec2 prev(std::cos(initial_heading_rad), std::sin(initial_heading_rad));
+  double prev_norm = 1.0;
   double prev_len = 0.0;
   for (std::size_t k = 0; k + 1 < points.size(); ++k) {
     const Vec2 d = points[k + 1] - points[k];
     const double l = d.norm();
     if (!(l > 1e-9)) continue;
-    const double ang = std::fabs(turn_angle(prev, d));
     const double lm = prev_len > 0.0 ? 0.5 * (prev_len + l) : jump_length_m;
-    kmax = std::max(kmax, ang / lm);
+    // The turn angle a satisfies s <= a <= s pi / 2 for s = |sin a| when cos a > 0: the atan2 is
+    // only needed when the bound could beat the current maximum (the result is the same).
+    const double sn = std::fabs(cross(prev, d)) / (prev_norm * l);
+    if (prev.dot(d) <= 0.0 || 0.5 * kPi * sn > kmax * lm) {
+      kmax = std::max(kmax, std::fabs(turn_angle(prev, d)) / lm);
+    }
     prev = d;
+    prev_norm = l;
     prev_len = l;
   }
   return kmax;
@@ -142,6 +147,7 @@ void validate(const PlannerOptions& o) {
   if (o.max_waypoints < 2) bad("max_waypoints", static_cast<double>(o.max_waypoints), ">= 2");
   non_negative("waypoint_time_slack_s", o.waypoint_time_slack_s);
   non_negative("virtual_obstacle_gap", o.virtual_obstacle_gap);
+  non_negative("moving_time_quantum_s", o.moving_time_quantum_s);
   if (o.pursuit_refinements < 0 || o.pursuit_refinements > 10) {
     bad("pursuit_refinements", o.pursuit_refinements, "0 .. 10");
   }
@@ -469,7 +475,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
         vcm.t_ref_s = t_now_s;
         circles_.push_back(vcm);
       }
-      field_.reset(sink, o.strength_c, gamma, circles_, images);
+      field_.reset(sink, o.strength_c, gamma, circles_, images, o.moving_time_quantum_s);
 
       for (const LeadIn& lead : o.lead_ins) {
         // Eq. (36)'s circle goes with the options that start at the UAV (the paper's pursuit);
@@ -489,40 +495,47 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
           geo.arc_m = std::fabs(lead.turn_rad) * rho;
         } else if (lead.kind == LeadIn::Kind::kTangent) {
           // First turn theta in (0, |turn_rad|] at which the arc's heading equals the stream
-          // direction at the arc's point (at that point's time): a sign change of
-          // g(theta) = wrap(chi(theta) - stream heading), refined by bisection.
+          // direction at the arc's point (at that point's time): with g = chi(theta) - stream
+          // heading, sin g = d x t and cos g = d . t (t the arc's unit tangent, d the stream's),
+          // so a root is a sign change of d x t where d . t > 0 (no atan2 in the search);
+          // sampled every 5 deg, refined by bisection.
           geo.kappa = sign / rho;
-          auto g = [&](double theta, bool& okg) {
+          auto g = [&](double theta, bool& okg, double& cosg) {
             Vec2 q;
             double chi;
             geo.at(geo.straight_m + theta * rho, q, chi);
             Vec2 d;
             okg = stream_direction(field_.at(t_now_s + (geo.straight_m + theta * rho) / V), q, d);
-            return okg ? wrap_angle(chi - heading_of(d)) : 0.0;
+            if (!okg) return 0.0;
+            const Vec2 t(std::cos(chi), std::sin(chi));
+            cosg = d.dot(t);
+            return cross(d, t);  // sin g
           };
           const double range = std::fabs(lead.turn_rad);
-          const double dth = std::min(2.5 * kPi / 180.0, range);
+          const double dth = std::min(5.0 * kPi / 180.0, range);
           bool okg = true;
+          double c0 = 1.0;
           double th0 = 0.0;
-          double g0 = g(0.0, okg);
+          double g0 = g(0.0, okg, c0);
           double found = -1.0;
-          double closest = 0.0;  // fallback: the sampled turn closest to tangent
-          double closest_g = okg ? std::fabs(g0) : kInf;
+          double closest = 0.0;  // fallback: the sampled turn closest to tangent (max cos g)
+          double closest_c = okg ? c0 : -kInf;
           for (double th1 = dth; okg && th1 <= range + 1e-12; th1 += dth) {
-            const double g1 = g(th1, okg);
+            double c1 = 1.0;
+            const double g1 = g(th1, okg, c1);
             if (!okg) break;
-            if (std::fabs(g1) < closest_g) {
-              closest_g = std::fabs(g1);
+            if (c1 > closest_c) {
+              closest_c = c1;
               closest = th1;
             }
-            if ((g0 <= 0.0) != (g1 <= 0.0) && std::fabs(g0) < 0.5 * kPi &&
-                std::fabs(g1) < 0.5 * kPi) {
+            if ((g0 <= 0.0) != (g1 <= 0.0) && c0 > 0.0 && c1 > 0.0) {
               double lo = th0;
               double hi = th1;
               double glo = g0;
-              for (int it = 0; it < 40 && okg; ++it) {
+              for (int it = 0; it < 24 && okg; ++it) {
                 const double mid = 0.5 * (lo + hi);
-                const double gm = g(mid, okg);
+                double cm = 1.0;
+                const double gm = g(mid, okg, cm);
                 if ((gm <= 0.0) == (glo <= 0.0)) {
                   lo = mid;
                   glo = gm;
@@ -535,6 +548,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
             }
             th0 = th1;
             g0 = g1;
+            c0 = c1;
           }
           // No sign change in range (e.g. already tangent at theta = 0 turning the other way):
           // the closest sampled turn; its junction jump is scored like any other.

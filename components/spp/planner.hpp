@@ -106,7 +106,7 @@ struct PlannerOptions {
   double strength_c = 1.0;           // C; a pure scale of eq. (27) (same streamlines for any C)
   std::vector<double> circulation_ratios = {0.0, -0.3, 0.3, -0.65, 0.65};  // FlowField::build
   std::vector<LeadIn> lead_ins = default_lead_ins();  // options = lead_ins x circulation_ratios
-  ImageOptions images{};             // levels 3, prune weight 1e-3
+  ImageOptions images{};             // levels 2, prune weight 1e-3 (README.md, "Leak")
   // --- safety (the guarantee is about radius + safety_margin_m)
   double safety_margin_m = 5.0;      // guard radius = obstacle radius + this
   double field_inflation = 0.15;     // field radius = guard radius (1 + this), clamped below the
@@ -120,6 +120,8 @@ struct PlannerOptions {
   // --- termination
   double capture_radius_m = 5.0;     // streamline ends within this of the sink (>= V dt used)
   double max_length_factor = 4.0;    // give up beyond factor x distance + 2 pi R_min
+  double moving_time_quantum_s = 0.2;  // moving obstacles' field snapshots per 0.2 s
+                                       // (MovingField; the guard uses exact positions)
   double max_turn_rad = 0.2;         // RK4 sub-steps while a step turns more than this
   int max_halvings = 8;
   // --- scoring: cost = L / L_direct + w_k max(0, kappa_max R_min - 1)

@@ -142,11 +142,13 @@ std::vector<LogSingularity> FlowField::singularities() const {
 }
 
 void MovingField::reset(const Vec2& goal_ne_m, double strength_c, double circulation_ratio,
-                        std::span<const MovingCircle> circles, const ImageOptions& images) {
+                        std::span<const MovingCircle> circles, const ImageOptions& images,
+                        double time_quantum_s) {
   goal_ = goal_ne_m;
   strength_c_ = strength_c;
   circulation_ratio_ = circulation_ratio;
   images_ = images;
+  quantum_ = time_quantum_s > 0.0 ? time_quantum_s : 0.0;
   circles_.assign(circles.begin(), circles.end());
   snapshot_.resize(circles_.size());
   moving_ = std::any_of(circles_.begin(), circles_.end(), [](const MovingCircle& c) {
@@ -154,19 +156,49 @@ void MovingField::reset(const Vec2& goal_ne_m, double strength_c, double circula
   });
   built_ = false;
   rebuilds_ = 0;
+  std::fill(valid_.begin(), valid_.end(), 0);  // the buffers are kept for reuse
+  have_key0_ = false;
 }
 
-const FlowField& MovingField::at(double t_s) {
-  if (built_ && (!moving_ || t_s == built_t_)) return field_;
+void MovingField::build_at(double t_s, FlowField& f) {
   for (std::size_t j = 0; j < circles_.size(); ++j) {
     snapshot_[j].center_ne_m = circles_[j].center_at(t_s);
     snapshot_[j].radius_m = circles_[j].radius_m;
   }
-  field_.build(goal_, strength_c_, circulation_ratio_, snapshot_, images_);
-  built_ = true;
-  built_t_ = t_s;
+  f.build(goal_, strength_c_, circulation_ratio_, snapshot_, images_);
   ++rebuilds_;
-  return field_;
+}
+
+const FlowField& MovingField::at(double t_s) {
+  if (built_ && (!moving_ || t_s == built_t_)) return field_;
+  if (!moving_ || quantum_ == 0.0) {
+    build_at(t_s, field_);
+    built_ = true;
+    built_t_ = t_s;
+    return field_;
+  }
+  constexpr long long kMaxCached = 8192;  // quanta per cycle (e.g. 27 min at 0.2 s)
+  const long long key = std::llround(t_s / quantum_);
+  if (!have_key0_) {
+    key0_ = key;
+    have_key0_ = true;
+  }
+  const long long idx = key - key0_;
+  if (idx < 0 || idx >= kMaxCached) {
+    build_at(static_cast<double>(key) * quantum_, field_);
+    built_ = false;  // not cached: the next call rebuilds
+    return field_;
+  }
+  const std::size_t i = static_cast<std::size_t>(idx);
+  if (i >= cache_.size()) {
+    cache_.resize(i + 1);
+    valid_.resize(i + 1, 0);
+  }
+  if (!valid_[i]) {
+    build_at(static_cast<double>(key) * quantum_, cache_[i]);
+    valid_[i] = 1;
+  }
+  return cache_[i];
 }
 
 const char* to_string(StreamlineEnd end) {

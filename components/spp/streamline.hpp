@@ -69,7 +69,7 @@ struct ImageOptions {
   /// 1: each circle's images of the sink only (eq. 27 superposed). L >= 2: the singularities a
   /// circle owns at level L-1 are reflected in every other circle (the image of -m ln(z - s) in
   /// |z - b| = a is -conj(m) ln(z - s*) + conj(m) ln(z - b), s* = b + a^2 / conj(s - b)).
-  int levels = 3;
+  int levels = 2;
   /// A reflection at level >= 2 is skipped when its weight, the product of (a_i / |b_j - b_i|)^2
   /// along its chain of reflections (circle j owning what is reflected in circle i: how much a
   /// dipole shrinks per reflection), is below this. Decided per (owner, circle): a circle's
@@ -139,23 +139,29 @@ struct MovingCircle {
 };
 
 /// The field as a function of time: static circles give one FlowField; with a moving circle the
-/// snapshot is rebuilt for each new t (quasi-steady: the path point at time t is steered around
-/// the circles where they are at t).
+/// snapshot follows t (quasi-steady: the path point at time t is steered around the circles
+/// where they are at t). time_quantum_s = 0: rebuilt for every new t (exact); q > 0: the
+/// snapshot of round(t / q) q is used and cached (the circles' positions are then off by at
+/// most |v| q / 2 in the field; many options share the snapshots of one planning cycle).
 class MovingField {
  public:
   void reset(const Vec2& goal_ne_m, double strength_c, double circulation_ratio,
-             std::span<const MovingCircle> circles, const ImageOptions& images);
-  /// The snapshot at t (cached: rebuilt only when a circle moves and t changed).
+             std::span<const MovingCircle> circles, const ImageOptions& images,
+             double time_quantum_s = 0.0);
+  /// The snapshot at t.
   const FlowField& at(double t_s);
   bool moving() const { return moving_; }
   const Vec2& goal() const { return goal_; }
   std::size_t rebuilds() const { return rebuilds_; }
 
  private:
+  void build_at(double t_s, FlowField& f);
+
   Vec2 goal_ = Vec2::Zero();
   double strength_c_ = 1.0;
   double circulation_ratio_ = 0.0;
   ImageOptions images_;
+  double quantum_ = 0.0;
   std::vector<MovingCircle> circles_;
   std::vector<FieldCircle> snapshot_;
   FlowField field_;
@@ -163,6 +169,11 @@ class MovingField {
   bool built_ = false;
   double built_t_ = 0.0;
   std::size_t rebuilds_ = 0;
+  // The quantized snapshots: cache_[k - key0_] is the snapshot of time k q (valid_ says which).
+  std::vector<FlowField> cache_;
+  std::vector<char> valid_;
+  long long key0_ = 0;
+  bool have_key0_ = false;
 };
 
 enum class StreamlineMethod : std::uint8_t {
@@ -324,8 +335,10 @@ void integrate_streamline(MovingField& field, const Vec2& start, double t0_s, do
     }
     const double step = options.method == StreamlineMethod::kEuler ? h : hs;
     // Captured when this step's chord passes within the capture radius: end at the sink (from q
-    // when q itself is inside, else from p).
-    if (detail::point_segment_distance(goal, p, q) <= options.capture_radius_m) {
+    // when q itself is inside, else from p). Only tested when p is within reach.
+    const double reach = options.capture_radius_m + step;
+    if ((p - goal).squaredNorm() <= reach * reach &&
+        detail::point_segment_distance(goal, p, q) <= options.capture_radius_m) {
       if ((q - goal).norm() <= options.capture_radius_m && (q - goal).norm() < (p - goal).norm()) {
         if (!check(p, t, q, t0_s + (s + step) / speed_mps)) {
           out.end = StreamlineEnd::kAborted;

@@ -6,7 +6,7 @@
 //   BM_PlanFiveObstacles   the same with five obstacles around the route
 //   BM_PlanVsObstacles/N   N = 1, 2, 5, 10 obstacles from one seeded generator: the cost's growth
 //   BM_PlanMovingObstacles five obstacles, three of them moving (the field is rebuilt per time)
-//   BM_FieldVelocity/N     one evaluation of eq. (29) with N obstacles at the default 3 image
+//   BM_FieldVelocity/N     one evaluation of eq. (29) with N obstacles at the default 2 image
 //                          levels (the inner loop; counter: singularities)
 //   BM_Streamline          one streamline round the experiment 4 obstacle (eq. 30, RK4, 10 m)
 #include "planner.hpp"

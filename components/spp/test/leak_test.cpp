@@ -129,15 +129,16 @@ TEST(Leak, SuperposedCircleTheoremsLeakForClosePairsAndIteratedImagesReduceIt) {
       EXPECT_GT(first.flux, 1e-4) << name(arr) << " gap/a " << g;
     }
   }
-  // The close pair that the planner's defaults must handle: side by side, gap 0.1 a. Level 1
-  // leaks visibly; level 3 (the default) keeps the leak below the default inflation margin:
-  // a field circle of (1 + 0.15) r_guard may be entered by 0.15 / 1.15 = 13 % of its radius
-  // before the guard circle is reached.
+  // A close pair, side by side with gap 0.1 a (closer pairs than 0.25 a are merged by the
+  // planner). Level 1 leaks visibly (~15 % of the radius); level 2 (the planner's default)
+  // keeps the leak of the streamlines that reach the sink below the default inflation margin: a
+  // field circle of (1 + 0.15) r_guard may be entered by 0.15 / 1.15 = 13 % of its radius before
+  // the guard circle is reached. (Trapped streamlines are rejected by the guard.)
   const Leak l1 = measure(Arrangement::kSideBySide, 0.1 * kA, 1, 0.0);
-  const Leak l3 = measure(Arrangement::kSideBySide, 0.1 * kA, 3, 0.0);
-  EXPECT_GT(l1.depth, 0.01);
-  EXPECT_LT(l3.depth, l1.depth);
-  EXPECT_LT(l3.depth, 0.15 / 1.15);
+  const Leak l2 = measure(Arrangement::kSideBySide, 0.1 * kA, 2, 0.0);
+  EXPECT_GT(l1.depth, 0.1);
+  EXPECT_LT(l2.depth, 0.5 * l1.depth);
+  EXPECT_LT(l2.depth, 0.15 / 1.15);
 }
 
 TEST(Leak, CirculationDoesNotBreakTheSingleCircleAndIsReflectedForPairs) {

@@ -270,7 +270,7 @@ TEST(Planner, LeakingSuperpositionIsRejectedNotReturnedAndRepairedByMoreImages) 
   ASSERT_TRUE(r2.ok()) << r2.reason;
   EXPECT_GE(r2.repairs, 1);
   EXPECT_GE(dense_clearance(r2.trajectory, obs, 0.0), -1e-9);
-  // The defaults (3 levels, 15 % inflation, merging of close pairs) plan it directly.
+  // The defaults (2 levels, 15 % inflation, merging of close pairs) plan it directly.
   Planner defaults;
   const PlanResult r3 = defaults.plan(uav_at(Vec2(0, -54.7), 0.0), Goal::point(Vec2(800, 0)), obs, 0.0);
   ASSERT_TRUE(r3.ok()) << r3.reason;

@@ -50,7 +50,7 @@ double max_offset_m(const FlowField& f, const std::vector<Vec2>& pts) {
 }
 
 MovingField static_field(const Vec2& goal, double c, double gamma, std::vector<FieldCircle> circles,
-                         int levels = 3) {
+                         int levels = 3) {  // 3: tighter than the planner's 2
   std::vector<MovingCircle> mc;
   for (const FieldCircle& f : circles) {
     MovingCircle m;
@@ -316,7 +316,7 @@ TEST(Streamline, EveryStreamlineFromOutsideReachesTheSinkSingleCircle) {
 }
 
 TEST(Streamline, EveryStreamlineFromOutsideReachesTheSinkSeparatedCircles) {
-  // Several circles at least one radius apart, three image levels (the planner's default).
+  // Several circles at least one radius apart, three image levels.
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int total = 0;
@@ -441,6 +441,16 @@ TEST(MovingField, SnapshotAtTIsTheStaticFieldOfTheCirclesAtT) {
   EXPECT_EQ(field.rebuilds(), 1u);  // cached
   field.at(7.5);
   EXPECT_EQ(field.rebuilds(), 2u);
+  // Quantized (the planner's moving_time_quantum_s): the snapshot of round(t / q) q, cached.
+  field.reset(Vec2(600, 0), 1.0, 0.3, std::span<const MovingCircle>(&m, 1), ImageOptions{}, 0.2);
+  const FieldCircle at72{m.center_at(7.2), 40};
+  FlowField ref72;
+  ref72.build(Vec2(600, 0), 1.0, 0.3, std::span<const FieldCircle>(&at72, 1));
+  EXPECT_NEAR((field.at(7.23).velocity(p) - ref72.velocity(p)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((field.at(7.17).velocity(p) - ref72.velocity(p)).norm(), 0.0, 1e-15);
+  field.at(7.0);
+  field.at(7.21);
+  EXPECT_EQ(field.rebuilds(), 2u);  // 7.2 and 7.0, each once
 }
 
 }  // namespace
