@@ -5,7 +5,8 @@
 //                          2 GHz Pentium IV, i.e. 33 ms)
 //   BM_PlanFiveObstacles   the same with five obstacles around the route
 //   BM_PlanVsObstacles/N   N = 1, 2, 5, 10 obstacles from one seeded generator: the cost's growth
-//   BM_PlanMovingObstacles five obstacles, three of them moving (the field is rebuilt per time)
+//   BM_PlanMovingObstacles five obstacles, three of them moving (field snapshots per 0.2 s)
+//   BM_PlanPursuit         Goal::target (eq. 36), the time to go refined twice
 //   BM_FieldVelocity/N     one evaluation of eq. (29) with N obstacles at the default 2 image
 //                          levels (the inner loop; counter: singularities)
 //   BM_Streamline          one streamline round the experiment 4 obstacle (eq. 30, RK4, 10 m)
@@ -104,6 +105,22 @@ BENCHMARK(BM_PlanVsObstacles)->Arg(1)->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::
 
 void BM_PlanMovingObstacles(benchmark::State& state) { run(state, scattered(5, true), Vec2(1000, 0)); }
 BENCHMARK(BM_PlanMovingObstacles)->Unit(benchmark::kMillisecond);
+
+void BM_PlanPursuit(benchmark::State& state) {
+  // Goal::target: a 15 m/s target 800 m away, nearly opposite; default options (eq. 36's circle,
+  // two refinements of the time to go: up to three planning rounds per cycle).
+  Planner planner;
+  UavState u = uav();
+  u.heading_rad = 3.0;
+  int ok = 0;
+  for (auto _ : state) {
+    PlanResult r = planner.plan(u, Goal::target(Vec2(-300, 500), Vec2(15, 0), 0.0), {}, 0.0);
+    ok += r.ok() ? 1 : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["ok_fraction"] = static_cast<double>(ok) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PlanPursuit)->Unit(benchmark::kMillisecond);
 
 void BM_FieldVelocity(benchmark::State& state) {
   std::vector<FieldCircle> circles;

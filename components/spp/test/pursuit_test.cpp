@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 namespace ocp::spp {
@@ -136,6 +137,89 @@ TEST(Pursuit, FirstTurnIsFlyableForTargetsAllAround) {
   }
   std::printf("pursuit: %d of %d bearings flyable, worst kappa R_min %.3f\n", flyable, n, worst);
   EXPECT_EQ(flyable, n);
+}
+
+struct PursuitRun {
+  double closest_m = 1e300;
+  double time_s = 0.0;
+  int plans = 0;
+  int eq36_best = 0;  // cycles whose best option was an eq. (36) one
+};
+
+/// Kinematic closed loop: plan at 1 Hz from the UAV's state, fly the first second of the
+/// returned trajectory exactly, repeat. The target moves straight at 15 m/s; the planner gets
+/// its position and velocity with white noise (sigma_m per axis, sigma_m / 10 m/s). Closest
+/// approach: along the flown polyline against the true target (sampled every 5 ms).
+PursuitRun pursue(std::uint32_t seed, double sigma_m) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  // Without real obstacles the circulation only acts on eq. (36)'s circle: two values suffice
+  // here (the default five give the same rendezvous at 2.5 times the cost).
+  PlannerOptions o;
+  o.circulation_ratios = {0.0, 0.3};
+  o.pursuit_refinements = 1;
+  Planner planner(o);
+  UavState uav;
+  uav.speed_mps = 25.0;
+  // The paper's set-up: the UAV nearly opposite to the target's direction (target north-bound,
+  // UAV south-bound), the target ahead and to the side.
+  uav.heading_rad = kPi + 0.2 * n(rng);
+  const double th = 0.1 * n(rng);
+  const Vec2 tv = 15.0 * Vec2(std::cos(th), std::sin(th));
+  const Vec2 tp = Vec2(-300.0, 500.0) + 60.0 * Vec2(n(rng), n(rng));
+  PursuitRun run;
+  double t = 0.0;
+  for (int cycle = 0; cycle < 90 && run.closest_m > 0.5; ++cycle) {
+    const Vec2 est = tp + tv * t + sigma_m * Vec2(n(rng), n(rng));
+    const Vec2 vest = tv + 0.1 * sigma_m * Vec2(n(rng), n(rng));
+    const PlanResult r = planner.plan(uav, Goal::target(est, vest, t), {}, t);
+    if (!r.ok()) break;
+    ++run.plans;
+    run.eq36_best += r.options[static_cast<std::size_t>(r.best)].virtual_obstacle ? 1 : 0;
+    const std::vector<TrajectoryPoint>& tr = r.trajectory;
+    std::size_t k = 0;
+    for (; k + 1 < tr.size() && tr[k].t_s < t + 1.0 - 1e-9; ++k) {
+      for (int i = 0; i < 20; ++i) {
+        const double u = i / 20.0;
+        const double tt = tr[k].t_s + u * (tr[k + 1].t_s - tr[k].t_s);
+        const Vec2 p = tr[k].position_ne_m + u * (tr[k + 1].position_ne_m - tr[k].position_ne_m);
+        run.closest_m = std::min(run.closest_m, (p - (tp + tv * tt)).norm());
+      }
+    }
+    run.closest_m = std::min(run.closest_m, (tr[k].position_ne_m - (tp + tv * tr[k].t_s)).norm());
+    uav.position_ne_m = tr[k].position_ne_m;
+    uav.heading_rad = tr[k].heading_rad;
+    t = tr[k].t_s;
+    run.time_s = t;
+  }
+  return run;
+}
+
+TEST(Pursuit, ClosedLoopRendezvousWithAConstantVelocityTarget) {
+  // Perfect target knowledge: every seed must meet the target (closest approach below 2 m, in
+  // about the paper's time: its first rendezvous was at 40.7 s). With noisy estimates
+  // (sigma 10 m per axis, fresh each cycle, the paper's tracker error) the closest approach is
+  // of the order of the noise: reported, and bounded loosely (median below 2 sigma).
+  std::vector<double> exact, noisy;
+  int eq36 = 0;
+  int plans = 0;
+  double tmax = 0.0;
+  for (std::uint32_t seed = 1; seed <= 6; ++seed) {
+    const PursuitRun a = pursue(seed, 0.0);
+    exact.push_back(a.closest_m);
+    tmax = std::max(tmax, a.time_s);
+    eq36 += a.eq36_best;
+    plans += a.plans;
+    EXPECT_LT(a.closest_m, 2.0) << "seed " << seed;
+    noisy.push_back(pursue(100 + seed, 10.0).closest_m);
+  }
+  std::sort(noisy.begin(), noisy.end());
+  std::printf("pursuit, 6 seeds: exact estimate closest approach max %.2f m (rendezvous by %.0f s; "
+              "eq. 36 option best in %d of %d cycles); sigma 10 m: closest approach",
+              *std::max_element(exact.begin(), exact.end()), tmax, eq36, plans);
+  for (double d : noisy) std::printf(" %.1f", d);
+  std::printf(" m\n");
+  EXPECT_LT(noisy[noisy.size() / 2], 20.0);
 }
 
 }  // namespace
