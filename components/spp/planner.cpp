@@ -38,18 +38,6 @@ void non_negative(const std::string& field, double v) {
   if (!(std::isfinite(v) && v >= 0.0)) bad(field, v, "a finite value >= 0");
 }
 
-/// Point and heading at arc length s along an arc of signed curvature kappa (> 0 right) from
-/// (p, chi); kappa == 0: a straight line.
-void arc_point(const Vec2& p, double chi, double kappa, double s, Vec2& q, double& chi_s) {
-  chi_s = chi + kappa * s;
-  if (kappa == 0.0) {
-    q = p + s * Vec2(std::cos(chi), std::sin(chi));
-    return;
-  }
-  // d/ds (sin chi_s, -cos chi_s) / kappa = (cos chi_s, sin chi_s): the unit tangent.
-  q = p + Vec2(std::sin(chi_s) - std::sin(chi), std::cos(chi) - std::cos(chi_s)) / kappa;
-}
-
 /// Segment-by-segment guard with the option's bookkeeping.
 struct GuardState {
   std::span<const Obstacle> obstacles;
@@ -344,23 +332,42 @@ PlanResult Planner::plan(const UavState& uav, const Goal& goal, std::span<const 
 namespace {
 
 /// A lead-in's geometry: straight_m along the heading, then arc_m at signed curvature kappa.
+/// prepare() caches the start's trigonometry: at() costs one sincos.
 struct LeadInGeometry {
   Vec2 start = Vec2::Zero();
   double chi = 0.0;
   double straight_m = 0.0;
   double kappa = 0.0;
   double arc_m = 0.0;
+  // prepare():
+  double sin0 = 0.0;
+  double cos0 = 1.0;
+  Vec2 arc0 = Vec2::Zero();  // where the arc starts
 
+  void prepare() {
+    sin0 = std::sin(chi);
+    cos0 = std::cos(chi);
+    arc0 = start + straight_m * Vec2(cos0, sin0);
+  }
   double length() const { return straight_m + arc_m; }
-  void at(double s, Vec2& q, double& chi_s) const {
-    if (s <= straight_m) {
-      arc_point(start, chi, 0.0, s, q, chi_s);
+  /// Point, heading and unit tangent at arc length s.
+  void at(double s, Vec2& q, double& chi_s, Vec2& tangent) const {
+    if (s <= straight_m || kappa == 0.0) {
+      q = start + s * Vec2(cos0, sin0);
+      chi_s = chi;
+      tangent = Vec2(cos0, sin0);
       return;
     }
-    Vec2 p0;
-    double c0;
-    arc_point(start, chi, 0.0, straight_m, p0, c0);
-    arc_point(p0, chi, kappa, s - straight_m, q, chi_s);
+    chi_s = chi + kappa * (s - straight_m);
+    const double sn = std::sin(chi_s);
+    const double cs = std::cos(chi_s);
+    // d/ds (sin chi_s - sin chi, cos chi - cos chi_s) / kappa = (cos chi_s, sin chi_s).
+    q = arc0 + Vec2(sn - sin0, cos0 - cs) / kappa;
+    tangent = Vec2(cs, sn);
+  }
+  void at(double s, Vec2& q, double& chi_s) const {
+    Vec2 t;
+    at(s, q, chi_s, t);
   }
 };
 
@@ -490,6 +497,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
         if (lead.kind != LeadIn::Kind::kNone) geo.straight_m = lead.straight_m;
         const double rho = lead.radius_factor * rmin;
         const double sign = lead.turn_rad > 0.0 ? 1.0 : -1.0;
+        geo.prepare();
         if (lead.kind == LeadIn::Kind::kArc) {
           geo.kappa = sign / rho;
           geo.arc_m = std::fabs(lead.turn_rad) * rho;
@@ -498,16 +506,16 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
           // direction at the arc's point (at that point's time): with g = chi(theta) - stream
           // heading, sin g = d x t and cos g = d . t (t the arc's unit tangent, d the stream's),
           // so a root is a sign change of d x t where d . t > 0 (no atan2 in the search);
-          // sampled every 5 deg, refined by bisection.
+          // sampled every 5 deg, refined by the Illinois method.
           geo.kappa = sign / rho;
           auto g = [&](double theta, bool& okg, double& cosg) {
             Vec2 q;
+            Vec2 t;
             double chi;
-            geo.at(geo.straight_m + theta * rho, q, chi);
+            geo.at(geo.straight_m + theta * rho, q, chi, t);
             Vec2 d;
             okg = stream_direction(field_.at(t_now_s + (geo.straight_m + theta * rho) / V), q, d);
             if (!okg) return 0.0;
-            const Vec2 t(std::cos(chi), std::sin(chi));
             cosg = d.dot(t);
             return cross(d, t);  // sin g
           };
@@ -529,21 +537,30 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
               closest = th1;
             }
             if ((g0 <= 0.0) != (g1 <= 0.0) && c0 > 0.0 && c1 > 0.0) {
-              double lo = th0;
-              double hi = th1;
-              double glo = g0;
-              for (int it = 0; it < 24 && okg; ++it) {
-                const double mid = 0.5 * (lo + hi);
-                double cm = 1.0;
-                const double gm = g(mid, okg, cm);
-                if ((gm <= 0.0) == (glo <= 0.0)) {
-                  lo = mid;
-                  glo = gm;
+              // Illinois (regula falsi with halving of the stale end): a few evaluations to
+              // 1e-7 rad, where bisection needs ~24.
+              double lo = th0, glo = g0, hi = th1, ghi = g1;
+              int side = 0;
+              double x = 0.5 * (lo + hi);
+              for (int it = 0; it < 30 && okg && hi - lo > 1e-7; ++it) {
+                x = (glo != ghi) ? (lo * ghi - hi * glo) / (ghi - glo) : 0.5 * (lo + hi);
+                if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
+                double cx = 1.0;
+                const double gx = g(x, okg, cx);
+                if (gx == 0.0) break;
+                if ((gx < 0.0) == (glo < 0.0)) {
+                  lo = x;
+                  glo = gx;
+                  if (side == -1) ghi *= 0.5;
+                  side = -1;
                 } else {
-                  hi = mid;
+                  hi = x;
+                  ghi = gx;
+                  if (side == 1) glo *= 0.5;
+                  side = 1;
                 }
               }
-              found = 0.5 * (lo + hi);
+              found = x;
               break;
             }
             th0 = th1;
@@ -678,6 +695,7 @@ void Planner::select_best(const UavState& uav, std::span<const Obstacle> obstacl
     geo.straight_m = opt.lead_in.kind == LeadIn::Kind::kNone ? 0.0 : opt.lead_in.straight_m;
     geo.kappa = opt.lead_in_curvature_1pm;
     geo.arc_m = opt.lead_in_m - geo.straight_m;
+    geo.prepare();
     sample_lead_in(geo, h_out, [&](const Vec2& q, double, double s) {
       fine_points_.push_back(q);
       fine_t_.push_back(t0 + s / V);
