@@ -66,9 +66,10 @@ struct FieldCircle {
 };
 
 struct ImageOptions {
-  /// 1: each circle's images of the sink only (eq. 27 superposed). L >= 2: the singularities a
-  /// circle owns at level L-1 are reflected in every other circle (the image of -m ln(z - s) in
-  /// |z - b| = a is -conj(m) ln(z - s*) + conj(m) ln(z - b), s* = b + a^2 / conj(s - b)).
+  /// 1: each circle's images of the sink only (eq. 27 superposed). L >= 2: the groups of
+  /// singularities a circle owns at level L-1 are reflected in every other circle (the image of
+  /// -m ln(z - s) in |z - b| = a is -conj(m) ln(z - s*) + conj(m) ln(z - b),
+  /// s* = b + a^2 / conj(s - b)).
   int levels = 2;
   /// A reflection at level >= 2 is skipped when its weight, the product of (a_i / |b_j - b_i|)^2
   /// along its chain of reflections (circle j owning what is reflected in circle i: how much a

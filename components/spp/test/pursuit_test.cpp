@@ -139,6 +139,50 @@ TEST(Pursuit, FirstTurnIsFlyableForTargetsAllAround) {
   EXPECT_EQ(flyable, n);
 }
 
+/// Max discrete curvature x R_min of the eq. (30) streamline from the UAV (origin, heading north)
+/// over its first 400 m, eq. (36)'s circle on `side` (+1 right, -1 left) or none (0), including
+/// the jump from the UAV's heading (over one 2.5 m output sample).
+double first_turn_kr(double bearing_rad, int side, double r, double gap) {
+  const Vec2 sink = 800.0 * Vec2(std::cos(bearing_rad), std::sin(bearing_rad));
+  std::vector<MovingCircle> mc;
+  if (side != 0) {
+    MovingCircle m;
+    m.center_ne_m = Vec2(0.0, side * (r + gap));
+    m.radius_m = r;
+    mc.push_back(m);
+  }
+  MovingField field;
+  field.reset(sink, 1.0, 0.0, mc, ImageOptions{});
+  Streamline line;
+  integrate_streamline(field, Vec2(0, 0), 0.0, 25.0, StreamlineOptions{}, line);
+  std::vector<Vec2> pts{Vec2(0, 0)};
+  std::vector<double> t{0.0};
+  resample_streamline(line, 2.5, 2.5, pts, t);
+  if (pts.size() > 161) pts.resize(161);
+  return max_discrete_curvature(pts, 0.0, 2.5) * r;
+}
+
+TEST(Eq36, TheSideAwayFromTheTurnIsGentlerForSinksUpTo45DegOff) {
+  // Which side eq. (36)'s circle goes, measured on the eq. (30) streamline from the UAV (first
+  // 400 m, the jump from the UAV's heading included), gap 0.1 R_min (on the circle itself the
+  // streamline runs into the rear stagnation point). Measured: away from the turn is gentler
+  // for sinks 15-45 deg off the heading, towards the turn for 60-75 deg; either side is 3-8 times
+  // gentler than no circle (an instantaneous heading change), but neither is flyable
+  // (kappa R_min > 1) beyond ~15 deg: the planner's tangent lead-ins are (README.md, "Pursuit").
+  const double r = 110.0;
+  std::printf("eq. 36 first turn, max kappa R_min over 400 m (gap 0.1 R_min): bearing: none / "
+              "toward / away\n");
+  for (double deg : {15.0, 30.0, 45.0, 60.0, 75.0}) {
+    const double b = deg * kPi / 180.0;
+    const double none = first_turn_kr(b, 0, r, 0.1 * r);
+    const double toward = first_turn_kr(b, +1, r, 0.1 * r);
+    const double away = first_turn_kr(b, -1, r, 0.1 * r);
+    std::printf("  %4.0f deg: %7.2f / %5.2f / %5.2f\n", deg, none, toward, away);
+    if (deg <= 45.0) EXPECT_LT(away, toward) << deg;
+    EXPECT_LT(std::min(away, toward), 0.3 * none) << deg;
+  }
+}
+
 struct PursuitRun {
   double closest_m = 1e300;
   double time_s = 0.0;

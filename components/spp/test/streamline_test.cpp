@@ -376,7 +376,7 @@ TEST(Streamline, ResampledPointsLieOnTheStreamlineAtUniformTimes) {
   }
 }
 
-TEST(FlowField, PrunedImageLevelsNeverMakeTheBoundaryWorse) {
+TEST(FlowField, PrunedLevelsReflectWholeGroupsAndKeepTheFluxFromGrowing) {
   // Regression: reflecting only part of a circle's group of images (an inverse point without
   // the centre it nearly cancels) makes a strong spurious dipole. With the default pruning, each
   // level must keep the worst local normal flux |v.n| / |v| (where |v| > 20 % of the circle's
