@@ -178,7 +178,9 @@ TEST(Eq36, TheSideAwayFromTheTurnIsGentlerForSinksUpTo45DegOff) {
     const double toward = first_turn_kr(b, +1, r, 0.1 * r);
     const double away = first_turn_kr(b, -1, r, 0.1 * r);
     std::printf("  %4.0f deg: %7.2f / %5.2f / %5.2f\n", deg, none, toward, away);
-    if (deg <= 45.0) EXPECT_LT(away, toward) << deg;
+    if (deg <= 45.0) {
+      EXPECT_LT(away, toward) << deg;
+    }
     EXPECT_LT(std::min(away, toward), 0.3 * none) << deg;
   }
 }
