@@ -88,8 +88,9 @@ class FlowField {
   /// vortex of strength i gamma 2 a_j C / |b_j - g|, whose speed on the circle, 2 gamma C / |b_j - g|,
   /// is about the sink flow's peak speed there times gamma: |gamma| < 1 keeps the stagnation points
   /// on the circle (no closed streamlines around it); 0 is eq. (27). Circles must not contain the
-  /// goal (such a circle is skipped: its images would lie in the flow). Singularities outside a
-  /// circle are never reflected in it when they are inside it (overlapping circles).
+  /// goal (such a circle is skipped: its images would lie in the flow). With overlapping circles
+  /// a group with a member inside circle i is not reflected in circle i (the circle theorem
+  /// needs the reflected singularities outside the circle); the planner merges such circles.
   void build(const Vec2& goal_ne_m, double strength_c, double circulation_ratio,
              std::span<const FieldCircle> circles, const ImageOptions& images = {});
 
