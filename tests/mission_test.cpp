@@ -14,9 +14,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <numbers>
 
 namespace ocp::test {
@@ -430,6 +432,104 @@ TEST(AileronFailure, ClDeltaADoublesWhenTheSignalIsHalvedAndHalvesForATrueFailur
     EXPECT_LE(worst_after, 0.10);
     EXPECT_LT(worst_truth, 0.15);
   }
+}
+
+// Experiment 3: pursuit of a moving target, SR-SPF tracker + SPP + flight computer, 20 seeds
+// (turbulence, sensor and measurement noise) and 20 geometries (the target's offset and course
+// around "nearly opposite"). Each pass is a local minimum of the horizontal UAV-target distance
+// below 150 m; the paper's criterion is each rendezvous within the tracker's 1-sigma position
+// error, its "estimation error sigma" over the run: here the RMS of the track's position error
+// over the pursuit. The instantaneous 1-sigma of the track at the pass is reported too.
+struct Pass {
+  double t_s, miss_m, track_sigma_m, track_error_m;
+};
+
+std::vector<Pass> pursuit_passes(const RunResult& r, double* rms_error_m) {
+  std::map<std::int64_t, Eigen::Vector2d> uav, target;
+  std::vector<std::pair<std::int64_t, msg::TargetEstimate>> track;
+  for (const auto& l : r.trace) {
+    if (l.topic == "/sim/state") {
+      const auto s = decode<msg::VehicleState>(l);
+      uav[s.header().stamp_ns()] = {s.x_m(), s.y_m()};
+    } else if (l.topic == "/target/truth") {
+      const auto s = decode<msg::TargetState>(l);
+      target[s.header().stamp_ns()] = {s.position_m()[0], s.position_m()[1]};
+    } else if (l.topic == "/tracker/target") {
+      const auto s = decode<msg::TargetEstimate>(l);
+      track.emplace_back(s.header().stamp_ns(), s);
+    }
+  }
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& [t, e] : track) {
+    const auto it = target.find(t);
+    if (it == target.end()) continue;
+    sum += (Eigen::Vector2d(e.position_m()[0], e.position_m()[1]) - it->second).squaredNorm();
+    ++n;
+  }
+  *rms_error_m = n > 0 ? std::sqrt(sum / n) : std::nan("");
+  std::vector<std::pair<std::int64_t, double>> d;
+  for (const auto& [t, p] : target)
+    if (const auto u = uav.find(t); u != uav.end()) d.emplace_back(t, (u->second - p).norm());
+  std::vector<Pass> passes;
+  for (std::size_t i = 1; i + 1 < d.size(); ++i) {
+    if (!(d[i].second <= d[i - 1].second && d[i].second < d[i + 1].second && d[i].second < 150.0)) continue;
+    // The track published at that time: its error and 1-sigma (sqrt of half the position trace).
+    Pass p{to_seconds(d[i].first), d[i].second, std::nan(""), std::nan("")};
+    for (const auto& [t, e] : track) {
+      if (t != d[i].first) continue;
+      const auto& L = e.sqrt_covariance();
+      p.track_sigma_m = std::sqrt((L[0] * L[0] + L[1] * L[1] + L[2] * L[2]) / 2.0);
+      p.track_error_m = (Eigen::Vector2d(e.position_m()[0], e.position_m()[1]) - target.at(t)).norm();
+    }
+    passes.push_back(p);
+  }
+  return passes;
+}
+
+// Measured (docs/results.md): the passes are 0.3 .. 3.9 m from the target (median 1.9 m; the
+// paper: 1.05 m and 3.03 m, against its tracker's sigma of about 10 m), every seed has both
+// passes; but the track here is better than the paper's (RMS error 1.8 .. 3.7 m over the run,
+// 0.1 .. 0.3 m at the pass), and both passes are within the run's RMS in 12 of 20 seeds, not
+// the 19. This asserts what is achieved, so a regression shows.
+TEST(TargetPursuit, TwoRendezvousPerSeedWithinFiveMetresOverTwentySeeds) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/target_pursuit.yaml";
+  int good = 0;
+  std::vector<double> misses;
+  for (int seed = 1; seed <= 20; ++seed) {
+    // Geometry per seed: the target 1500 m ahead, 50 .. 240 m to the side, course 170 .. 189 deg.
+    const double east = 50.0 + 10.0 * ((seed * 7) % 20);
+    const double course = 170.0 + static_cast<double>((seed * 3) % 20);
+    const RunResult r = run_deployment(file, 27, {"seed=" + std::to_string(seed),
+                                                  "components.target.params.initial.east_m=" + std::to_string(east),
+                                                  "components.target.params.initial.course_deg=" + std::to_string(course)},
+                                       "pursuit_" + std::to_string(seed) + ".txt");
+    double rms = 0.0;
+    const auto passes = pursuit_passes(r, &rms);
+    EXPECT_GE(passes.size(), 2u) << "seed " << seed;
+    bool ok = passes.size() >= 2;
+    std::string line;
+    for (std::size_t k = 0; k < passes.size() && k < 2; ++k) {
+      const Pass& p = passes[k];
+      ok = ok && p.miss_m <= rms;
+      misses.push_back(p.miss_m);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "  pass %zu at %.1f s: %.2f m (track error %.2f m, 1-sigma %.2f m)", k + 1, p.t_s,
+                    p.miss_m, p.track_error_m, p.track_sigma_m);
+      line += buf;
+    }
+    std::printf("seed %2d (east %3.0f m, course %3.0f deg): track RMS error %.2f m;%s%s\n", seed, east, course, rms,
+                line.c_str(), ok ? "" : "  <- outside");
+    good += ok;
+  }
+  std::sort(misses.begin(), misses.end());
+  ASSERT_FALSE(misses.empty());
+  std::printf("closest approaches of %zu passes: median %.2f m, 90th percentile %.2f m, max %.2f m; %d/20 seeds with both passes inside\n",
+              misses.size(), misses[misses.size() / 2], misses[misses.size() * 9 / 10], misses.back(), good);
+  EXPECT_EQ(misses.size(), 40u);               // two passes in each of the 20 seeds
+  EXPECT_LT(misses[misses.size() / 2], 2.5);   // median
+  EXPECT_LT(misses.back(), 5.0);               // every pass, half the paper's tracker sigma
+  EXPECT_GE(good, 12);                         // both passes within the run's track RMS error
 }
 
 }  // namespace

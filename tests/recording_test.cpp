@@ -145,9 +145,9 @@ TEST(Recording, AChangedParameterFailsTheComparisonWithAReadableFirstDivergence)
   EXPECT_EQ(run({"compare", kGolden, out + "/replay_tracker.mcap", "-t",
                  kSrc + "/tests/data/replay_tracker_tolerances.yaml"}, tmp("cmp_changed.out")), 1);
   const std::string report = slurp(tmp("cmp_changed.out"));
-  // The first estimate after the initialization from the first measurement (t = 5.2 s) is the
-  // first one the process noise touches.
-  EXPECT_NE(report.find("first divergence: topic /tracker/target at t = 5.300 s (message 1), field position_m[0]: A "),
+  // The first estimate (t = 5.2 s: the track initialized from the measurement of 5.1 s and
+  // predicted to its publication time) is the first one the process noise touches.
+  EXPECT_NE(report.find("first divergence: topic /tracker/target at t = 5.200 s (message 0), field sqrt_covariance[0]: A "),
             std::string::npos) << report;
   EXPECT_NE(report.find("tolerance abs 1e-09"), std::string::npos) << report;
 }

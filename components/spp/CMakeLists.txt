@@ -68,8 +68,8 @@ if(_ocp_spp_bench AND TARGET benchmark::benchmark)
   ocp_standalone_warnings(spp_bench)
 endif()
 
-# The DDS adapter, in the top-level build (written separately; not in this folder yet):
-# if(COMMAND ocp_add_component)
-#   ocp_add_component(ocp_spp ADAPTER spp_component.cpp)
-#   target_link_libraries(ocp_spp PUBLIC ocp_spp_core)
-# endif()
+# The DDS adapter, in the top-level build: the component ocp.plan.Spp.
+if(COMMAND ocp_add_component)
+  ocp_add_component(ocp_spp ADAPTER spp_component.cpp)
+  target_link_libraries(ocp_spp PUBLIC ocp_spp_core)
+endif()

@@ -367,30 +367,38 @@ class SrSpfComponent final : public Component {
     return out;
   }
 
+  /// Each measurement at its own time (its stamp: when the range and bearing were taken), in
+  /// order; the published estimate is the track predicted to now (the header's stamp), so a
+  /// reader extrapolates from the stamp. (Updating at the tracker's tick instead put the track
+  /// one measurement period behind: 1.5 m at 15 m/s and 10 Hz.)
   void step_target(const Tick& tick) {
     if (!tracker_) return;
-    const double dt = tick.period_s();
-    std::optional<TargetMeasurement> m;
     for (const auto& z : target_in_.take()) {
       if (!std::isfinite(z.range_m()) || !std::isfinite(z.bearing_rad())) continue;
-      m = TargetMeasurement{z.range_m(), z.bearing_rad(), Eigen::Vector2d(z.uav_position_m()[0], z.uav_position_m()[1])};
-    }
-    // One prediction per step; the newest measurement of the step updates it.
-    const StepReport rep = tracker_->step(dt, m);
-    steps_.increment();
-    if (rep.updated) updates_.increment();
-    if (rep.recovered) {
-      recoveries_.increment();
-      ctx_.report_anomaly("target step at t=" + std::to_string(tick.time_s()) + " s: " + rep.message);
+      const TargetMeasurement m{z.range_m(), z.bearing_rad(), Eigen::Vector2d(z.uav_position_m()[0], z.uav_position_m()[1])};
+      const TimeNs at = z.header().stamp_ns();
+      if (tracker_->initialized() && at < track_time_ns_) continue;  // older than the track: out of order
+      const double dt = tracker_->initialized() ? to_seconds(at - track_time_ns_) : 0.0;
+      const StepReport rep = tracker_->step(dt, m);
+      steps_.increment();
+      if (rep.updated) updates_.increment();
+      if (rep.recovered) {
+        recoveries_.increment();
+        ctx_.report_anomaly("target step at t=" + std::to_string(to_seconds(at)) + " s: " + rep.message);
+      }
+      track_time_ns_ = at;
     }
     if (!tracker_->initialized()) return;
+    // The track at now: a predicted copy (the filter itself stays at the last measurement).
+    TargetTracker now = *tracker_;
+    if (tick.time_ns > track_time_ns_) now.step(to_seconds(tick.time_ns - track_time_ns_), std::nullopt);
     msg::TargetEstimate t;
     t.target_id(target_id_);
-    const Eigen::Vector4d x = tracker_->state();
+    const Eigen::Vector4d x = now.state();
     t.position_m({x(0), x(1)});
     t.velocity_mps({x(2), x(3)});
     std::vector<double> packed;
-    pack_lower(tracker_->sqrt_covariance(), packed);
+    pack_lower(now.sqrt_covariance(), packed);
     std::array<double, 10> a{};
     std::copy(packed.begin(), packed.end(), a.begin());
     t.sqrt_covariance(a);
@@ -411,6 +419,7 @@ class SrSpfComponent final : public Component {
   std::optional<CoeffModel> coeffs_;
   std::optional<SrSpf> filter_;
   std::optional<TargetTracker> tracker_;
+  TimeNs track_time_ns_ = 0;  // the time of the tracker's state: its last measurement's
   Derivatives prior_ = Derivatives::Zero();
   Derivatives derivative_sigma_ = Derivatives::Zero();
   Mat sqrt_Q_, sqrt_R_;

@@ -1,0 +1,62 @@
+# The paper's experiment 3: pursuit of a moving target with the SR-SPF tracker and the SPP
+# (docs/results.md). The target drives a straight line at 15 m/s; the UAV (25 m/s) starts
+# heading nearly opposite to it. The tracker (SR-SPF, constant-velocity model) runs at 10 Hz on
+# pseudorange (sigma_R = 1 m) and bearing (sigma_theta = 1 deg) measured from the UAV; the SPP
+# replans at 1 Hz with the sink at the target's predicted position and eq. (36)'s virtual
+# obstacle beside the UAV; its way points go to the flight computer (external mode). After the
+# first pass it keeps pursuing: the second rendezvous (the paper restarted the algorithm).
+deployment: target_pursuit
+description: SR-SPF target tracking + SPP pursuit of a 15 m/s target, two passes
+domain: 0
+seed: 1
+clock: {mode: lockstep, tick_hz: 100, speed: max}
+stop: {after_s: 120}
+
+processes:
+  aircraft: [sim, target]
+  avionics: [autopilot]
+  payload: [tracker, spp]
+
+components:
+  sim:
+    type: ocp.sim.Aircraft
+    tasks: {step: {rate_hz: 100}}
+    params:
+      initial: {airspeed_mps: 25, altitude_m: 100, heading_deg: 10, north_m: 0, east_m: 0}
+      wind: {speed_mps: 3, from_deg: 240, turbulence: light}
+      report_rate_hz: 20
+    ports:
+      command: /ap/surfaces
+      state: /sim/state
+      sensors: /sim/sensors
+  target:
+    type: ocp.sim.Target
+    tasks: {step: {rate_hz: 10}}
+    params: {initial: {north_m: 1500, east_m: 150, speed_mps: 15, course_deg: 175}}
+    ports: {uav: /sim/state, measurement: /target/measurement, truth: /target/truth}
+  tracker:
+    type: ocp.spf.SrSpf
+    tasks: {step: {rate_hz: 10}}
+    params: {model: target}
+    ports: {target_measurement: /target/measurement, target: /tracker/target}
+  spp:
+    type: ocp.plan.Spp
+    tasks: {plan: {rate_hz: 1}, guide: {rate_hz: 10}}
+    params: {mode: pursuit, min_turn_radius_m: 110}
+    ports:
+      state: /sim/state
+      sensors: /sim/sensors
+      target: /tracker/target
+      path: /spp/path
+      waypoints: /spp/waypoints
+      options: /spp/options
+  autopilot:
+    type: ocp.fc.FlightComputer
+    tasks: {control: {rate_hz: 50}}
+    params: {mode: external, altitude_m: 100, airspeed_mps: 25}
+    ports:
+      state: /sim/state
+      sensors: /sim/sensors
+      waypoints: /spp/waypoints
+      surfaces: /ap/surfaces
+      status: /ap/status
