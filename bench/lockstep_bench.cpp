@@ -3,6 +3,9 @@
 // participant creation and matching.
 //   Demo rates: bench/ten_components.yaml as written (10/50/100 Hz at a 100 Hz tick).
 //   All at tick rate: every periodic task at 100 Hz, so every component runs every tick.
+//   Mission / MissionRecorded*: tests/data/ground_and_target.yaml (simulator, autopilot, target,
+//   tracker, ground station; 45.1 s) without and with a recorder of every topic (ocp.io.Recorder,
+//   docs/recording.md), uncompressed and zstd: the recorder's cost on a lockstep run.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
 
@@ -14,12 +17,15 @@ namespace {
 
 const std::string kFile = std::string(OCP_SOURCE_DIR) + "/bench/ten_components.yaml";
 
-void run(benchmark::State& state, const std::vector<std::string>& sets, int domain) {
+const std::string kMission = std::string(OCP_SOURCE_DIR) + "/tests/data/ground_and_target.yaml";
+
+void run(benchmark::State& state, const std::vector<std::string>& sets, int domain,
+         const std::string& file = kFile) {
   for (auto _ : state) {
     state.PauseTiming();
     ocp::Diagnostics d;
-    auto tree = ocp::load_descriptor_tree(kFile, sets, d);
-    auto cfg = ocp::parse_deployment(tree, kFile, d);
+    auto tree = ocp::load_descriptor_tree(file, sets, d);
+    auto cfg = ocp::parse_deployment(tree, file, d);
     cfg.domain = domain;
     auto assembly = d.empty() ? ocp::Assembly::build(cfg, d) : nullptr;
     if (!assembly) throw std::runtime_error(d.str());
@@ -44,6 +50,18 @@ void LockstepAllAtTickRate(benchmark::State& state) {
   run(state, sets, 63);
 }
 
+void Mission(benchmark::State& state) { run(state, {}, 64, kMission); }
+void MissionRecorded(benchmark::State& state) {
+  run(state, {"record={topics: [\"*\"], exclude: [/ocp/health], file: /tmp/ocp_lockstep_bench.mcap}"}, 65, kMission);
+}
+void MissionRecordedZstd(benchmark::State& state) {
+  run(state, {"record={topics: [\"*\"], exclude: [/ocp/health], file: /tmp/ocp_lockstep_bench.mcap, compression: zstd}"}, 66,
+      kMission);
+}
+
+BENCHMARK(Mission)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(MissionRecorded)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(MissionRecordedZstd)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(LockstepDemoRates)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(LockstepAllAtTickRate)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
 
