@@ -487,10 +487,10 @@ std::vector<Pass> pursuit_passes(const RunResult& r, double* rms_error_m) {
   return passes;
 }
 
-// Measured (docs/results.md): the passes are 0.3 .. 3.9 m from the target (median 1.9 m; the
+// Measured (docs/results.md): the passes are 0.4 .. 3.0 m from the target (median 1.7 m; the
 // paper: 1.05 m and 3.03 m, against its tracker's sigma of about 10 m), every seed has both
-// passes; but the track here is better than the paper's (RMS error 1.8 .. 3.7 m over the run,
-// 0.1 .. 0.3 m at the pass), and both passes are within the run's RMS in 12 of 20 seeds, not
+// passes; but the track here is better than the paper's (RMS error 1.8 .. 3.8 m over the run,
+// 0.1 .. 0.3 m at the pass), and both passes are within the run's RMS in 13 of 20 seeds, not
 // the 19. This asserts what is achieved, so a regression shows.
 TEST(TargetPursuit, TwoRendezvousPerSeedWithinFiveMetresOverTwentySeeds) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/target_pursuit.yaml";
@@ -528,7 +528,7 @@ TEST(TargetPursuit, TwoRendezvousPerSeedWithinFiveMetresOverTwentySeeds) {
               misses.size(), misses[misses.size() / 2], misses[misses.size() * 9 / 10], misses.back(), good);
   EXPECT_EQ(misses.size(), 40u);               // two passes in each of the 20 seeds
   EXPECT_LT(misses[misses.size() / 2], 2.5);   // median
-  EXPECT_LT(misses.back(), 5.0);               // every pass, half the paper's tracker sigma
+  EXPECT_LT(misses.back(), 4.0);               // every pass (the paper's tracker sigma: 10 m)
   EXPECT_GE(good, 12);                         // both passes within the run's track RMS error
 }
 

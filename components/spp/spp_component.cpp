@@ -74,6 +74,9 @@ class SppComponent final : public Component {
     o.circulation_ratios = ctx.param<std::vector<double>>("circulation_ratios", {.default_value = o.circulation_ratios,
         .description = "per obstacle; options = 20 lead-ins x these (100 by default)"});
     o.waypoint_tolerance_m = ctx.param<double>("waypoint_tolerance_m", {.unit = "m", .default_value = o.waypoint_tolerance_m, .min = 0.1});
+    run_through_m_ = ctx.param<double>("run_through_m", {.unit = "m", .default_value = 300.0, .min = 0.0,
+        .description = "a way point this far beyond the goal, on the last leg's line: the flight computer flies "
+                       "through the goal instead of starting its end-of-plan loiter there (its acceptance radius before it)"});
     pass_radius_m_ = ctx.param<double>("pass_radius_m", {.unit = "m", .default_value = 15.0, .min = 0.0,
         .description = "guide: a way point closer than this, or passed along its leg, is done"});
     try {
@@ -153,6 +156,19 @@ class SppComponent final : public Component {
     }
     altitude_now_ = u->altitude_m;
     publish_path(r, tick);
+    // Fly through the goal: extend the last leg (the path's own guard does not cover this run-
+    // out; the next cycle, within 1 / plan rate, replans from wherever the UAV is).
+    if (run_through_m_ > 0.0 && r.waypoints.size() >= 2) {
+      const Waypoint& a = r.waypoints[r.waypoints.size() - 2];
+      const Waypoint& b = r.waypoints.back();
+      const Vec2 d = b.position_ne_m - a.position_ne_m;
+      if (d.norm() > 1e-6) {
+        Waypoint c = b;
+        c.position_ne_m = b.position_ne_m + d.normalized() * run_through_m_;
+        c.t_s = b.t_s + run_through_m_ / std::max(b.speed_mps, 1.0);
+        r.waypoints.push_back(c);
+      }
+    }
     plan_ = std::move(r);
     current_ = plan_->waypoints.size() > 1 ? 1 : 0;
     publish_waypoints();
@@ -256,7 +272,7 @@ class SppComponent final : public Component {
   std::size_t current_ = 0;
   bool pursuit_ = false;
   Vec2 goal_ne_ = Vec2::Zero();
-  double altitude_m_ = 0.0, altitude_now_ = 0.0, airspeed_mps_ = 0.0, pass_radius_m_ = 15.0;
+  double altitude_m_ = 0.0, altitude_now_ = 0.0, airspeed_mps_ = 0.0, pass_radius_m_ = 15.0, run_through_m_ = 300.0;
 };
 
 }  // namespace
