@@ -13,7 +13,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -198,6 +200,56 @@ TEST(Recording, OcpReplayInRealTimeIsRecordedByOcpRecord) {
   const ocp::CompareResult cmp = ocp::compare_recordings(kGolden, got, t);
   EXPECT_TRUE(cmp.equal) << cmp.report();
   EXPECT_EQ(cmp.topics.at("/target/measurement").compared, 350u);
+}
+
+// The recorder's own process killed with SIGKILL during a real-time run: the file it leaves
+// has no summary, and recover() reads every complete chunk; the loss is bounded by the chunk
+// flushing (flush_period_s = 1 s of run time here, well under the 256 KiB size bound).
+TEST(Recording, ARecorderKilledWithSigkillLeavesItsCompleteChunksReadable) {
+  const std::string out = tmp("killed");
+  const std::string file = kSrc + "/deployments/demo_feedback.yaml";
+  const pid_t launcher = start({"launch", file, "--domain", "37", "--out", out, "--stop-after", "60",
+                                "--set", "clock.mode=realtime", "--set", "clock.speed=1",
+                                "--set", "record={topics: [/demo/*], file: killed.mcap}"}, tmp("killed.out"));
+  pid_t victim = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline && victim < 0) {
+    const std::string text = slurp(tmp("killed.out"));
+    if (text.find("; starting") != std::string::npos) {  // every process ready
+      const auto at = text.find("recorder (pid ");
+      if (at != std::string::npos) victim = std::stoi(text.substr(at + 14));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (victim <= 0) kill(launcher, SIGTERM);
+  ASSERT_GT(victim, 0) << slurp(tmp("killed.out"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));  // about 3.5 s of recording
+  ASSERT_EQ(kill(victim, SIGKILL), 0);
+  const int status = wait_exit(launcher);  // the launcher stops the others
+  EXPECT_NE(status, 0) << slurp(tmp("killed.out"));
+  EXPECT_NE(slurp(tmp("killed.out")).find("process recorder was killed by signal 9"), std::string::npos)
+      << slurp(tmp("killed.out"));
+
+  const std::string path = out + "/killed.mcap";
+  EXPECT_THROW(ocp::McapReader{path}, ocp::McapError);  // unfinished: no footer, no summary
+  std::uint64_t first = UINT64_MAX, last = 0;
+  const ocp::McapRecovery rec = ocp::McapReader::recover(path, [&](const ocp::McapMessageView& m) {
+    first = std::min(first, m.log_time_ns);
+    last = std::max(last, m.log_time_ns);
+  });
+  EXPECT_FALSE(rec.finished);
+  EXPECT_EQ(rec.corrupt_chunks, 0u);
+  EXPECT_GE(rec.chunks, 2u) << rec.stop_reason;
+  EXPECT_EQ(rec.channels.size(), 3u);
+  ASSERT_GT(rec.messages, 0u);
+  // Real-time stamps: the recovered span covers the run up to at most ~1 s (the flush period)
+  // plus one recorder period before the kill: here at least 1.5 s of the ~3.5 s recorded.
+  const double span_s = static_cast<double>(last - first) * 1e-9;
+  std::printf("recovered %llu messages in %llu chunks, %.2f s of the run; %llu bytes lost (%s)\n",
+              static_cast<unsigned long long>(rec.messages), static_cast<unsigned long long>(rec.chunks), span_s,
+              static_cast<unsigned long long>(rec.lost_bytes), rec.stop_reason.c_str());
+  EXPECT_GT(span_s, 1.5);
+  EXPECT_LT(rec.lost_bytes, 256u * 1024u);
 }
 
 }  // namespace
