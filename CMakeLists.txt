@@ -8,9 +8,14 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Release by default, at -O2 like RelWithDebInfo (the same floating-point results, so the
+# recordings in tests/data compare bit for bit in either), without the debug information: it was
+# 0.9 GB of objects and most of the build's time. RelWithDebInfo for debugging
+# (OCP_BUILD_TYPE=RelWithDebInfo scripts/build.sh, or -DCMAKE_BUILD_TYPE).
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
