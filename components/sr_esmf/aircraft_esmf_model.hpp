@@ -1,0 +1,144 @@
+// The SR-ESMF's aircraft model: the 12-state SeaScan model of sim/aircraft (paper eq. 32, the
+// project's state order aircraft::StateIndex: V alpha q theta p phi r psi beta x y h), inputs
+// thrust and surfaces (eq. 33, aircraft::InputIndex), a bounded process disturbance, and the
+// sensor report as the measurement (eq. 8), in the EsmfModel form (esmf_model.hpp).
+// Middleware-free: std, Eigen, sim/aircraft, sim/sensors, and the measurement-row layout that
+// the SR-SPF's estimation model defines (components/sr_spf/aero_model.hpp), shared so that both
+// estimators read a sensor report the same way.
+//
+//   f       x_k+1 = RK4 of aircraft::dynamics() over dt (rk4_substeps steps), u held, in the
+//           configured steady wind                                               (eq. 7 / 34)
+//   w_k     in E(0, Q), Q^(1/2) = diag(rate_i dt): per-state disturbance rates (unmodelled
+//           accelerations, turbulence, unknown wind, the filter's integration error)  (eq. 9)
+//   h       the rows of the sensor report present in the measurement, in spf::MeasurementRow
+//           order: gyro p q r | accel x y z | V alpha beta | baro h | GPS N E U, GPS vN vE vU
+//           (sim::ideal_measurements(), the simulator's own measurement models)   (eq. 8)
+//   v_k     each sensor's error in its bounded-mode ellipsoid (sim::SensorErrorBounds: noise
+//           plus constant bias); the rows of several sensors in the product bound
+//           blockdiag(E_b / a_b), a_b = n_b / sum n (least volume of that family)  (eq. 9)
+//   remainders  f and h over the state box by interval hyper-duals (remainder.hpp)  (B2-B3, B7-B8)
+//
+// Only sensors with a positive definite bound in `sensor_bounds` are used (a Gaussian-mode
+// sensor has no bound and cannot be part of a guarantee); aircraft_measurement() drops the rest.
+#pragma once
+
+#include "esmf_model.hpp"
+
+#include "components/sr_spf/aero_model.hpp"
+#include "sim/aircraft/aircraft_model.hpp"
+#include "sim/aircraft/aircraft_params.hpp"
+#include "sim/sensors/sensor_suite.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace ocp::esmf {
+
+inline constexpr int kAircraftStateDim = aircraft::kNumStates;  // 12
+
+using AircraftInput = aircraft::InputVector<double>;
+
+/// The rows of one sensor report the filter uses.
+struct AircraftMeasurement {
+  std::uint32_t mask = 0;  // sim::kSensor* bits of the sensors present
+  std::vector<int> rows;   // indices into the 16-row layout (spf::MeasurementRow), in order
+  Eigen::VectorXd values;  // y, in the order of rows
+};
+
+/// Per-state disturbance rates: w_k in E(0, diag((rate dt)^2)) over a step of dt (eq. 9).
+struct AircraftDisturbanceBound {
+  double airspeed_mps2 = 0.5;       // V
+  double flow_angle_radps = 0.02;   // alpha, beta
+  double body_rate_radps2 = 0.05;   // p, q, r
+  double attitude_radps = 0.002;    // theta, phi, psi
+  double position_mps = 0.5;        // x, y, h (an unknown steady wind moves them)
+};
+
+struct AircraftEsmfConfig {
+  /// The filter's own aircraft parameters (configured, never read from the simulator).
+  aircraft::AircraftParams params;
+  /// RK4 steps per f (the simulator takes one per 0.01 s).
+  int rk4_substeps = 1;
+  /// The steady wind f and h assume [m/s, NED].
+  Eigen::Vector3d wind_ned_mps = Eigen::Vector3d::Zero();
+  AircraftDisturbanceBound disturbance;
+  /// Error ellipsoid of each sensor (zero: the sensor is not used).
+  sim::SensorErrorBounds sensor_bounds;
+};
+
+/// Throws std::invalid_argument naming the field, value and what was expected.
+void validate_aircraft_esmf_config(const AircraftEsmfConfig& config);
+
+/// The bounds of SensorSuiteParams{} with every sensor in bounded mode (E = (N + 2) diag(sigma^2),
+/// the covariance-matched bound of sim/sensors/noise.hpp).
+sim::SensorErrorBounds default_bounded_sensor_errors();
+
+/// sim::SensorSuiteParams{} with every sensor switched to bounded mode (what
+/// default_bounded_sensor_errors() describes).
+sim::SensorSuiteParams bounded_sensor_suite_params();
+
+/// Q^(1/2) semi-axes for a step of dt (state order).
+Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const AircraftDisturbanceBound& b,
+                                                                  double dt);
+
+class AircraftEsmfModel
+    : public TemplatedModel<AircraftEsmfModel, kAircraftStateDim, AircraftInput,
+                            AircraftMeasurement> {
+ public:
+  AircraftEsmfModel() : AircraftEsmfModel(AircraftEsmfConfig{}) {}
+  /// Validates (throws std::invalid_argument naming the field).
+  explicit AircraftEsmfModel(const AircraftEsmfConfig& config);
+
+  const AircraftEsmfConfig& config() const { return config_; }
+  /// The kSensor* bits of the sensors with a bound (usable in a measurement).
+  std::uint32_t usable_mask() const { return usable_mask_; }
+
+  /// The measurement from a report: the sensors of `mask` that sampled (valid_mask) and have a
+  /// bound.
+  AircraftMeasurement measurement(const sim::SensorSample& sample,
+                                  std::uint32_t mask = 0xffffffffu) const;
+
+  template <typename T>
+  Eigen::Matrix<T, kAircraftStateDim, 1> step(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
+                                              const AircraftInput& u, double dt) const {
+    const aircraft::InputVector<T> ut = u.template cast<T>();
+    const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
+    const double h = dt / config_.rk4_substeps;
+    aircraft::StateVector<T> out = x;
+    for (int i = 0; i < config_.rk4_substeps; ++i) {
+      out = aircraft::rk4_step(out, ut, wind, config_.params, h);
+    }
+    return out;
+  }
+
+  template <typename T>
+  Eigen::Matrix<T, Eigen::Dynamic, 1> measure(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
+                                              const AircraftInput& u,
+                                              const AircraftMeasurement& y) const {
+    const aircraft::InputVector<T> ut = u.template cast<T>();
+    const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
+    const Eigen::Matrix<T, spf::kNumMeasurementRows, 1> all =
+        spf::stack_measurements(sim::ideal_measurements(x, ut, wind, config_.params));
+    Eigen::Matrix<T, Eigen::Dynamic, 1> out(static_cast<Eigen::Index>(y.rows.size()));
+    for (std::size_t i = 0; i < y.rows.size(); ++i) {
+      out(static_cast<Eigen::Index>(i)) = all(y.rows[i]);
+    }
+    return out;
+  }
+
+  Eigen::MatrixXd process_bound_sqrt(double dt) const;
+  Eigen::VectorXd measurement_values(const AircraftMeasurement& y) const { return y.values; }
+  Eigen::MatrixXd measurement_bound_sqrt(const AircraftMeasurement& y) const;
+
+ private:
+  AircraftEsmfConfig config_;
+  std::uint32_t usable_mask_ = 0;
+  // Lower triangular square roots of the six error ellipsoids (gyro, accel, air data, baro, GPS
+  // position, GPS velocity), in measurement-row order.
+  std::array<Eigen::MatrixXd, 6> block_sqrt_;
+};
+
+}  // namespace ocp::esmf
