@@ -177,4 +177,19 @@ Eigen::MatrixXd AircraftEsmfModel::measurement_bound_sqrt(const AircraftMeasurem
   return out;
 }
 
+std::vector<MeasurementBlock> AircraftEsmfModel::measurement_blocks(
+    const AircraftMeasurement& y) const {
+  std::vector<MeasurementBlock> out;
+  int at = 0;
+  for (std::size_t i = 0; i < kBlocks.size(); ++i) {
+    if ((y.mask & kBlocks[i].bit) == 0) continue;
+    out.push_back(MeasurementBlock{at, kBlocks[i].rows, block_sqrt_[i]});
+    at += kBlocks[i].rows;
+  }
+  // Rows inconsistent with the mask: no blocks; the filter falls back to the product bound,
+  // which then rejects the measurement.
+  if (at != static_cast<int>(y.rows.size())) out.clear();
+  return out;
+}
+
 }  // namespace ocp::esmf

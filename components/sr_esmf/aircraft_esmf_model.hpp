@@ -14,7 +14,8 @@
 //           order: gyro p q r | accel x y z | V alpha beta | baro h | GPS N E U, GPS vN vE vU
 //           (sim::ideal_measurements(), the simulator's own measurement models)   (eq. 8)
 //   v_k     each sensor's error in its bounded-mode ellipsoid (sim::SensorErrorBounds: noise
-//           plus constant bias); the rows of several sensors in the product bound
+//           plus constant bias): measurement_blocks(), one block per ellipsoid, for the
+//           filter's sequential updates; measurement_bound_sqrt() is the product bound
 //           blockdiag(E_b / a_b), a_b = n_b / sum n (least volume of that family)  (eq. 9)
 //   remainders  f and h over the state box by interval hyper-duals (remainder.hpp)  (B2-B3, B7-B8)
 //
@@ -132,6 +133,9 @@ class AircraftEsmfModel
   Eigen::MatrixXd process_bound_sqrt(double dt) const;
   Eigen::VectorXd measurement_values(const AircraftMeasurement& y) const { return y.values; }
   Eigen::MatrixXd measurement_bound_sqrt(const AircraftMeasurement& y) const;
+  /// One block per sensor error ellipsoid present (GPS: position and velocity), each with its
+  /// own bound (HasMeasurementBlocks).
+  std::vector<MeasurementBlock> measurement_blocks(const AircraftMeasurement& y) const;
 
  private:
   AircraftEsmfConfig config_;

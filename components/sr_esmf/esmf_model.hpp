@@ -16,6 +16,7 @@
 //   h(x, u, y), jacobian_h(x, u, y)           the rows y has, and C_k+1
 //   remainder_h(c, s, u, y)                   B7-B8
 //   measurement_bound_sqrt(y)                 R_k+1^(1/2) of eq. 9 for y's rows (m x m)
+//   measurement_blocks(y)        (optional)   the rows as independently bounded blocks
 //
 // TemplatedModel<Derived, N, Input, Measurement> supplies f, h, their Jacobians (AutoDiff) and
 // their remainder boxes (interval hyper-duals, remainder.hpp) from
@@ -34,8 +35,17 @@
 
 #include <concepts>
 #include <type_traits>
+#include <vector>
 
 namespace ocp::esmf {
+
+/// Rows [first_row, first_row + rows) of a measurement whose error lies in its own ellipsoid
+/// E(0, bound_sqrt bound_sqrt^T), whatever the other blocks' errors (one sensor of a report).
+struct MeasurementBlock {
+  int first_row = 0;
+  int rows = 0;
+  Eigen::MatrixXd bound_sqrt;
+};
 
 template <typename M>
 concept EsmfModel = requires(const M& m, const Eigen::Matrix<double, M::kStateDim, 1>& x,
@@ -53,6 +63,14 @@ concept EsmfModel = requires(const M& m, const Eigen::Matrix<double, M::kStateDi
   { m.jacobian_h(x, u, y) } -> std::convertible_to<Eigen::MatrixXd>;
   { m.remainder_h(x, x, u, y) } -> std::same_as<RemainderBox>;
   { m.measurement_bound_sqrt(y) } -> std::convertible_to<Eigen::MatrixXd>;
+};
+
+/// Optional: a model whose measurement consists of independently bounded blocks lets the filter
+/// intersect with one block at a time (SrEsmfOptions::sequential_blocks), each with its own
+/// bound, instead of with the product bound of all of them (measurement_bound_sqrt).
+template <typename M>
+concept HasMeasurementBlocks = requires(const M& m, const typename M::Measurement& y) {
+  { m.measurement_blocks(y) } -> std::convertible_to<std::vector<MeasurementBlock>>;
 };
 
 template <typename Derived, int N, typename InputT, typename MeasurementT>

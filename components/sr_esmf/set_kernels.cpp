@@ -114,6 +114,31 @@ MatrixX minkowski_sum_sqrt(const MatrixX& s1, const MatrixX& s2, double b) {
   return lower_triangular_sqrt(w);
 }
 
+MatrixX rank_one_sum_sqrt(const MatrixX& l, const VectorX& v, double b) {
+  const Eigen::Index n = l.rows();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (!(l(k, k) > 0.0)) return minkowski_sum_sqrt(l, v, b);
+  }
+  if (b <= 0.0) return l;
+  if (b >= 1.0) return lower_triangular_sqrt(v);
+  MatrixX out = l / std::sqrt(1.0 - b);
+  VectorX x = v / std::sqrt(b);
+  // Givens-style update of L L^T + x x^T, column by column.
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double lkk = out(k, k);
+    const double r = std::hypot(lkk, x(k));
+    const double c = r / lkk;
+    const double s = x(k) / lkk;
+    out(k, k) = r;
+    const Eigen::Index rest = n - k - 1;
+    if (rest > 0) {
+      out.col(k).tail(rest) = (out.col(k).tail(rest) + s * x.tail(rest)) / c;
+      x.tail(rest) = c * x.tail(rest) - s * out.col(k).tail(rest);
+    }
+  }
+  return out;
+}
+
 double log_det_sqrt(const MatrixX& l) {
   double out = 0.0;
   for (Eigen::Index i = 0; i < l.rows(); ++i) out += std::log(std::abs(l(i, i)));
@@ -145,16 +170,66 @@ double volume_optimal_weight(const VectorX& lambda, double candidate, const Sear
   return b;
 }
 
+VectorX relative_trace_weights(const MatrixX& s) {
+  const VectorX d = s.rowwise().squaredNorm();
+  VectorX w(d.size());
+  for (Eigen::Index i = 0; i < d.size(); ++i) w(i) = d(i) > 0.0 ? 1.0 / d(i) : 0.0;
+  return w;
+}
+
+VectorX relative_trace_weights(const MatrixX& s1, const MatrixX& s2) {
+  const VectorX d = s1.rowwise().squaredNorm() + s2.rowwise().squaredNorm();
+  VectorX w(d.size());
+  for (Eigen::Index i = 0; i < d.size(); ++i) w(i) = d(i) > 0.0 ? 1.0 / d(i) : 0.0;
+  return w;
+}
+
 double choose_weight(const MatrixX& s1, const MatrixX& s2, ParameterChoice choice, double fixed,
-                     const SearchOptions& search) {
+                     const SearchOptions& search, const VectorX& trace_weights,
+                     double level_delta) {
   if (choice == ParameterChoice::kFixed) return fixed;
-  const double t1 = s1.squaredNorm();
-  const double t2 = s2.squaredNorm();
+  const bool weighted = trace_weights.size() == s1.rows();
+  const double t1 = weighted ? trace_weights.dot(s1.rowwise().squaredNorm()) : s1.squaredNorm();
+  const double t2 = weighted ? trace_weights.dot(s2.rowwise().squaredNorm()) : s2.squaredNorm();
   const double b_trace = trace_optimal_weight(t1, t2);
   if (choice == ParameterChoice::kTrace || t1 == 0.0 || t2 == 0.0) return b_trace;
+
+  // log det of the sum bound, up to a constant, as a function of b, from generalised
+  // eigenvalues: lambda of S2^-1 S1 (`forward`) or, when S2 is singular (a segment), mu of
+  // S1^-1 S2 with det = det(S1 S1^T) prod (1 / (1 - b) + mu_i / b).
+  const Eigen::Index n = s1.rows();
   VectorX lambda;
-  if (!generalized_eigenvalues(s1, s2, &lambda)) return b_trace;
-  return volume_optimal_weight(lambda, b_trace, search);
+  bool forward = true;
+  // A rank-one term (a segment of the remainder box): its one eigenvalue, without a
+  // factorisation when the other factor is already lower triangular.
+  const auto rank_one = [&](const MatrixX& full, const MatrixX& column) {
+    const MatrixX l = full.isLowerTriangular(0.0) ? full : lower_triangular_sqrt(full);
+    if (!(l.diagonal().minCoeff() > 0.0)) return false;
+    lambda = VectorX::Zero(n);
+    lambda(0) = l.triangularView<Eigen::Lower>().solve(column).squaredNorm();
+    return true;
+  };
+  if (s2.cols() == 1 && n > 1 && rank_one(s1, s2)) {
+    forward = false;
+  } else if (s1.cols() == 1 && n > 1 && rank_one(s2, s1)) {
+    forward = true;
+  } else if (generalized_eigenvalues(s1, s2, &lambda)) {
+    forward = true;
+  } else if (generalized_eigenvalues(s2, s1, &lambda)) {
+    forward = false;
+  } else {
+    return b_trace;
+  }
+  const double level = static_cast<double>(n);
+  const auto objective = [&](double b) {
+    const double excess =
+        forward ? minkowski_log_det_excess(lambda, b) : minkowski_log_det_excess(lambda, 1.0 - b);
+    const double l = 1.0 - (1.0 - b) * level_delta;
+    return excess + (level_delta != 0.0 ? level * std::log(l) : 0.0);
+  };
+  double best = kInf;
+  const double b = minimize_weight(objective, search, &best);
+  return objective(b_trace) <= best ? b_trace : b;
 }
 
 VectorX box_ellipsoid_semi_axes(const VectorX& c, BoxBound bound) {
@@ -178,7 +253,8 @@ VectorX box_ellipsoid_semi_axes(const VectorX& c, BoxBound bound) {
 }
 
 UpdateGeometry update_geometry(const MatrixX& s_pred, const MatrixX& c, const MatrixX& rhat_sqrt,
-                               const VectorX& innovation, double delta0) {
+                               const VectorX& innovation, double delta0,
+                               const VectorX& trace_weights) {
   UpdateGeometry g;
   g.delta0 = delta0;
   const Eigen::Index n = s_pred.rows();
@@ -194,7 +270,12 @@ UpdateGeometry update_geometry(const MatrixX& s_pred, const MatrixX& c, const Ma
     g.state_lambda(i) = sigma(i) * sigma(i);
     g.measurement_lambda(i) = sigma(i) * sigma(i);
   }
-  g.trace_weight = (s_pred * svd.matrixV()).colwise().squaredNorm().transpose();
+  const MatrixX lv = s_pred * svd.matrixV();
+  if (trace_weights.size() == n) {
+    g.trace_weight = (trace_weights.cwiseSqrt().asDiagonal() * lv).colwise().squaredNorm().transpose();
+  } else {
+    g.trace_weight = lv.colwise().squaredNorm().transpose();
+  }
   g.innovation_weight = (svd.matrixU().transpose() * e_white).array().square().matrix();
   g.log_det_prior = 2.0 * Eigen::HouseholderQR<MatrixX>(s_pred).logAbsDeterminant();
   return g;

@@ -75,6 +75,11 @@ MatrixX minkowski_sum_sqrt(const MatrixX& s1, const MatrixX& s2, double b);
 /// log det(L L^T) of a triangular square root L: 2 sum_i log |L_ii| (-infinity if singular).
 double log_det_sqrt(const MatrixX& l);
 
+/// Lower triangular square root of L L^T / (1 - b) + v v^T / b for a lower triangular L with a
+/// positive diagonal, by a rank-one Cholesky update (O(n^2)); falls back to minkowski_sum_sqrt
+/// when L is singular.
+MatrixX rank_one_sum_sqrt(const MatrixX& l, const VectorX& v, double b);
+
 /// The squared generalised singular values lambda_i of (S1, S2): the eigenvalues of
 /// S2^-1 S1 S1^T S2^-T, so that det(S1 S1^T / (1 - b) + S2 S2^T / b) =
 /// det(S2 S2^T) prod_i (lambda_i / (1 - b) + 1 / b). False (lambda untouched) when S2 is singular.
@@ -88,9 +93,23 @@ double minkowski_log_det_excess(const VectorX& lambda, double b);
 double volume_optimal_weight(const VectorX& lambda, double candidate, const SearchOptions& search);
 
 /// The weight of the sum bound of E(0, S1 S1^T) and E(0, S2 S2^T) chosen as `choice` says (kFixed:
-/// `fixed`). kVolume falls back to the trace weight when S2 is singular.
+/// `fixed`). kTrace minimises sum_i w_i Sigma_ii with w = trace_weights (empty: all 1, the
+/// paper's trace). kVolume falls back to the trace weight when S2 is singular.
+///
+/// level_delta: the sum is the filter's level set { q <= 1 - delta } plus a bound, whose level
+/// is 1 - (1 - b) delta; kVolume then minimises the volume of that set,
+/// n log(1 - (1 - b) delta) + log det(S1 S1^T / (1 - b) + S2 S2^T / b) (eq. 16 for the set the
+/// state is in; delta = 0 is eq. 16 as printed). kTrace is eq. 15 as printed either way.
 double choose_weight(const MatrixX& s1, const MatrixX& s2, ParameterChoice choice, double fixed,
-                     const SearchOptions& search);
+                     const SearchOptions& search, const VectorX& trace_weights = VectorX(),
+                     double level_delta = 0.0);
+
+/// Weights 1 / (diag(S1 S1^T) + diag(S2 S2^T)) (0 where that is 0): the trace in coordinates
+/// scaled by the sum's own per-axis extent, which does not depend on the units of the state
+/// (TraceWeighting::kRelative).
+VectorX relative_trace_weights(const MatrixX& s1, const MatrixX& s2);
+/// 1 / diag(S S^T) (0 where that is 0).
+VectorX relative_trace_weights(const MatrixX& s);
 
 /// Semi-axes sqrt(q_i) of the zero-centred diagonal ellipsoid holding the box [-c, c] (B4, B9;
 /// see BoxBound). The paper's B4 prints q_i = 2 (X^+ - X^-)^2, which holds the box only for up
@@ -109,19 +128,22 @@ VectorX box_ellipsoid_semi_axes(const VectorX& c, BoxBound bound);
 /// M itself (not an eigen-decomposition of M^T M) keeps the small sigma_i accurate.
 struct UpdateGeometry {
   VectorX state_lambda;       // sigma_i^2, i = 1..n (zero-padded)
-  VectorX trace_weight;       // |L v_i|^2, i = 1..n
+  VectorX trace_weight;       // |W^(1/2) L v_i|^2, i = 1..n (W = diag(trace_weights))
   VectorX measurement_lambda;  // sigma_i^2, i = 1..m (zero-padded)
   VectorX innovation_weight;   // b_i^2, i = 1..m
   double delta0 = 0.0;
   double log_det_prior = 0.0;  // log det(L L^T)
 };
 
+/// trace_weights: as in choose_weight(), for updated_trace() (empty: all 1).
 UpdateGeometry update_geometry(const MatrixX& s_pred, const MatrixX& c, const MatrixX& rhat_sqrt,
-                               const VectorX& innovation, double delta0);
+                               const VectorX& innovation, double delta0,
+                               const VectorX& trace_weights = VectorX());
 
 /// B15 at rho.
 double delta_at(const UpdateGeometry& g, double rho);
-/// trace((1 - delta) Sigmabar) at rho: the sum of squared semi-axes of the updated set (B14).
+/// trace(W (1 - delta) Sigmabar) at rho: the (weighted) sum of squared semi-axes of the updated
+/// set (B14).
 double updated_trace(const UpdateGeometry& g, double rho);
 /// log det((1 - delta) Sigmabar) at rho (-infinity when delta >= 1).
 double updated_log_det(const UpdateGeometry& g, double rho);

@@ -27,6 +27,12 @@ void validate_options(const SrEsmfOptions& o) {
   if (choice < 0 || choice > 2) {
     reject("parameter_choice", choice, "kTrace (0), kVolume (1) or kFixed (2)");
   }
+  const int weighting = static_cast<int>(o.trace_weighting);
+  if (weighting < 0 || weighting > 1) reject("trace_weighting", weighting, "kNone (0) or kRelative (1)");
+  const int remainder = static_cast<int>(o.remainder_bound);
+  if (remainder < 0 || remainder > 1) {
+    reject("remainder_bound", remainder, "kEllipsoid (0) or kSegments (1)");
+  }
   const int bound = static_cast<int>(o.box_bound);
   if (bound < 0 || bound > 1) reject("box_bound", bound, "kVolume (0) or kTrace (1)");
   require_open_unit("fixed_beta", o.fixed_beta);

@@ -41,6 +41,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -49,14 +50,36 @@
 
 namespace ocp::esmf {
 
+enum class RemainderBound : int {
+  kEllipsoid = 0,
+  kSegments = 1,
+};
+
+/// What "trace" means in eq. 15 (and for rho).
+enum class TraceWeighting : int {
+  kNone = 0,      // the paper's trace: sum of squared semi-axes in the state's own units
+  kRelative = 1,  // each axis scaled by the set's own extent before the step (unit-free)
+};
+
 struct SrEsmfOptions {
   /// beta_k, rho_k+1, beta_Q, beta_R: eq. 15 (kTrace), eq. 16 (kVolume) or the fixed_* values.
   ParameterChoice parameter_choice = ParameterChoice::kTrace;
+  /// kNone is eq. 15 literally; with a state in mixed units (m, rad, rad/s) the metres then
+  /// decide beta and rho alone and the small-unit axes balloon (README.md), hence kRelative.
+  TraceWeighting trace_weighting = TraceWeighting::kRelative;
   double fixed_beta = 0.5;    // kFixed: beta_k of B6, in (0, 1)
   double fixed_rho = 0.5;     // kFixed: rho_k+1 of B11, in (0, 1)
   double fixed_beta_q = 0.5;  // kFixed: beta_Q of B5, in (0, 1)
   double fixed_beta_r = 0.5;  // kFixed: beta_R of B10, in (0, 1)
-  /// The ellipsoid around the remainder box (B4, B9).
+  /// How the remainder box of f enters the predicted set.
+  ///  kEllipsoid (the paper, B4-B6): one ellipsoid around the box (box_bound), added to Q (B5),
+  ///    then to the mapped set (B6).
+  ///  kSegments: the box is exactly the Minkowski sum of its axis segments [-c_i, c_i] e_i; the
+  ///    mapped set is added to Q (B6 with Q_hat = Q) and then to each segment in turn, each sum
+  ///    with its own weight (eq. 15/16). Avoids the sqrt(n) of B4 and the single weight that
+  ///    inflates every axis when one remainder component is large against the set (README.md).
+  RemainderBound remainder_bound = RemainderBound::kSegments;
+  /// The ellipsoid around a remainder box (B4 with kEllipsoid, B9 always).
   BoxBound box_bound = BoxBound::kVolume;
   /// false (the paper): the remainder is bounded about zero (B1's centre f(x_hat)). true: the
   /// centre moves by the midpoint of the remainder box and the bound is its radius (tighter when
@@ -71,6 +94,16 @@ struct SrEsmfOptions {
   /// Also inflate the predicted set by the same factor (when the model, not the sensor, broke
   /// the assumptions).
   bool inflate_process = false;
+  /// true: predict from the set's own shape Sigma_k,k = (1 - delta_k) Sigmabar_k (B14) with the
+  /// level reset to zero, so that eq. 15/16 choose beta for the set the state is in; the
+  /// delta of B15 then counts from the last prediction. false: the level is carried through the
+  /// prediction (Scholte and Campbell's form, delta_k+1 = (1 - beta)(1 - rho) delta_k + ...), a
+  /// reparametrisation of the same bounds in which eq. 15 optimises Sigmabar instead of the set.
+  bool renormalize_level = true;
+  /// With a model that has measurement_blocks() (HasMeasurementBlocks): intersect with one
+  /// independently bounded block at a time (B11-B15 per block, all linearised at the predicted
+  /// centre), instead of once with the product bound of all blocks.
+  bool sequential_blocks = true;
   /// Relative allowance for the rounding of the filter's own double evaluations of f, h and the
   /// Jacobians (the interval bounds are rigorous; the point values are not): added to each
   /// remainder half-width as rounding_margin (|g_i(x_hat)| + sum_j |J_ij| s_j).
@@ -104,10 +137,13 @@ struct PredictStatus {
   bool ok() const { return code == StatusCode::kOk; }
 };
 
-/// What update() did (B7-B15).
+/// What update() did (B7-B15). With sequential blocks, B11-B15 run once per block: delta is the
+/// final one, delta_max and inflation_factor the largest, rho and beta_r the last block's.
 struct Status {
   StatusCode code = StatusCode::kOk;
   int rows = 0;
+  int blocks = 0;              // measurement blocks intersected (1 without sequential blocks)
+  int blocks_skipped = 0;      // blocks whose update was skipped (kDisjointSkipped)
   double delta = 0.0;          // delta_k+1 of B15 (the filter's delta after this update)
   double delta_max = 0.0;      // max_rho delta(rho) before any inflation: >= 1, sets disjoint
   bool sets_disjoint = false;
@@ -124,7 +160,7 @@ struct SrEsmfCounters {
   std::uint64_t updates = 0;              // updates that changed the set
   std::uint64_t disjoint_updates = 0;     // delta check fired
   std::uint64_t inflation_steps = 0;
-  std::uint64_t skipped_updates = 0;
+  std::uint64_t skipped_blocks = 0;       // measurement blocks not intersected (disjoint)
   std::uint64_t remainder_failures = 0;
   std::uint64_t numerical_failures = 0;
   std::uint64_t bad_inputs = 0;
@@ -148,6 +184,12 @@ struct LevelSet {
   }
 };
 
+/// log det of the set's own shape (1 - delta) Sigmabar: what eq. 16 minimises.
+template <int N>
+double set_log_det(const LevelSet<N>& set) {
+  return N * std::log(std::max(1.0 - set.delta, 0.0)) + log_det_sqrt(set.shape_sqrt_bar);
+}
+
 namespace detail {
 
 /// The remainder half-widths and centre shift of B3/B8 with the rounding allowance.
@@ -161,15 +203,20 @@ void remainder_half_widths(const RemainderBox& box, const VectorX& value, const 
 /// status. The pure function behind SrEsmf::predict() and reachable_sets().
 template <EsmfModel Model>
 LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& options,
-                                       const LevelSet<Model::kStateDim>& from,
+                                       const LevelSet<Model::kStateDim>& given,
                                        const typename Model::Input& u, double dt,
                                        PredictStatus* status) {
   constexpr int N = Model::kStateDim;
+  LevelSet<N> from = given;
+  if (options.renormalize_level) {
+    from.shape_sqrt_bar *= std::sqrt(std::max(1.0 - from.delta, 0.0));
+    from.delta = 0.0;
+  }
   PredictStatus st;
   const auto fail = [&](StatusCode code) {
     st.code = code;
     if (status != nullptr) *status = st;
-    return from;
+    return given;
   };
   if (!(std::isfinite(dt) && dt > 0.0)) return fail(StatusCode::kBadInput);
   const Eigen::Matrix<double, N, 1> s = from.half_widths();                         // B2
@@ -192,26 +239,73 @@ LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& 
   const MatrixX as = a * from.shape_sqrt_bar;
   const bool no_remainder = qbar_axes.isZero(0.0);
   // B5 with beta_Q chosen as choice_q, then B6 with beta chosen as options say (eq. 15/16).
+  const bool relative = options.trace_weighting == TraceWeighting::kRelative;
   const auto predict_with = [&](ParameterChoice choice_q, double* beta_q, double* beta) {
-    *beta_q = no_remainder ? 1.0
-                           : choose_weight(qbar_sqrt, q_sqrt, choice_q, options.fixed_beta_q,
-                                           options.search);
+    *beta_q = no_remainder
+                  ? 1.0
+                  : choose_weight(qbar_sqrt, q_sqrt, choice_q, options.fixed_beta_q,
+                                  options.search,
+                                  relative ? relative_trace_weights(qbar_sqrt, q_sqrt) : VectorX());
     const MatrixX qhat_sqrt = minkowski_sum_sqrt(qbar_sqrt, q_sqrt, *beta_q);        // B5
     *beta = choose_weight(as, qhat_sqrt, options.parameter_choice, options.fixed_beta,
-                          options.search);                                          // eq. 15/16
+                          options.search,
+                          relative ? relative_trace_weights(as, qhat_sqrt) : VectorX(),
+                          from.delta);                                              // eq. 15/16
     return minkowski_sum_sqrt(as, qhat_sqrt, *beta);                                // B6
   };
   LevelSet<N> out;
   out.center = fx + shift;
+  if (options.remainder_bound == RemainderBound::kSegments) {
+    // B6 with Q_hat = Q, then the remainder box segment by segment: the level 1 - delta of each
+    // sum is (1 - b)(1 - delta) + b, so delta shrinks by (1 - b) every time.
+    const auto segments_with = [&](ParameterChoice choice, LevelSet<N>* set, double* beta) {
+      *beta = choose_weight(as, q_sqrt, choice, options.fixed_beta, options.search,
+                            relative ? relative_trace_weights(as, q_sqrt) : VectorX(), from.delta);
+      MatrixX sb = minkowski_sum_sqrt(as, q_sqrt, *beta);                           // B6, Q_hat = Q
+      double delta = (1.0 - *beta) * from.delta;
+      for (int i = 0; i < N; ++i) {
+        if (!(c(i) > 0.0)) continue;
+        const VectorX seg = VectorX::Unit(N, i) * c(i);
+        const double b = choose_weight(sb, seg, choice, options.fixed_beta_q, options.search,
+                                       relative ? relative_trace_weights(sb, seg) : VectorX(),
+                                       delta);
+        sb = rank_one_sum_sqrt(sb, seg, b);
+        delta *= 1.0 - b;
+      }
+      set->shape_sqrt_bar = sb;
+      set->delta = delta;
+    };
+    st.beta_q = 1.0;
+    segments_with(options.parameter_choice, &out, &st.beta);
+    if (options.parameter_choice == ParameterChoice::kVolume) {
+      // Each weight is the least-volume one for its own sum; also try the trace sequence, so that
+      // volume mode is never worse than trace mode on the same step.
+      LevelSet<N> alt;
+      double beta = 0.0;
+      segments_with(ParameterChoice::kTrace, &alt, &beta);
+      if (set_log_det(alt) < set_log_det(out)) {
+        out.shape_sqrt_bar = alt.shape_sqrt_bar;
+        out.delta = alt.delta;
+        st.beta = beta;
+      }
+    }
+    if (!out.shape_sqrt_bar.allFinite()) return fail(StatusCode::kNumericalFailure);
+    if (status != nullptr) *status = st;
+    return out;
+  }
   out.shape_sqrt_bar = predict_with(options.parameter_choice, &st.beta_q, &st.beta);
   if (options.parameter_choice == ParameterChoice::kVolume && !no_remainder) {
     // beta_Q of least volume of Q_hat alone need not give the least volume after B6: also try
     // the trace beta_Q, so that volume mode is never worse than trace mode on the same step.
     double beta_q = 0.0;
     double beta = 0.0;
-    const MatrixX alt = predict_with(ParameterChoice::kTrace, &beta_q, &beta);
-    if (log_det_sqrt(alt) < log_det_sqrt(out.shape_sqrt_bar)) {
-      out.shape_sqrt_bar = alt;
+    LevelSet<N> alt;
+    alt.shape_sqrt_bar = predict_with(ParameterChoice::kTrace, &beta_q, &beta);
+    alt.delta = (1.0 - beta) * from.delta;
+    LevelSet<N> mine = out;
+    mine.delta = (1.0 - st.beta) * from.delta;
+    if (set_log_det(alt) < set_log_det(mine)) {
+      out.shape_sqrt_bar = alt.shape_sqrt_bar;
       st.beta_q = beta_q;
       st.beta = beta;
     }
@@ -349,95 +443,133 @@ Status SrEsmf<Model>::update(const Measurement& y, const Input& u) {
     return st;
   }
   if (!yv.allFinite()) return fail(StatusCode::kBadInput);
+  const Eigen::Index m = yv.size();
 
+  // B7-B8 once, at the predicted centre over the box of the predicted set: every block below is
+  // linearised there, so one remainder bound serves them all.
   const Vector s = set_.half_widths();                                              // B7
   const VectorX hx = model_.h(set_.center, u, y);
   const MatrixX c = model_.jacobian_h(set_.center, u, y);                           // C_k+1
-  const MatrixX r_sqrt = model_.measurement_bound_sqrt(y);
-  const Eigen::Index m = yv.size();
-  if (hx.size() != m || c.rows() != m || c.cols() != N || r_sqrt.rows() != m ||
-      r_sqrt.cols() != m) {
-    return fail(StatusCode::kBadInput);
-  }
-  if (!hx.allFinite() || !c.allFinite() || !r_sqrt.allFinite()) {
-    return fail(StatusCode::kNumericalFailure);
-  }
+  if (hx.size() != m || c.rows() != m || c.cols() != N) return fail(StatusCode::kBadInput);
+  if (!hx.allFinite() || !c.allFinite()) return fail(StatusCode::kNumericalFailure);
   const RemainderBox rb = model_.remainder_h(set_.center, s, u, y);                 // B8
   if (!rb.finite() || rb.lower.size() != m) return fail(StatusCode::kRemainderNotFinite);
   VectorX ch;
   VectorX shift;
   detail::remainder_half_widths(rb, hx, c, s, options_, &ch, &shift);
-  const VectorX rbar_axes = box_ellipsoid_semi_axes(ch, options_.box_bound);        // B9
-  const MatrixX rbar_sqrt = rbar_axes.asDiagonal();
-  const bool no_remainder = rbar_axes.isZero(0.0);
-  const VectorX innovation = yv - (hx + shift);
-  MatrixX s_pred = set_.shape_sqrt_bar;
-  // B10 with beta_R chosen as choice_r, and rho for it.
-  const auto plan = [&](ParameterChoice choice_r, double* beta_r, MatrixX* rhat_sqrt,
-                        UpdateGeometry* g, RhoChoice* rc) {
-    *beta_r = no_remainder ? 1.0
-                           : choose_weight(rbar_sqrt, r_sqrt, choice_r, options_.fixed_beta_r,
-                                           options_.search);
-    *rhat_sqrt = minkowski_sum_sqrt(rbar_sqrt, r_sqrt, *beta_r);                     // B10
-    *g = update_geometry(s_pred, c, *rhat_sqrt, innovation, set_.delta);
-    *rc = choose_rho(*g, options_.parameter_choice, options_.fixed_rho, options_.search);
-  };
-  MatrixX rhat_sqrt;
-  UpdateGeometry g;
-  RhoChoice rc;
-  plan(options_.parameter_choice, &st.beta_r, &rhat_sqrt, &g, &rc);
-  if (options_.parameter_choice == ParameterChoice::kVolume && !no_remainder && !rc.disjoint) {
-    // As in the prediction: also the trace beta_R, keep the smaller updated set.
+
+  std::vector<MeasurementBlock> blocks;
+  if constexpr (HasMeasurementBlocks<Model>) {
+    if (options_.sequential_blocks) blocks = model_.measurement_blocks(y);
+  }
+  if (blocks.empty()) blocks.push_back(MeasurementBlock{0, static_cast<int>(m), model_.measurement_bound_sqrt(y)});
+  int next_row = 0;
+  for (const MeasurementBlock& b : blocks) {
+    if (b.first_row != next_row || b.rows <= 0 || b.bound_sqrt.rows() != b.rows ||
+        b.bound_sqrt.cols() != b.rows || !b.bound_sqrt.allFinite()) {
+      return fail(StatusCode::kBadInput);
+    }
+    next_row += b.rows;
+  }
+  if (next_row != m) return fail(StatusCode::kBadInput);
+
+  const Vector x_pred = set_.center;
+  const VectorX h_pred = hx + shift;
+  const bool relative = options_.trace_weighting == TraceWeighting::kRelative;
+  LevelSet<N> work = set_;
+  bool any_disjoint = false;
+  for (const MeasurementBlock& block : blocks) {
+    const Eigen::Index r0 = block.first_row;
+    const Eigen::Index nb = block.rows;
+    const MatrixX cb = c.middleRows(r0, nb);
+    // The innovation of this block's linear measurement set (linearised at x_pred), seen from the
+    // current centre.
+    const VectorX innovation =
+        yv.segment(r0, nb) - h_pred.segment(r0, nb) - cb * (work.center - x_pred);
+    const VectorX rbar_axes = box_ellipsoid_semi_axes(ch.segment(r0, nb), options_.box_bound);  // B9
+    const MatrixX rbar_sqrt = rbar_axes.asDiagonal();
+    const MatrixX& r_sqrt = block.bound_sqrt;
+    const bool no_remainder = rbar_axes.isZero(0.0);
+    MatrixX s_pred = work.shape_sqrt_bar;
+    const VectorX rho_weights = relative ? relative_trace_weights(s_pred) : VectorX();
+    // B10 with beta_R chosen as choice_r, and rho for it.
+    const auto plan = [&](ParameterChoice choice_r, double* beta_r, MatrixX* rhat_sqrt,
+                          UpdateGeometry* g, RhoChoice* rc) {
+      *beta_r = no_remainder
+                    ? 1.0
+                    : choose_weight(rbar_sqrt, r_sqrt, choice_r, options_.fixed_beta_r,
+                                    options_.search,
+                                    relative ? relative_trace_weights(rbar_sqrt, r_sqrt) : VectorX());
+      *rhat_sqrt = minkowski_sum_sqrt(rbar_sqrt, r_sqrt, *beta_r);                   // B10
+      *g = update_geometry(s_pred, cb, *rhat_sqrt, innovation, work.delta, rho_weights);
+      *rc = choose_rho(*g, options_.parameter_choice, options_.fixed_rho, options_.search);
+    };
     double beta_r = 0.0;
-    MatrixX rhat_alt;
-    UpdateGeometry g_alt;
-    RhoChoice rc_alt;
-    plan(ParameterChoice::kTrace, &beta_r, &rhat_alt, &g_alt, &rc_alt);
-    if (!rc_alt.disjoint && updated_log_det(g_alt, rc_alt.rho) < updated_log_det(g, rc.rho)) {
-      st.beta_r = beta_r;
-      rhat_sqrt = rhat_alt;
-      g = g_alt;
-      rc = rc_alt;
+    MatrixX rhat_sqrt;
+    UpdateGeometry g;
+    RhoChoice rc;
+    plan(options_.parameter_choice, &beta_r, &rhat_sqrt, &g, &rc);
+    if (options_.parameter_choice == ParameterChoice::kVolume && !no_remainder && !rc.disjoint) {
+      // As in the prediction: also the trace beta_R, keep the smaller updated set.
+      double beta_alt = 0.0;
+      MatrixX rhat_alt;
+      UpdateGeometry g_alt;
+      RhoChoice rc_alt;
+      plan(ParameterChoice::kTrace, &beta_alt, &rhat_alt, &g_alt, &rc_alt);
+      if (!rc_alt.disjoint && updated_log_det(g_alt, rc_alt.rho) < updated_log_det(g, rc.rho)) {
+        beta_r = beta_alt;
+        rhat_sqrt = rhat_alt;
+        g = g_alt;
+        rc = rc_alt;
+      }
     }
-  }
-  // R_hat must be positive definite (the measurement bound of eq. 9 is an ellipsoid with
-  // interior); the canonical square root has a non-negative diagonal.
-  if (!(rhat_sqrt.diagonal().minCoeff() > 0.0)) return fail(StatusCode::kBadInput);
-  st.delta_max = rc.delta_max;
-  st.sets_disjoint = rc.disjoint;
-  if (rc.disjoint) {
-    // Eq. 14's check fired: the assumptions of eq. 9 do not hold at this step. Inflate the noise
-    // bound(s) until the sets clearly intersect (the paper: "the noise bounds can be
-    // appropriately increased in size if delta >= 1").
-    ++counters_.disjoint_updates;
-    const double k = std::sqrt(options_.inflation_factor);
-    const auto clear = [&] { return !rc.disjoint && rc.delta_max <= options_.inflation_delta_max; };
-    while (st.inflation_steps < options_.max_inflations && !clear()) {
-      rhat_sqrt *= k;
-      if (options_.inflate_process) s_pred *= k;
-      st.inflation_factor *= options_.inflation_factor;
-      ++st.inflation_steps;
-      g = update_geometry(s_pred, c, rhat_sqrt, innovation, set_.delta);
-      rc = choose_rho(g, options_.parameter_choice, options_.fixed_rho, options_.search);
+    // R_hat must be positive definite (the measurement bound of eq. 9 is an ellipsoid with
+    // interior); the canonical square root has a non-negative diagonal.
+    if (!(rhat_sqrt.diagonal().minCoeff() > 0.0)) return fail(StatusCode::kBadInput);
+    ++st.blocks;
+    st.delta_max = std::max(st.delta_max, rc.delta_max);
+    if (rc.disjoint) {
+      // Eq. 14's check fired: the assumptions of eq. 9 do not hold for this block. Inflate the
+      // noise bound(s) until the sets clearly intersect (the paper: "the noise bounds can be
+      // appropriately increased in size if delta >= 1").
+      any_disjoint = true;
+      st.sets_disjoint = true;
+      const double k = std::sqrt(options_.inflation_factor);
+      const auto clear = [&] { return !rc.disjoint && rc.delta_max <= options_.inflation_delta_max; };
+      double factor = 1.0;
+      int steps = 0;
+      while (steps < options_.max_inflations && !clear()) {
+        rhat_sqrt *= k;
+        if (options_.inflate_process) s_pred *= k;
+        factor *= options_.inflation_factor;
+        ++steps;
+        g = update_geometry(s_pred, cb, rhat_sqrt, innovation, work.delta, rho_weights);
+        rc = choose_rho(g, options_.parameter_choice, options_.fixed_rho, options_.search);
+      }
+      st.inflation_steps += steps;
+      st.inflation_factor = std::max(st.inflation_factor, factor);
+      counters_.inflation_steps += static_cast<std::uint64_t>(steps);
+      if (!clear()) {
+        ++counters_.skipped_blocks;
+        ++st.blocks_skipped;
+        st.code = StatusCode::kDisjointSkipped;
+        continue;
+      }
+      if (st.code == StatusCode::kOk) st.code = StatusCode::kDisjointInflated;
     }
-    counters_.inflation_steps += static_cast<std::uint64_t>(st.inflation_steps);
-    if (!clear()) {
-      ++counters_.skipped_updates;
-      st.code = StatusCode::kDisjointSkipped;
-      st.delta = set_.delta;
-      return st;
+    const UpdateResult r = sr_update(s_pred, cb, rhat_sqrt, innovation, work.delta, rc.rho);  // B11-B15
+    if (!(r.delta < 1.0) || !r.correction.allFinite() || !r.shape_sqrt_bar.allFinite()) {
+      return fail(StatusCode::kNumericalFailure);
     }
-    st.code = StatusCode::kDisjointInflated;
+    work.center += r.correction;                                                     // B13
+    work.shape_sqrt_bar = r.shape_sqrt_bar;                                          // B11
+    work.delta = r.delta;                                                            // B15
+    st.rho = rc.rho;
+    st.beta_r = beta_r;
   }
-  const UpdateResult r = sr_update(s_pred, c, rhat_sqrt, innovation, set_.delta, rc.rho);  // B11-B15
-  if (!(r.delta < 1.0) || !r.correction.allFinite() || !r.shape_sqrt_bar.allFinite()) {
-    return fail(StatusCode::kNumericalFailure);
-  }
-  set_.center += r.correction;                                                       // B13
-  set_.shape_sqrt_bar = r.shape_sqrt_bar;                                            // B11
-  set_.delta = r.delta;                                                              // B15
-  st.delta = r.delta;
-  st.rho = rc.rho;
+  if (any_disjoint) ++counters_.disjoint_updates;
+  set_ = work;
+  st.delta = set_.delta;
   ++counters_.updates;
   return st;
 }

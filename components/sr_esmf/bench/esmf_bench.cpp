@@ -1,1 +1,151 @@
-int main() { return 0; }
+// SR-ESMF benchmarks (Google Benchmark): one filter step on the 12-state aircraft model
+// including the interval remainder bounds, its parts, and a 20-step reachable-set prediction.
+// Results: components/sr_esmf/README.md and docs/performance.md.
+#include "aircraft_esmf_model.hpp"
+#include "sr_esmf.hpp"
+
+#include "sim/aircraft/trim.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+namespace {
+
+using namespace ocp;
+using namespace ocp::esmf;
+
+constexpr double kDt = 0.05;  // 20 Hz, the pop-up missions' estimator rate
+
+struct Scenario {
+  AircraftEsmfModel model;
+  aircraft::StateVector<double> x;
+  AircraftInput u;
+  Eigen::Matrix<double, 12, 12> s0;
+  AircraftMeasurement fast;  // gyro, accel, air data, baro: every 0.05 s step
+  AircraftMeasurement full;  // ... and GPS: every fifth step (4 Hz)
+};
+
+Scenario make_scenario(RemainderMethod method) {
+  AircraftEsmfConfig config;
+  config.sensor_bounds = default_bounded_sensor_errors();
+  Scenario sc{AircraftEsmfModel(config), {}, {}, {}, {}, {}};
+  sc.model.set_remainder_method(method);
+  aircraft::TrimRequest req;
+  req.altitude_m = 100.0;
+  const aircraft::TrimResult t = aircraft::trim(aircraft::AircraftParams{}, req);
+  sc.x = t.state;
+  sc.u = t.input;
+  Eigen::Matrix<double, 12, 1> s;
+  s << 0.3, 0.01, 0.02, 0.01, 0.02, 0.01, 0.02, 0.02, 0.01, 1.5, 1.5, 1.0;  // a flight-size set
+  sc.s0 = s.asDiagonal();
+  sim::SensorSample sample;
+  sample.valid_mask = sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData |
+                      sim::kSensorBaro | sim::kSensorGps;
+  const auto m = sim::ideal_measurements(sc.x, sc.u, Eigen::Vector3d::Zero().eval(),
+                                         aircraft::AircraftParams{});
+  sample.gyro_radps = m.gyro_radps;
+  sample.accel_mps2 = m.accel_mps2;
+  sample.airspeed_mps = m.air_data(0);
+  sample.alpha_rad = m.air_data(1);
+  sample.beta_rad = m.air_data(2);
+  sample.baro_altitude_m = m.baro_altitude_m;
+  sample.gps_position_m = m.gps_position_m;
+  sample.gps_velocity_mps = m.gps_velocity_mps;
+  sc.full = sc.model.measurement(sample);
+  sc.fast = sc.model.measurement(sample, sim::kSensorGyro | sim::kSensorAccel |
+                                             sim::kSensorAirData | sim::kSensorBaro);
+  return sc;
+}
+
+void run_step(benchmark::State& state, RemainderMethod method, ParameterChoice choice,
+              bool with_gps) {
+  const Scenario sc = make_scenario(method);
+  SrEsmfOptions o;
+  o.parameter_choice = choice;
+  SrEsmf filter(sc.model, o);
+  for (auto _ : state) {
+    filter.initialize(sc.x, sc.s0);  // the same step every iteration
+    const PredictStatus p = filter.predict(sc.u, kDt);
+    const Status s = filter.update(with_gps ? sc.full : sc.fast);
+    benchmark::DoNotOptimize(p.beta);
+    benchmark::DoNotOptimize(s.delta);
+    if (!p.ok() || !s.ok()) state.SkipWithError("step failed");
+  }
+}
+
+// One 20 Hz step: predict (f, A, interval remainder of f, B4-B6) and update with the 100 Hz
+// sensors (h, C, interval remainder of h, B9-B15 for four blocks).
+void BM_AircraftStep(benchmark::State& state) {
+  run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, false);
+}
+BENCHMARK(BM_AircraftStep)->Unit(benchmark::kMicrosecond);
+
+// The same with the GPS fix (six blocks), every fifth step.
+void BM_AircraftStepWithGps(benchmark::State& state) {
+  run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, true);
+}
+BENCHMARK(BM_AircraftStepWithGps)->Unit(benchmark::kMicrosecond);
+
+void BM_AircraftStepVolume(benchmark::State& state) {
+  run_step(state, RemainderMethod::kDirectional, ParameterChoice::kVolume, false);
+}
+BENCHMARK(BM_AircraftStepVolume)->Unit(benchmark::kMicrosecond);
+
+// The full interval Hessians (B3 literally: n (n + 1) / 2 hyper-dual evaluations per bound).
+void BM_AircraftStepFullHessian(benchmark::State& state) {
+  run_step(state, RemainderMethod::kFullHessian, ParameterChoice::kTrace, false);
+}
+BENCHMARK(BM_AircraftStepFullHessian)->Unit(benchmark::kMicrosecond);
+
+// The parts.
+void BM_RemainderF(benchmark::State& state) {
+  const Scenario sc = make_scenario(RemainderMethod::kDirectional);
+  const Eigen::Matrix<double, 12, 1> s = sc.s0.rowwise().norm();
+  for (auto _ : state) {
+    const RemainderBox b = sc.model.remainder_f(sc.x, s, sc.u, kDt);
+    benchmark::DoNotOptimize(b.upper.data());
+  }
+}
+BENCHMARK(BM_RemainderF)->Unit(benchmark::kMicrosecond);
+
+void BM_RemainderH(benchmark::State& state) {
+  const Scenario sc = make_scenario(RemainderMethod::kDirectional);
+  const Eigen::Matrix<double, 12, 1> s = sc.s0.rowwise().norm();
+  for (auto _ : state) {
+    const RemainderBox b = sc.model.remainder_h(sc.x, s, sc.u, sc.fast);
+    benchmark::DoNotOptimize(b.upper.data());
+  }
+}
+BENCHMARK(BM_RemainderH)->Unit(benchmark::kMicrosecond);
+
+void BM_JacobianF(benchmark::State& state) {
+  const Scenario sc = make_scenario(RemainderMethod::kDirectional);
+  for (auto _ : state) {
+    const auto a = sc.model.jacobian_f(sc.x, sc.u, kDt);
+    benchmark::DoNotOptimize(a.data());
+  }
+}
+BENCHMARK(BM_JacobianF)->Unit(benchmark::kMicrosecond);
+
+// The NMPC's reachable sets: B1-B6 over a 20-step horizon (1 s at 20 Hz) for an input sequence.
+void BM_ReachableSets20(benchmark::State& state) {
+  const Scenario sc = make_scenario(RemainderMethod::kDirectional);
+  SrEsmf filter(sc.model, SrEsmfOptions{});
+  filter.initialize(sc.x, sc.s0);
+  std::vector<AircraftInput> inputs(20, sc.u);
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    inputs[k](aircraft::kAileron) = 0.02 * (k < 10 ? 1.0 : -1.0);
+  }
+  for (auto _ : state) {
+    std::vector<PredictStatus> st;
+    const auto sets = filter.reachable_sets(inputs, kDt, &st);
+    benchmark::DoNotOptimize(sets.data());
+    if (sets.size() != inputs.size()) state.SkipWithError("reachable set failed");
+  }
+}
+BENCHMARK(BM_ReachableSets20)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

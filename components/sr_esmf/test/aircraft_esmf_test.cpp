@@ -1,1 +1,373 @@
+// The aircraft adapter: configuration errors, the measurement layout, the measurement bound, and
+// the guarantee over a simulated manoeuvring flight driven by sim/aircraft and sim/sensors (no
+// DDS) with bounded disturbances and bounded sensor noise.
+//
+// The flight test's length and number of seeds can be raised from the environment:
+//   OCP_ESMF_FLIGHT_SEEDS (default 3), OCP_ESMF_FLIGHT_SECONDS (default 40),
+//   OCP_ESMF_FLIGHT_SCALE (default 0.2: sensor bounds, disturbance and initial set scaled)
+// e.g. the 50 seeds of 3 minutes: OCP_ESMF_FLIGHT_SEEDS=50 OCP_ESMF_FLIGHT_SECONDS=180.
+#include "aircraft_esmf_model.hpp"
+#include "sr_esmf.hpp"
+
+#include "test_models.hpp"
+
+#include "sim/aircraft/trim.hpp"
+
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+namespace ocp::esmf {
+namespace {
+
+using namespace ocp::aircraft;
+
+constexpr std::uint32_t kAllSensors =
+    sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData | sim::kSensorBaro | sim::kSensorGps;
+
+AircraftEsmfConfig bounded_config() {
+  AircraftEsmfConfig c;
+  c.sensor_bounds = default_bounded_sensor_errors();
+  return c;
+}
+
+std::string config_error(const AircraftEsmfConfig& c) {
+  try {
+    validate_aircraft_esmf_config(c);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(AircraftEsmfModel, ConfigurationErrorsNameTheField) {
+  AircraftEsmfConfig c = bounded_config();
+  EXPECT_EQ(config_error(c), "");
+  c.rk4_substeps = 0;
+  EXPECT_EQ(config_error(c), "AircraftEsmfConfig.rk4_substeps = 0: expected 1 to 1000");
+  c = bounded_config();
+  c.disturbance.body_rate_radps2 = -1.0;
+  EXPECT_EQ(config_error(c),
+            "AircraftEsmfConfig.disturbance.body_rate_radps2 = -1: expected a finite value >= 0");
+  c = bounded_config();
+  c.sensor_bounds.gyro(0, 0) = -1.0;
+  EXPECT_NE(config_error(c).find("sensor_bounds.gyro"), std::string::npos);
+  c = bounded_config();
+  c.params.mass_kg = 0.0;
+  EXPECT_NE(config_error(c).find("AircraftEsmfConfig.params"), std::string::npos);
+  EXPECT_THROW(AircraftEsmfModel{c}, std::invalid_argument);
+}
+
+sim::SensorSample full_sample() {
+  sim::SensorSample s;
+  s.valid_mask = kAllSensors;
+  s.gyro_radps << 0.1, 0.2, 0.3;
+  s.accel_mps2 << 1.0, 2.0, 3.0;
+  s.airspeed_mps = 25.0;
+  s.alpha_rad = 0.05;
+  s.beta_rad = -0.01;
+  s.baro_altitude_m = 100.0;
+  s.gps_position_m << 10.0, 20.0, 101.0;
+  s.gps_velocity_mps << 24.0, 1.0, 0.5;
+  return s;
+}
+
+TEST(AircraftEsmfModel, MeasurementTakesTheSensorsThatSampledAndHaveABound) {
+  const AircraftEsmfModel model(bounded_config());
+  EXPECT_EQ(model.usable_mask(), kAllSensors);
+  sim::SensorSample s = full_sample();
+  s.valid_mask = sim::kSensorGyro | sim::kSensorBaro | sim::kSensorGps;
+  const AircraftMeasurement y = model.measurement(s);
+  EXPECT_EQ(y.mask, s.valid_mask);
+  EXPECT_EQ(y.rows, spf::measurement_row_indices(s.valid_mask));
+  EXPECT_EQ(y.values, spf::select_measurement(s, s.valid_mask));
+  ASSERT_EQ(y.values.size(), 10);
+  EXPECT_EQ(y.values(3), 100.0);  // baro after the three gyro rows
+  // A sensor without a bound (Gaussian mode) is not used.
+  AircraftEsmfConfig c = bounded_config();
+  c.sensor_bounds.accel.setZero();
+  const AircraftEsmfModel partial(c);
+  EXPECT_EQ(partial.usable_mask(), kAllSensors & ~sim::kSensorAccel);
+  EXPECT_EQ(partial.measurement(full_sample()).values.size(), 13);
+}
+
+TEST(AircraftEsmfModel, MeasurementIsTheSimulatorsIdealMeasurement) {
+  const AircraftEsmfModel model(bounded_config());
+  const TrimResult t = trim(AircraftParams{}, TrimRequest{});
+  const AircraftMeasurement y = model.measurement(full_sample());
+  const Eigen::VectorXd h = model.h(t.state, t.input, y);
+  const auto m = sim::ideal_measurements(t.state, t.input, Eigen::Vector3d::Zero().eval(),
+                                         AircraftParams{});
+  ASSERT_EQ(h.size(), 16);
+  EXPECT_EQ(h.segment<3>(spf::kRowAccelX), m.accel_mps2);
+  EXPECT_EQ(h.segment<3>(spf::kRowGpsVelNorth), m.gps_velocity_mps);
+  EXPECT_EQ(h(spf::kRowBaro), m.baro_altitude_m);
+}
+
+TEST(AircraftEsmfModel, ProductMeasurementBoundHoldsEveryStackOfSensorErrors) {
+  // Each sensor's error in its own ellipsoid (boundary points included): the stacked error lies
+  // in the combined bound of measurement_bound_sqrt().
+  const AircraftEsmfModel model(bounded_config());
+  const AircraftMeasurement y = model.measurement(full_sample());
+  const Eigen::MatrixXd l = lower_triangular_sqrt(model.measurement_bound_sqrt(y));
+  const sim::SensorErrorBounds b = default_bounded_sensor_errors();
+  const Eigen::Matrix3d blocks[] = {b.gyro, b.accel, b.air_data, b.gps_position, b.gps_velocity};
+  sim::NoiseRng rng(5);
+  for (int k = 0; k < 2000; ++k) {
+    Eigen::VectorXd e(16);
+    const auto draw3 = [&](const Eigen::Matrix3d& m) {
+      return test::sample_in_ellipsoid<3>(rng, Eigen::Matrix3d(m.llt().matrixL()), 1.0);
+    };
+    e.segment<3>(0) = draw3(blocks[0]);
+    e.segment<3>(3) = draw3(blocks[1]);
+    e.segment<3>(6) = draw3(blocks[2]);
+    e(9) = (rng.uniform() < 0.5 ? -1.0 : 1.0) * std::sqrt(b.baro(0, 0)) * sim::kBoundedRadius;
+    e.segment<3>(10) = draw3(blocks[3]);
+    e.segment<3>(13) = draw3(blocks[4]);
+    EXPECT_LE(l.triangularView<Eigen::Lower>().solve(e).squaredNorm(), 1.0 + 1e-9);
+  }
+}
+
+// --- Guarantee over a manoeuvring flight ----------------------------------------------------
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr ? std::max(1, std::atoi(v)) : fallback;
+}
+
+double env_double(const char* name, double fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr ? std::atof(v) : fallback;
+}
+
+// A simple autopilot on the truth (the filter is told the inputs, not how they were made): bank
+// to a schedule of turns, hold altitude through pitch, hold airspeed through thrust.
+struct Autopilot {
+  InputVector<double> trim_input;
+  double trim_theta = 0.0;
+  double altitude = 100.0;
+
+  static double bank_command(double t) {
+    const double deg = 3.14159265358979323846 / 180.0;
+    const double cycle = std::fmod(t, 60.0);
+    if (cycle < 5.0) return 0.0;
+    if (cycle < 20.0) return 30.0 * deg;
+    if (cycle < 35.0) return -30.0 * deg;
+    if (cycle < 45.0) return 0.0;
+    return 20.0 * deg;
+  }
+
+  InputVector<double> operator()(double t, const StateVector<double>& x) const {
+    InputVector<double> u = trim_input;
+    const double phi_cmd = bank_command(t);
+    u(kAileron) = std::clamp(0.6 * (phi_cmd - x(kPhi)) - 0.15 * x(kP), -0.3, 0.3);
+    const double theta_cmd = trim_theta + std::clamp(0.01 * (altitude - x(kH)), -0.1, 0.1) +
+                             0.05 * std::abs(x(kPhi));
+    u(kElevator) = std::clamp(trim_input(kElevator) + 0.8 * (theta_cmd - x(kTheta)) - 0.15 * x(kQ),
+                              -0.3, 0.3);
+    u(kThrust) = std::clamp(trim_input(kThrust) + 3.0 * (25.0 - x(kV)), 0.0, 30.0);
+    u(kRudder) = std::clamp(0.3 * x(kBeta) - 0.2 * x(kR), -0.2, 0.2);
+    return u;
+  }
+};
+
+struct FlightSetup {
+  double seconds = 40.0;
+  // Scales the sensor noise bounds, the process disturbance bound and the initial set of the
+  // default configuration together (1: the default sensor suite in bounded mode).
+  double scale = 1.0;
+  SrEsmfOptions options;
+};
+
+struct FlightStats {
+  int checks = 0;
+  int inside = 0;
+  int inside_before_first_failure = 0;
+  int checks_before_first_failure = 0;
+  int not_ok = 0;
+  int averaged = 0;
+  Eigen::Vector3d position_axes = Eigen::Vector3d::Zero();  // mean semi-axes, largest first
+  Eigen::Vector3d attitude_axes = Eigen::Vector3d::Zero();
+  Eigen::Vector3d final_attitude_axes = Eigen::Vector3d::Zero();
+  double max_abs_phi = 0.0;
+};
+
+// The truth is sim/aircraft's model stepped by RK4 at 100 Hz with the inputs held over each
+// 0.05 s filter step, plus a bounded disturbance per filter step (eq. 7), observed by
+// sim::SensorSuite in bounded mode (eq. 8); the filter's f is the same five RK4 steps, its bounds
+// the suite's own (sensor_error_bounds) and the disturbance bound.
+FlightStats fly(std::uint64_t seed, const FlightSetup& setup) {
+  constexpr double kSimDt = 0.01;  // the simulator's RK4 step
+  constexpr int kSubsteps = 5;     // filter at 20 Hz, as in the pop-up missions
+  constexpr double kFilterDt = kSimDt * kSubsteps;
+  const AircraftParams params;
+  TrimRequest request;
+  request.altitude_m = 100.0;
+  const TrimResult trimmed = trim(params, request);
+  const Autopilot autopilot{trimmed.input, trimmed.state(kTheta), 100.0};
+
+  sim::SensorSuiteParams sensor_params = bounded_sensor_suite_params();
+  sensor_params.gyro.noise.sigma *= setup.scale;
+  sensor_params.accel.noise.sigma *= setup.scale;
+  sensor_params.air_data.noise.sigma *= setup.scale;
+  sensor_params.baro.noise.sigma *= setup.scale;
+  sensor_params.gps.position.sigma *= setup.scale;
+  sensor_params.gps.velocity.sigma *= setup.scale;
+  AircraftEsmfConfig config;
+  config.sensor_bounds = sim::sensor_error_bounds(sensor_params);
+  config.rk4_substeps = kSubsteps;
+  AircraftDisturbanceBound& d = config.disturbance;
+  d.airspeed_mps2 *= setup.scale;
+  d.flow_angle_radps *= setup.scale;
+  d.body_rate_radps2 *= setup.scale;
+  d.attitude_radps *= setup.scale;
+  d.position_mps *= setup.scale;
+  const AircraftEsmfModel model(config);
+  sim::SensorSuite sensors(sensor_params, kSimDt, seed);
+  sim::NoiseRng rng(sim::stream_seed(seed, 1000));
+  const Eigen::Matrix<double, 12, 12> q = model.process_bound_sqrt(kFilterDt);
+
+  Eigen::Matrix<double, 12, 1> s0;
+  s0 << 1.0, 0.03, 0.05, 0.05, 0.05, 0.05, 0.05, 0.1, 0.03, 5.0, 5.0, 5.0;
+  s0 *= setup.scale;
+  const Eigen::Matrix<double, 12, 12> l0 = s0.asDiagonal();
+  StateVector<double> x = trimmed.state;
+  SrEsmf filter(model, setup.options);
+  filter.initialize(x - test::sample_in_ellipsoid<12>(rng, l0), l0);
+
+  FlightStats st;
+  bool failed = false;
+  const auto check = [&] {
+    const bool in = filter.ellipsoid().contains(x, 1e-9);
+    ++st.checks;
+    if (in) ++st.inside;
+    if (!failed) {
+      ++st.checks_before_first_failure;
+      if (in) ++st.inside_before_first_failure;
+    }
+  };
+  const Eigen::Vector3d calm = Eigen::Vector3d::Zero();
+  const int steps = static_cast<int>(std::lround(setup.seconds / kFilterDt));
+  std::int64_t tick = 0;
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * kFilterDt;
+    const InputVector<double> u = autopilot(t, x);
+    // Update with the report of this tick (h at the surfaces now applied), then predict.
+    const sim::SensorSample sample = sensors.step(tick * kSimDt, x, u, calm, params);
+    ++tick;
+    const Status s = filter.update(model.measurement(sample), u);
+    if (s.code != StatusCode::kOk) {
+      ++st.not_ok;
+      failed = true;
+    }
+    check();
+    if (t >= 5.0) {
+      const Ellipsoid<12> e = filter.ellipsoid();
+      st.position_axes += projected_semi_axes(e, {kX, kY, kH}).head<3>();
+      st.attitude_axes += projected_semi_axes(e, {kTheta, kPhi, kPsi}).head<3>();
+      ++st.averaged;
+    }
+    if (!filter.predict(u, kFilterDt).ok()) {
+      ++st.not_ok;
+      failed = true;
+    }
+    // The truth: five RK4 steps with u held (the sensors sample at 100 Hz in between), then the
+    // bounded disturbance of eq. 7.
+    for (int i = 0; i < kSubsteps; ++i) {
+      if (i > 0) {
+        sensors.step(tick * kSimDt, x, u, calm, params);
+        ++tick;
+      }
+      x = rk4_step(x, u, calm, params, kSimDt);
+    }
+    x += test::sample_in_ellipsoid<12>(rng, q);
+    check();
+    st.max_abs_phi = std::max(st.max_abs_phi, std::abs(x(kPhi)));
+  }
+  if (st.averaged > 0) {
+    st.position_axes /= st.averaged;
+    st.attitude_axes /= st.averaged;
+  }
+  st.final_attitude_axes = projected_semi_axes(filter.ellipsoid(), {kTheta, kPhi, kPsi}).head<3>();
+  return st;
+}
+
+constexpr double kDeg = 57.29577951308232;
+
+TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
+  // Sensors, disturbance and initial set at a fifth of the default suite's (the default suite
+  // itself: the next test). Turns of +-30 deg bank, altitude and airspeed hold.
+  const int seeds = env_int("OCP_ESMF_FLIGHT_SEEDS", 3);
+  FlightSetup setup;
+  setup.seconds = env_int("OCP_ESMF_FLIGHT_SECONDS", 40);
+  setup.scale = env_double("OCP_ESMF_FLIGHT_SCALE", 0.2);
+  for (const ParameterChoice choice : {ParameterChoice::kTrace, ParameterChoice::kVolume}) {
+    setup.options.parameter_choice = choice;
+    int checks = 0;
+    int inside = 0;
+    int not_ok = 0;
+    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+    Eigen::Vector3d att = Eigen::Vector3d::Zero();
+    double max_phi = 0.0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const FlightStats st = fly(static_cast<std::uint64_t>(seed), setup);
+      checks += st.checks;
+      inside += st.inside;
+      not_ok += st.not_ok;
+      pos += st.position_axes / seeds;
+      att += st.attitude_axes / seeds;
+      max_phi = std::max(max_phi, st.max_abs_phi);
+    }
+    const char* name = choice == ParameterChoice::kTrace ? "trace" : "volume";
+    EXPECT_EQ(inside, checks) << name;
+    EXPECT_EQ(not_ok, 0) << name;
+    std::printf(
+        "[ flight ] scale %.2f, %s, %d seeds x %.0f s: inside %d/%d; mean semi-axes position "
+        "%.2f %.2f %.2f m, attitude %.2f %.2f %.2f deg (max |phi| %.0f deg)\n",
+        setup.scale, name, seeds, setup.seconds, inside, checks, pos(0), pos(1), pos(2),
+        att(0) * kDeg, att(1) * kDeg, att(2) * kDeg, max_phi * kDeg);
+    // Not a useless set.
+    EXPECT_LT(pos(0), 5.0) << name;
+    EXPECT_LT(att(0) * kDeg, 5.0) << name;
+  }
+}
+
+TEST(AircraftEsmf, WithTheDefaultSensorSuiteTheSetsGrowButAreNeverSilentlyWrong) {
+  // At the default suite's bounds the linearisation remainders of the accelerometer and GPS
+  // velocity rows exceed those sensors' own bounds and the sets grow from step to step (README.md
+  // "Limits"); the guarantee still holds at every step until a status says it no longer can
+  // (the state box leaves the model's domain).
+  FlightSetup setup;
+  setup.seconds = 20.0;
+  setup.scale = 1.0;
+  const FlightStats st = fly(1, setup);
+  EXPECT_EQ(st.inside_before_first_failure, st.checks_before_first_failure);
+  EXPECT_GT(st.checks_before_first_failure, 10);
+  std::printf(
+      "[ flight ] scale 1.00, trace: inside %d/%d steps before the first failing status "
+      "(%d failing), final attitude semi-axes %.1f %.1f %.1f deg\n",
+      st.inside_before_first_failure, st.checks_before_first_failure, st.not_ok,
+      st.final_attitude_axes(0) * kDeg, st.final_attitude_axes(1) * kDeg,
+      st.final_attitude_axes(2) * kDeg);
+}
+
+TEST(AircraftEsmf, BoxOutsideTheModelsDomainIsAStatusAndTheSetIsKept) {
+  const AircraftEsmfModel model(bounded_config());
+  const TrimResult t = trim(AircraftParams{}, TrimRequest{});
+  SrEsmf filter(model, SrEsmfOptions{});
+  Eigen::Matrix<double, 12, 1> s = Eigen::Matrix<double, 12, 1>::Constant(0.01);
+  s(kV) = 30.0;  // the box reaches V <= 0
+  filter.initialize(t.state, s.asDiagonal());
+  const PredictStatus st = filter.predict(t.input, 0.05);
+  EXPECT_EQ(st.code, StatusCode::kRemainderNotFinite);
+  EXPECT_EQ(filter.center(), t.state);
+  EXPECT_EQ(filter.counters().remainder_failures, 1u);
+}
+
+}  // namespace
+}  // namespace ocp::esmf

@@ -43,7 +43,10 @@ TEST(SrEsmf, LinearModelMatchesTheFullCovarianceSetMembershipFilter) {
   // With a linear model the remainders vanish and B1-B15 are the linear set-membership filter
   // (Schweppe; Scholte and Campbell's level form). Oracle in full covariances, fixed beta, rho.
   const LinearModel model = make_linear_model();
+  for (const bool renormalize : {false, true}) {
+  SCOPED_TRACE(renormalize ? "level renormalised at each prediction" : "level carried (B15)");
   SrEsmfOptions o;
+  o.renormalize_level = renormalize;
   o.parameter_choice = ParameterChoice::kFixed;
   o.fixed_beta = 0.3;
   o.fixed_rho = 0.6;
@@ -58,6 +61,10 @@ TEST(SrEsmf, LinearModelMatchesTheFullCovarianceSetMembershipFilter) {
   const Eigen::Matrix2d r = model.r_sqrt * model.r_sqrt.transpose();
   for (int k = 0; k < 60; ++k) {
     const double u = std::sin(0.1 * k);
+    if (renormalize) {
+      sigma *= 1.0 - delta;
+      delta = 0.0;
+    }
     const PredictStatus ps = filter.predict(u, kDt);
     ASSERT_TRUE(ps.ok());
     EXPECT_DOUBLE_EQ(ps.beta, 0.3);
@@ -90,6 +97,7 @@ TEST(SrEsmf, LinearModelMatchesTheFullCovarianceSetMembershipFilter) {
     // B14: the set's own shape is (1 - delta) Sigmabar.
     const Eigen::Matrix3d own = filter.shape_sqrt() * filter.shape_sqrt().transpose();
     EXPECT_LT((own - (1.0 - delta) * sigma).norm(), 1e-10 * sigma.norm());
+  }
   }
 }
 
@@ -212,9 +220,9 @@ TEST(SrEsmf, VolumeModeGivesASmallerOrEqualDeterminantThanTraceModeOnTheSameStep
     const LevelSet<2> pt = predict_set(model, trace_options, before, u, kDt, &st_t);
     const LevelSet<2> pv = predict_set(model, volume_options, before, u, kDt, &st_v);
     ASSERT_TRUE(st_t.ok() && st_v.ok());
-    // Eq. 16 is about Sigma_k+1,k(beta) of B6.
-    const double ld_t = test::log_det(pt.shape_sqrt_bar);
-    const double ld_v = test::log_det(pv.shape_sqrt_bar);
+    // The determinant of the predicted set the state is in, (1 - delta) Sigma_k+1,k.
+    const double ld_t = test::log_det(pt.ellipsoid().shape_sqrt);
+    const double ld_v = test::log_det(pv.ellipsoid().shape_sqrt);
     EXPECT_LE(ld_v, ld_t + 1e-12 * std::abs(ld_t)) << "predict, step " << k;
     if (ld_v < ld_t - 1e-9) ++predict_strict;
 
