@@ -10,11 +10,12 @@
 // Boost.Interval (sim/aircraft/interval.hpp) and the hyper-dual numbers of
 // sim/aircraft/hyper_dual.hpp, so both are enclosures, not samples:
 //
-//  - RemainderMethod::kDirectional (default): one evaluation of g on hyper-duals over intervals,
-//    x_j = X_j + D_j e1 + D_j e2 with D_j = [-s_j, s_j]. For any point xi in X and D in the box,
-//    the e1e2 part of g(xi + D e1 + D e2) is exactly D^T H_i(xi) D; evaluated over the intervals
-//    it is an enclosure of that quadratic form over the whole box, for every output at once.
-//    Cost: about five interval evaluations of g.
+//  - RemainderMethod::kDirectional (default): one evaluation of g on second-order jets over
+//    intervals (second_order_jet.hpp: sim/aircraft's hyper-dual x = X + D e1 + D e2 with its two
+//    equal first-order parts stored once), x_j = X_j + D_j t with D_j = [-s_j, s_j]. For any point
+//    xi in X and D in the box, the second-order part of g(xi + D t) is exactly D^T H_i(xi) D;
+//    evaluated over the intervals it is an enclosure of that quadratic form over the whole box,
+//    for every output at once. Cost: about four interval evaluations of g.
 //  - RemainderMethod::kFullHessian: the interval Hessians H_i(X) themselves, one hyper-dual
 //    evaluation per pair (j, l) of coordinates with s_j, s_l > 0 (n (n + 1) / 2 of them), then
 //    the quadratic form B3 literally: sum_j H_jj [0, s_j^2] + 2 sum_{j<l} H_jl [-s_j s_l, s_j s_l].
@@ -26,6 +27,8 @@
 // zero) throws from Boost.Interval's checking policy or produces infinite bounds; both end up as a
 // non-finite RemainderBox (finite() false), never as an exception out of these functions.
 #pragma once
+
+#include "second_order_jet.hpp"
 
 #include "sim/aircraft/hyper_dual.hpp"
 #include "sim/aircraft/interval.hpp"
@@ -87,26 +90,29 @@ RemainderBox box_from_half_quadratic_forms(const V& q) {
 }  // namespace detail
 
 /// Encloses the Lagrange remainder of fn over the box [c - s, c + s] (s >= 0). fn is a generic
-/// callable taking Eigen::Matrix<HyperDual<Interval>, N, 1> and returning an Eigen column vector
-/// of HyperDual<Interval> (fixed or dynamic size). Never throws.
+/// callable taking Eigen::Matrix<T, N, 1> and returning an Eigen column vector of T (fixed or
+/// dynamic size), for T = SecondOrderJet<Interval> (kDirectional) and HyperDual<Interval>
+/// (kFullHessian). Never throws.
 template <int N, typename Fn>
 RemainderBox lagrange_remainder(Fn&& fn, const Eigen::Matrix<double, N, 1>& c,
                                 const Eigen::Matrix<double, N, 1>& s, RemainderMethod method) {
   using Hd = HyperDual<Interval>;
   using In = Eigen::Matrix<Hd, N, 1>;
+  using Jet = SecondOrderJet<Interval>;
+  using JetIn = Eigen::Matrix<Jet, N, 1>;
   try {
-    In x;
-    for (int j = 0; j < N; ++j) x(j) = Hd(detail::box_interval(c(j), s(j)));
     if (method == RemainderMethod::kDirectional) {
+      JetIn xj;
       for (int j = 0; j < N; ++j) {
-        const Interval d(-s(j), s(j));
-        x(j) = Hd(x(j).value(), d, d, Interval(0.0));
+        xj(j) = Jet(detail::box_interval(c(j), s(j)), Interval(-s(j), s(j)), Interval(0.0));
       }
-      const auto y = fn(static_cast<const In&>(x));
+      const auto y = fn(static_cast<const JetIn&>(xj));
       Eigen::Matrix<Interval, Eigen::Dynamic, 1> q(y.size());
-      for (Eigen::Index i = 0; i < y.size(); ++i) q(i) = y(i).eps12();
+      for (Eigen::Index i = 0; i < y.size(); ++i) q(i) = y(i).dd();
       return detail::box_from_half_quadratic_forms(q);
     }
+    In x;
+    for (int j = 0; j < N; ++j) x(j) = Hd(detail::box_interval(c(j), s(j)));
     // Full Hessian: B3 with the interval Hessian H_i(X), pair by pair. Coordinates with s_j = 0
     // contribute nothing to the quadratic form and are skipped.
     Eigen::Matrix<Interval, Eigen::Dynamic, 1> q;

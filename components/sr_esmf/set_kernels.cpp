@@ -158,8 +158,27 @@ bool generalized_eigenvalues(const MatrixX& s1, const MatrixX& s2, VectorX* lamb
 
 double minkowski_log_det_excess(const VectorX& lambda, double b) {
   double out = 0.0;
-  for (Eigen::Index i = 0; i < lambda.size(); ++i) out += std::log(lambda(i) / (1.0 - b) + 1.0 / b);
-  return out;
+  int zeros = 0;
+  for (Eigen::Index i = 0; i < lambda.size(); ++i) {
+    if (lambda(i) == 0.0) {
+      ++zeros;
+    } else {
+      out += std::log(lambda(i) / (1.0 - b) + 1.0 / b);
+    }
+  }
+  return out - zeros * std::log(b);
+}
+
+double segment_volume_weight(double gamma, int n) {
+  if (!(gamma > 0.0)) return 0.0;
+  if (n <= 0) return 0.5;
+  // F(b) = -n log(1 - b) + log(1 + gamma (1 - b) / b); F'(b) = 0 is
+  // n (1 - gamma) b^2 + (n + 1) gamma b - gamma = 0, with exactly one root in (0, 1).
+  const double a = n * (1.0 - gamma);
+  const double bq = (n + 1.0) * gamma;
+  if (std::abs(a) < 1e-12 * bq) return gamma / bq;  // gamma = 1: b = 1 / (n + 1)
+  // The root of a b^2 + bq b - gamma in (0, 1), in the form without cancellation.
+  return 2.0 * gamma / (bq + std::sqrt(bq * bq + 4.0 * a * gamma));
 }
 
 double volume_optimal_weight(const VectorX& lambda, double candidate, const SearchOptions& search) {
@@ -220,6 +239,11 @@ double choose_weight(const MatrixX& s1, const MatrixX& s2, ParameterChoice choic
   } else {
     return b_trace;
   }
+  if (level_delta == 0.0 && lambda.size() == n && n > 1 && (lambda.tail(n - 1).array() == 0.0).all()) {
+    // Eq. 16 for an ellipsoid plus a segment, in closed form (forward: the segment is S1).
+    const double b_seg = segment_volume_weight(lambda(0), static_cast<int>(n));
+    return forward ? 1.0 - b_seg : b_seg;
+  }
   const double level = static_cast<double>(n);
   const auto objective = [&](double b) {
     const double excess =
@@ -257,44 +281,42 @@ UpdateGeometry update_geometry(const MatrixX& s_pred, const MatrixX& c, const Ma
                                const VectorX& trace_weights) {
   UpdateGeometry g;
   g.delta0 = delta0;
-  const Eigen::Index n = s_pred.rows();
-  const Eigen::Index m = c.rows();
+  g.n = static_cast<int>(s_pred.rows());
   const MatrixX gl = rhat_sqrt.isLowerTriangular(0.0) ? rhat_sqrt : lower_triangular_sqrt(rhat_sqrt);
   const MatrixX mm = gl.triangularView<Eigen::Lower>().solve(c * s_pred);
   const VectorX e_white = gl.triangularView<Eigen::Lower>().solve(innovation);
-  const Eigen::JacobiSVD<MatrixX> svd(mm, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const VectorX& sigma = svd.singularValues();
-  g.state_lambda = VectorX::Zero(n);
-  g.measurement_lambda = VectorX::Zero(m);
-  for (Eigen::Index i = 0; i < sigma.size(); ++i) {
-    g.state_lambda(i) = sigma(i) * sigma(i);
-    g.measurement_lambda(i) = sigma(i) * sigma(i);
-  }
-  const MatrixX lv = s_pred * svd.matrixV();
-  if (trace_weights.size() == n) {
-    g.trace_weight = (trace_weights.cwiseSqrt().asDiagonal() * lv).colwise().squaredNorm().transpose();
-  } else {
-    g.trace_weight = lv.colwise().squaredNorm().transpose();
-  }
+  const Eigen::JacobiSVD<MatrixX> svd(mm, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  g.lambda = svd.singularValues().array().square().matrix();
+  // W^(1/2) L and its columns along the right singular vectors.
+  MatrixX wl = s_pred;
+  if (trace_weights.size() == s_pred.rows()) wl = trace_weights.cwiseSqrt().asDiagonal() * s_pred;
+  g.trace_prior = wl.squaredNorm();
+  g.trace_weight = ((wl * svd.matrixV()).colwise().squaredNorm().transpose().array() *
+                    g.lambda.array()).matrix();
   g.innovation_weight = (svd.matrixU().transpose() * e_white).array().square().matrix();
-  g.log_det_prior = 2.0 * Eigen::HouseholderQR<MatrixX>(s_pred).logAbsDeterminant();
+  g.innovation_perp = std::max(e_white.squaredNorm() - g.innovation_weight.sum(), 0.0);
+  if (s_pred.isLowerTriangular(0.0)) {
+    g.log_det_prior = log_det_sqrt(s_pred);
+  } else {
+    g.log_det_prior = 2.0 * Eigen::HouseholderQR<MatrixX>(s_pred).logAbsDeterminant();
+  }
   return g;
 }
 
 double delta_at(const UpdateGeometry& g, double rho) {
   const double om = 1.0 - rho;
-  double d = om * g.delta0;
-  for (Eigen::Index i = 0; i < g.measurement_lambda.size(); ++i) {
-    d += g.innovation_weight(i) * rho * om / (om + rho * g.measurement_lambda(i));
+  double d = om * g.delta0 + rho * g.innovation_perp;
+  for (Eigen::Index i = 0; i < g.lambda.size(); ++i) {
+    d += g.innovation_weight(i) * rho * om / (om + rho * g.lambda(i));
   }
   return d;
 }
 
 double updated_trace(const UpdateGeometry& g, double rho) {
   const double om = 1.0 - rho;
-  double t = 0.0;
-  for (Eigen::Index i = 0; i < g.state_lambda.size(); ++i) {
-    t += g.trace_weight(i) / (om + rho * g.state_lambda(i));
+  double t = g.trace_prior / om;
+  for (Eigen::Index i = 0; i < g.lambda.size(); ++i) {
+    t -= g.trace_weight(i) * rho / (om * (om + rho * g.lambda(i)));
   }
   return (1.0 - delta_at(g, rho)) * t;
 }
@@ -303,8 +325,9 @@ double updated_log_det(const UpdateGeometry& g, double rho) {
   const double d = delta_at(g, rho);
   if (!(d < 1.0)) return -kInf;
   const double om = 1.0 - rho;
-  double out = static_cast<double>(g.state_lambda.size()) * std::log(1.0 - d) + g.log_det_prior;
-  for (Eigen::Index i = 0; i < g.state_lambda.size(); ++i) out -= std::log(om + rho * g.state_lambda(i));
+  const Eigen::Index r = g.lambda.size();
+  double out = g.n * std::log(1.0 - d) + g.log_det_prior - (g.n - r) * std::log(om);
+  for (Eigen::Index i = 0; i < r; ++i) out -= std::log(om + rho * g.lambda(i));
   return out;
 }
 

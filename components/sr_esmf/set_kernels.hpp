@@ -88,6 +88,10 @@ bool generalized_eigenvalues(const MatrixX& s1, const MatrixX& s2, VectorX* lamb
 /// sum_i log(lambda_i / (1 - b) + 1 / b): log det of the sum bound minus log det(S2 S2^T).
 double minkowski_log_det_excess(const VectorX& lambda, double b);
 
+/// Eq. 16 for an ellipsoid E(0, L L^T) plus a segment [-v, v] (gamma = v^T (L L^T)^-1 v > 0): the
+/// b in (0, 1) minimising det(L L^T / (1 - b) + v v^T / b) in n dimensions, in closed form.
+double segment_volume_weight(double gamma, int n);
+
 /// Eq. 16: the b of least volume of the sum bound, by minimize_weight(); never worse than
 /// `candidate` (e.g. the trace-optimal weight), which is kept when the search finds nothing better.
 double volume_optimal_weight(const VectorX& lambda, double candidate, const SearchOptions& search);
@@ -119,18 +123,22 @@ VectorX box_ellipsoid_semi_axes(const VectorX& c, BoxBound bound);
 // --- Update (B11-B15) -------------------------------------------------------------------------
 
 /// The rho-dependence of the update in closed form. With L = Sigma_k+1,k^(1/2) (the predicted
-/// square root, level form), G = Rhat^(1/2), e the innovation and the full SVD
-/// M = G^-1 C L = U diag(sigma) V^T (sigma_i = 0 beyond min(m, n)):
-///     Sigmabar(rho) = L V diag(1 / (1 - rho + rho sigma_i^2)) V^T L^T           (B11)
-///     delta(rho) = (1 - rho) delta0 + sum_i b_i rho (1 - rho) / (1 - rho + rho sigma_i^2)
-///                                                                              (B15)
-/// with b = U^T G^-1 e. delta0 = (1 - beta_k) delta_k, the level the prediction left. The SVD of
-/// M itself (not an eigen-decomposition of M^T M) keeps the small sigma_i accurate.
+/// square root, level form), G = Rhat^(1/2), e the innovation and the thin SVD
+/// M = G^-1 C L = U diag(sigma) V^T (r = min(m, n) singular values):
+///     Sigmabar(rho) = L [ I / (1 - rho) - sum_i v_i v_i^T rho sigma_i^2 /
+///                          ((1 - rho)(1 - rho + rho sigma_i^2)) ] L^T               (B11)
+///     delta(rho) = (1 - rho) delta0 + sum_i b_i^2 rho (1 - rho) / (1 - rho + rho sigma_i^2)
+///                  + rho e_perp^2                                                  (B15)
+/// with b = U^T G^-1 e and e_perp the part of G^-1 e outside the range of U (m > n). delta0 is
+/// the level the prediction left. A thin SVD of M itself (not an eigen-decomposition of M^T M)
+/// keeps the small sigma_i accurate, and no formula divides by them.
 struct UpdateGeometry {
-  VectorX state_lambda;       // sigma_i^2, i = 1..n (zero-padded)
-  VectorX trace_weight;       // |W^(1/2) L v_i|^2, i = 1..n (W = diag(trace_weights))
-  VectorX measurement_lambda;  // sigma_i^2, i = 1..m (zero-padded)
-  VectorX innovation_weight;   // b_i^2, i = 1..m
+  int n = 0;                  // state dimension
+  double trace_prior = 0.0;   // trace(W L L^T)
+  VectorX lambda;             // sigma_i^2, i = 1..r
+  VectorX trace_weight;       // |W^(1/2) L v_i|^2 sigma_i^2 (W = diag(trace_weights))
+  VectorX innovation_weight;  // b_i^2
+  double innovation_perp = 0.0;  // e_perp^2
   double delta0 = 0.0;
   double log_det_prior = 0.0;  // log det(L L^T)
 };

@@ -202,12 +202,39 @@ TEST(Remainder, QuadraticFunctionBoundsAreExactWithTheFullHessian) {
   EXPECT_NEAR(full.upper(0), 7.0, 1e-12);
   EXPECT_NEAR(full.lower(1), 0.0, 1e-12);
   EXPECT_NEAR(full.upper(1), 4.0, 1e-12);
-  // The directional form sees D0 D0 as a product of two intervals, [-1, 1] for [0, 1]: a
-  // symmetric box with the same magnitude, what the zero-centred bound of B4 uses.
+  // The directional jet takes x0 * x0 as a square as well: the same exact bounds here.
   const RemainderBox dir = lagrange_remainder<2>(g, c, s, RemainderMethod::kDirectional);
-  EXPECT_LE(dir.lower(0), -6.0);
-  EXPECT_GE(dir.upper(0), 7.0);
-  EXPECT_NEAR(dir.magnitude()(1), 4.0, 1e-12);
+  EXPECT_NEAR(dir.lower(0), -6.0, 1e-12);
+  EXPECT_NEAR(dir.upper(0), 7.0, 1e-12);
+  EXPECT_NEAR(dir.lower(1), 0.0, 1e-12);
+  EXPECT_NEAR(dir.upper(1), 4.0, 1e-12);
+}
+
+TEST(Remainder, DirectionalJetIsTheHyperDualDirectionalDerivative) {
+  // In double, the jet's second-order part with direction D is D^T H D, H from sim/aircraft's
+  // hyper-dual Hessians of the aircraft's RK4 step.
+  const AircraftEsmfModel model;
+  const Flight fl = flight_conditions()[2];
+  const auto step = [&](const auto& x) {
+    using T = typename std::decay_t<decltype(x)>::Scalar;
+    return model.step<T>(x, fl.u, 0.05);
+  };
+  const auto hd = aircraft::hyper_dual_derivatives(step, Vector12(fl.x));
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    Vector12 d;
+    for (int j = 0; j < 12; ++j) d(j) = 0.01 * n(rng);
+    Eigen::Matrix<SecondOrderJet<double>, 12, 1> xj;
+    for (int j = 0; j < 12; ++j) xj(j) = SecondOrderJet<double>(fl.x(j), d(j), 0.0);
+    const auto y = step(xj);
+    for (int i = 0; i < 12; ++i) {
+      const double expected = d.dot(hd.hessian[i] * d);
+      EXPECT_NEAR(y(i).dd(), expected, 1e-9 * (1.0 + std::abs(expected))) << i;
+      EXPECT_NEAR(y(i).d(), hd.jacobian.row(i).dot(d), 1e-12 * (1.0 + d.norm()));
+      EXPECT_NEAR(y(i).value(), hd.value(i), 1e-12 * (1.0 + std::abs(hd.value(i))));
+    }
+  }
 }
 
 TEST(Remainder, IntervalFailureIsReportedNotThrown) {

@@ -108,6 +108,39 @@ TEST(SetKernels, VolumeWeightIsTheGridMinimumAndNeverWorseThanTheTraceWeight) {
   EXPECT_GT(strictly_smaller, 50);
 }
 
+TEST(SetKernels, SegmentVolumeWeightIsTheNumericalMinimum) {
+  // Ellipsoid plus segment: the closed form against golden-section minimisation of log det of the
+  // rank-one update (computed by the Cholesky update itself).
+  std::mt19937_64 rng(31);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 2 + trial % 11;
+    const MatrixX l = lower_triangular_sqrt(random_sqrt(rng, n));
+    const VectorX v = random_matrix(rng, n, 1, std::pow(10.0, (trial % 7) - 4.0));
+    const double gamma = l.triangularView<Eigen::Lower>().solve(v).squaredNorm();
+    const double closed = segment_volume_weight(gamma, n);
+    const double numerical = golden_minimum(
+        [&](double b) { return log_det(minkowski_sum_sqrt(l, v, b)); }, 1e-12, 1.0 - 1e-9, 1e-13);
+    // The log det is flat at its minimum (and rounded): 1e-5 in b is ~1e-10 in log det.
+    EXPECT_NEAR(closed, numerical, 1e-5 * closed) << "trial " << trial << " gamma " << gamma;
+    EXPECT_NEAR(choose_weight(l, v, ParameterChoice::kVolume, 0.5, SearchOptions{}), closed,
+                1e-12 * closed);
+  }
+  EXPECT_DOUBLE_EQ(segment_volume_weight(1.0, 3), 0.25);
+}
+
+TEST(SetKernels, RankOneSumSqrtMatchesTheQr) {
+  std::mt19937_64 rng(37);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 1 + trial % 12;
+    const MatrixX l = lower_triangular_sqrt(random_sqrt(rng, n));
+    const VectorX v = random_matrix(rng, n, 1);
+    const double b = 0.05 + 0.9 * (trial % 10) / 9.0;
+    const MatrixX r = rank_one_sum_sqrt(l, v, b);
+    EXPECT_TRUE(r.isLowerTriangular(0.0));
+    EXPECT_TRUE((r * r.transpose()).isApprox(l * l.transpose() / (1.0 - b) + v * v.transpose() / b, 1e-12));
+  }
+}
+
 TEST(SetKernels, MinkowskiSumSqrtIsLowerTriangularAndMatchesTheFullFormula) {
   std::mt19937_64 rng(3);
   for (int trial = 0; trial < 50; ++trial) {
@@ -237,8 +270,11 @@ TEST(SetKernels, ClosedFormRhoDependenceMatchesTheQrUpdate) {
       const UpdateResult r = sr_update(u.s, u.c, u.g, u.e, u.delta0, rho);
       EXPECT_NEAR(delta_at(g, rho), r.delta, 1e-9 * (1.0 + r.delta)) << trial << " " << rho;
       if (r.delta < 1.0) {
+        // The closed form subtracts the informed directions from trace(L L^T) / (1 - rho): its
+        // absolute accuracy is relative to that (it only chooses rho; the QR computes the set).
         const double trace = (1.0 - r.delta) * r.shape_sqrt_bar.squaredNorm();
-        EXPECT_NEAR(updated_trace(g, rho), trace, 1e-8 * trace) << trial << " " << rho;
+        EXPECT_NEAR(updated_trace(g, rho), trace, 1e-8 * trace + 1e-12 * g.trace_prior / (1.0 - rho))
+            << trial << " " << rho;
         const double ld = n * std::log(1.0 - r.delta) + log_det(r.shape_sqrt_bar);
         EXPECT_NEAR(updated_log_det(g, rho), ld, 1e-8 * (1.0 + std::abs(ld))) << trial << " " << rho;
       }
