@@ -6,6 +6,8 @@
 #   defined them, the same flags otherwise.
 # ocp_standalone_tests_enabled(var): var = ON unless the top level switched tests off
 #   (OCP_BUILD_TESTS) or CTest's BUILD_TESTING is off; finds GoogleTest when ON.
+# ocp_standalone_bench_enabled(var): var = ON when Google Benchmark is found, unless the top
+#   level switched benchmarks off (OCP_BUILD_BENCH).
 include_guard(GLOBAL)
 
 function(ocp_standalone_warnings target)
@@ -29,5 +31,18 @@ macro(ocp_standalone_tests_enabled var)
       find_package(GTest REQUIRED)
     endif()
     include(GoogleTest)
+  endif()
+endmacro()
+
+macro(ocp_standalone_bench_enabled var)
+  set(${var} ON)
+  if(DEFINED OCP_BUILD_BENCH AND NOT OCP_BUILD_BENCH)
+    set(${var} OFF)
+  endif()
+  if(${var} AND NOT TARGET benchmark::benchmark)
+    find_package(benchmark QUIET)
+  endif()
+  if(NOT TARGET benchmark::benchmark)
+    set(${var} OFF)
   endif()
 endmacro()
