@@ -131,7 +131,7 @@ const char* to_string(StatusCode code);
 struct PredictStatus {
   StatusCode code = StatusCode::kOk;
   double beta = 0.0;    // beta_k of B6
-  double beta_q = 0.0;  // beta_Q of B5 (1 when the remainder bound is zero)
+  double beta_q = 0.0;  // beta_Q of B5 (1 when the remainder bound is zero, and with kSegments)
   /// Half-widths c_i of the remainder box (B3), the noise-free part of Q_hat.
   Eigen::VectorXd remainder_half_widths;
   bool ok() const { return code == StatusCode::kOk; }
@@ -154,7 +154,7 @@ struct Status {
   bool ok() const { return code == StatusCode::kOk || code == StatusCode::kNoRows; }
 };
 
-/// Since construction (reset() keeps them).
+/// Since construction (initialize() keeps them).
 struct SrEsmfCounters {
   std::uint64_t predictions = 0;
   std::uint64_t updates = 0;              // updates that changed the set
@@ -570,7 +570,7 @@ Status SrEsmf<Model>::update(const Measurement& y, const Input& u) {
   if (any_disjoint) ++counters_.disjoint_updates;
   set_ = work;
   st.delta = set_.delta;
-  ++counters_.updates;
+  if (st.blocks > st.blocks_skipped) ++counters_.updates;
   return st;
 }
 

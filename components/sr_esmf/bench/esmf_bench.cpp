@@ -8,6 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <vector>
 
 namespace {
@@ -16,6 +17,9 @@ using namespace ocp;
 using namespace ocp::esmf;
 
 constexpr double kDt = 0.05;  // 20 Hz, the pop-up missions' estimator rate
+
+// The machine is shared: the minimum over repetitions is the least disturbed estimate.
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 
 struct Scenario {
   AircraftEsmfModel model;
@@ -79,24 +83,24 @@ void run_step(benchmark::State& state, RemainderMethod method, ParameterChoice c
 void BM_AircraftStep(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, false);
 }
-BENCHMARK(BM_AircraftStep)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AircraftStep)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 // The same with the GPS fix (six blocks), every fifth step.
 void BM_AircraftStepWithGps(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, true);
 }
-BENCHMARK(BM_AircraftStepWithGps)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AircraftStepWithGps)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 void BM_AircraftStepVolume(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kVolume, false);
 }
-BENCHMARK(BM_AircraftStepVolume)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AircraftStepVolume)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 // The full interval Hessians (B3 literally: n (n + 1) / 2 hyper-dual evaluations per bound).
 void BM_AircraftStepFullHessian(benchmark::State& state) {
   run_step(state, RemainderMethod::kFullHessian, ParameterChoice::kTrace, false);
 }
-BENCHMARK(BM_AircraftStepFullHessian)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AircraftStepFullHessian)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 // The parts.
 void BM_RemainderF(benchmark::State& state) {
@@ -107,7 +111,7 @@ void BM_RemainderF(benchmark::State& state) {
     benchmark::DoNotOptimize(b.upper.data());
   }
 }
-BENCHMARK(BM_RemainderF)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RemainderF)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 void BM_RemainderH(benchmark::State& state) {
   const Scenario sc = make_scenario(RemainderMethod::kDirectional);
@@ -117,7 +121,7 @@ void BM_RemainderH(benchmark::State& state) {
     benchmark::DoNotOptimize(b.upper.data());
   }
 }
-BENCHMARK(BM_RemainderH)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RemainderH)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 void BM_JacobianF(benchmark::State& state) {
   const Scenario sc = make_scenario(RemainderMethod::kDirectional);
@@ -126,7 +130,7 @@ void BM_JacobianF(benchmark::State& state) {
     benchmark::DoNotOptimize(a.data());
   }
 }
-BENCHMARK(BM_JacobianF)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_JacobianF)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 // The NMPC's reachable sets: B1-B6 over a 20-step horizon (1 s at 20 Hz) for an input sequence.
 void BM_ReachableSets20(benchmark::State& state) {
@@ -144,7 +148,7 @@ void BM_ReachableSets20(benchmark::State& state) {
     if (sets.size() != inputs.size()) state.SkipWithError("reachable set failed");
   }
 }
-BENCHMARK(BM_ReachableSets20)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReachableSets20)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 }  // namespace
 
