@@ -50,8 +50,6 @@ std::string write(const std::string& name, const std::string& text) {
 }
 
 
-std::string bytes_of(const std::string& path) { return slurp(path); }
-
 // The simulator mission of ground_and_target, every topic recorded.
 std::string record_all_descriptor() {
   return write("record_all.yaml", "extends: " + kSrc + "/tests/data/ground_and_target.yaml\n"
@@ -66,7 +64,7 @@ TEST(Recording, LockstepRecordingIsTheSameFileInFourProcessesAndInOne) {
       << slurp(tmp("single.out"));
   const std::string a = multi + "/all.mcap", b = single + "/all.mcap";
   // Byte for byte: chunk boundaries follow logical time and sizes only.
-  const std::string bytes_a = bytes_of(a), bytes_b = bytes_of(b);
+  const std::string bytes_a = slurp(a), bytes_b = slurp(b);
   EXPECT_GT(bytes_a.size(), 100000u);
   EXPECT_TRUE(bytes_a == bytes_b) << "the files differ (" << bytes_a.size() << " and " << bytes_b.size() << " bytes)";
   const ocp::CompareResult cmp = ocp::compare_recordings(a, b);
@@ -179,6 +177,27 @@ TEST(Recording, ReplayReplacesTheSimulatorForTheEstimator) {
   EXPECT_TRUE(cmp.equal) << cmp.report();
   ASSERT_TRUE(cmp.topics.count("/spf/estimate"));
   EXPECT_GE(cmp.topics.at("/spf/estimate").compared, 390u);  // 20 s at 20 Hz
+}
+
+// align: first_message: the window's first selected message goes out at run time
+// time_shift_s, the rest keep their spacing (log time L at run time L - L_first + shift).
+TEST(Recording, AlignFirstMessageStartsTheSelectedTopicAtTheShift) {
+  const std::string file = write("align.yaml",
+      "deployment: align\nclock: {mode: lockstep, tick_hz: 100, speed: max}\nstop: {after_s: 5}\n"
+      "components:\n  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
+      "    params: {file: " + kGolden + ", topics: [/tracker/target], align: first_message, time_shift_s: 0.5,"
+      " start_s: 20}\n"
+      "record: {topics: [/tracker/target], file: align.mcap}\n");
+  const std::string out = tmp("align");
+  ASSERT_EQ(run({"launch", file, "--domain", "38", "--out", out, "-q"}, tmp("align.out")), 0) << slurp(tmp("align.out"));
+  std::vector<std::uint64_t> got, want;
+  ocp::McapReader(out + "/align.mcap").read({}, [&](const ocp::McapMessageView& m) { got.push_back(m.log_time_ns); });
+  ocp::McapReader(kGolden).read({.topics = {"/tracker/target"}, .start_ns = 20'000'000'000ull},
+                                [&](const ocp::McapMessageView& m) { want.push_back(m.log_time_ns); });
+  ASSERT_GT(got.size(), 40u);
+  ASSERT_GE(want.size(), got.size());
+  for (std::size_t i = 0; i < got.size(); ++i)
+    ASSERT_EQ(got[i], want[i] - want[0] + 500'000'000ull) << "message " << i;
 }
 
 // `ocp replay` in real time (x10) with `ocp record` attached: the replayed measurements arrive

@@ -10,9 +10,6 @@
 #include <ocp/mcap.hpp>
 #include <ocp/type_registry.hpp>
 
-#include <fnmatch.h>
-
-#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -27,11 +24,11 @@ class Recorder final : public Component {
  public:
   explicit Recorder(ComponentContext& ctx)
       : ctx_(ctx),
-        in_(ctx.serialized_inputs(ctx.param<std::vector<std::string>>(
-            "topics", {.default_value = std::vector<std::string>{"*"},
-                       .description = "topic globs (fnmatch; '*' matches every topic)"}))),
-        exclude_(ctx.param<std::vector<std::string>>("exclude", {.default_value = std::vector<std::string>{},
-            .description = "topic globs left out (e.g. /ocp/health, whose timings differ from run to run)"})),
+        in_(ctx.serialized_inputs(
+            ctx.param<std::vector<std::string>>("topics", {.default_value = std::vector<std::string>{"*"},
+                .description = "topic globs (fnmatch; '*' matches every topic)"}),
+            {.exclude = ctx.param<std::vector<std::string>>("exclude", {.default_value = std::vector<std::string>{},
+                .description = "topic globs left out (e.g. /ocp/health, whose timings differ from run to run)"})})),
         messages_(ctx.counter("messages")),
         bytes_(ctx.counter("bytes")),
         chunks_(ctx.counter("chunks")),
@@ -76,10 +73,6 @@ class Recorder final : public Component {
       writer_->add_metadata("ocp.deployment", meta);
       writer_->add_attachment("descriptor.yaml", "application/yaml", 0, 0, ctx_.deployment_yaml());
       for (const std::string& topic : in_.topics()) {
-        const bool excluded = std::any_of(exclude_.begin(), exclude_.end(), [&](const std::string& g) {
-          return fnmatch(g.c_str(), topic.c_str(), 0) == 0;
-        });
-        if (excluded) continue;
         const std::string type = in_.type_of(topic);
         auto s = schemas_.find(type);
         if (s == schemas_.end()) {
@@ -149,7 +142,6 @@ class Recorder final : public Component {
 
   ComponentContext ctx_;
   SerializedInputs in_;
-  std::vector<std::string> exclude_;
   Counter messages_, bytes_, chunks_, dropped_;
   std::string file_;
   McapWriterOptions options_;

@@ -85,19 +85,24 @@ class Replayer final : public Component {
       if (outputs_.find(from) == outputs_.end())
         ctx.config_error("remap", "a recorded topic that `topics` selects", "'" + from + "'");
     if (topics_.empty()) ctx.config_error("topics", "at least one recorded topic", "none matched in " + file_);
-    // The first message of the window (for align: first_message).
-    McapReadFilter f{topics_, window_start_, window_end_};
-    std::uint64_t first = UINT64_MAX;
-    for (const McapChunkIndex& c : reader_->chunk_indexes())
-      if (c.message_end_time >= window_start_ && c.message_start_time <= window_end_)
-        first = std::min(first, std::max(c.message_start_time, window_start_));
-    if (first != UINT64_MAX) {
-      // The chunk bound is a lower bound; the exact first time comes from reading that chunk.
-      f.end_ns = std::min<std::uint64_t>(window_end_, first + 1000000000ull);
-      std::uint64_t exact = UINT64_MAX;
-      reader_->read(f, [&](const McapMessageView& m) { exact = std::min(exact, m.log_time_ns); });
-      first_log_ns_ = exact;
+    // The first selected message of the window (for align: first_message): from the earliest
+    // chunks that hold a selected channel, read until one is found.
+    std::vector<std::uint16_t> ids;
+    for (const auto& [id, ch] : reader_->channels())
+      if (outputs_.count(ch.topic)) ids.push_back(id);
+    std::vector<const McapChunkIndex*> chunks;
+    for (const McapChunkIndex& c : reader_->chunk_indexes()) {
+      const bool holds = std::any_of(ids.begin(), ids.end(), [&](std::uint16_t id) { return c.message_index_offsets.count(id) > 0; });
+      if (holds && c.message_end_time >= window_start_ && c.message_start_time <= window_end_) chunks.push_back(&c);
     }
+    std::sort(chunks.begin(), chunks.end(), [](const auto* x, const auto* y) { return x->message_start_time < y->message_start_time; });
+    first_log_ns_ = UINT64_MAX;
+    for (const McapChunkIndex* c : chunks) {
+      if (c->message_start_time > first_log_ns_) break;
+      const McapReadFilter f{topics_, std::max(c->message_start_time, window_start_), std::min(c->message_end_time, window_end_)};
+      reader_->read(f, [&](const McapMessageView& m) { first_log_ns_ = std::min(first_log_ns_, m.log_time_ns); });
+    }
+    if (first_log_ns_ == UINT64_MAX) first_log_ns_ = window_start_;  // nothing in the window
   }
 
   void start() override {

@@ -846,9 +846,12 @@ std::unique_ptr<Assembly> Assembly::build(const DeploymentConfig& cfg, Diagnosti
       h.type_name = "ocp::msg::Health";
     }
     for (auto& [name, t] : a->topics_) {
-      const bool matched = std::any_of(g.globs.begin(), g.globs.end(), [&](const std::string& pat) {
-        return fnmatch(pat.c_str(), name.c_str(), 0) == 0;
-      });
+      auto any_glob = [&](const std::vector<std::string>& globs) {
+        return std::any_of(globs.begin(), globs.end(), [&](const std::string& pat) {
+          return fnmatch(pat.c_str(), name.c_str(), 0) == 0;
+        });
+      };
+      const bool matched = any_glob(g.globs) && !any_glob(g.options.exclude);
       const bool other_writer = name == "/ocp/health" ||
                                 std::any_of(t.writers.begin(), t.writers.end(),
                                             [&](const auto& w) { return w.first != g.component; });

@@ -1,5 +1,5 @@
-// Chi-square quantiles for the consistency tests (NEES, NIS), computed here rather than
-// hard-coded: the regularized lower incomplete gamma function P(k/2, x/2) by its power series
+// Chi-square quantiles for the consistency tests (NEES, NIS), computed, not tabulated: the
+// regularized lower incomplete gamma function P(k/2, x/2) by its power series
 // (x < a + 1) or its continued fraction (modified Lentz), and the quantile by bisection on the
 // CDF. Checked against tabulated values in ChiSquare.QuantilesMatchTables (sr_spf_test.cpp).
 #pragma once

@@ -40,6 +40,8 @@ bool read_header(const std::vector<std::uint8_t>& cdr, TimeNs* stamp_ns, std::ui
 bool write_stamp(std::vector<std::uint8_t>& cdr, TimeNs stamp_ns);
 
 struct SerializedInputOptions {
+  /// Topic globs left out even when a glob of serialized_inputs() matches them.
+  std::vector<std::string> exclude;
   /// Samples kept per topic until taken; the oldest beyond it are dropped (and counted).
   std::size_t depth = 4096;
   std::string description;
