@@ -146,6 +146,7 @@ class AircraftSimComponent final : public Component {
     read_sensor<3>(ctx, "accel", "m/s^2", p.sensors.accel, bounded);
     read_sensor<3>(ctx, "air_data", "m/s, rad, rad", p.sensors.air_data, bounded);
     read_sensor<1>(ctx, "baro", "m", p.sensors.baro, bounded);
+    read_sensor<3>(ctx, "attitude", "rad", p.sensors.attitude, bounded);
     auto& gps = p.sensors.gps;
     gps.enabled = ctx.param<bool>("sensors.gps.enabled", {.default_value = true});
     gps.rate_hz = ctx.param<double>("sensors.gps.rate_hz", {.unit = "Hz", .default_value = gps.rate_hz, .min = 1e-3});
@@ -290,6 +291,7 @@ class AircraftSimComponent final : public Component {
       m.accel_mps2()[i] = last_.accel_mps2(static_cast<int>(i));
       m.gps_position_m()[i] = last_.gps_position_m(static_cast<int>(i));
       m.gps_velocity_mps()[i] = last_.gps_velocity_mps(static_cast<int>(i));
+      m.attitude_rad()[i] = last_.attitude_rad(static_cast<int>(i));
     }
     m.airspeed_mps(last_.airspeed_mps);
     m.alpha_rad(last_.alpha_rad);
@@ -322,4 +324,4 @@ class AircraftSimComponent final : public Component {
 
 OCP_REGISTER_COMPONENT("ocp.sim.Aircraft", ocp::sim::AircraftSimComponent,
                        "SeaScan simulator: 6-DOF model, wind (steady, 1-cos gusts, Dryden), "
-                       "actuators with failures, sensors (gyro, accel, air data, baro, GPS)");
+                       "actuators with failures, sensors (gyro, accel, air data, baro, GPS, attitude)");

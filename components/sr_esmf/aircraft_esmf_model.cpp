@@ -11,30 +11,32 @@ namespace ocp::esmf {
 
 namespace {
 
-// The six error blocks of the 16-row layout, in row order; GPS position and velocity share the
+// The seven error blocks of the 19-row layout, in row order; GPS position and velocity share the
 // kSensorGps bit (one receiver, one fix) but have their own error ellipsoids.
 struct Block {
   std::uint32_t bit;
   int first_row;
   int rows;
 };
-constexpr std::array<Block, 6> kBlocks{{
+constexpr std::array<Block, 7> kBlocks{{
     {sim::kSensorGyro, spf::kRowGyroP, 3},
     {sim::kSensorAccel, spf::kRowAccelX, 3},
     {sim::kSensorAirData, spf::kRowAirspeed, 3},
     {sim::kSensorBaro, spf::kRowBaro, 1},
     {sim::kSensorGps, spf::kRowGpsNorth, 3},
     {sim::kSensorGps, spf::kRowGpsVelNorth, 3},
+    {sim::kSensorAttitude, kRowAttitudeRoll, 3},
 }};
 
-std::array<Eigen::MatrixXd, 6> bound_matrices(const sim::SensorErrorBounds& b) {
+std::array<Eigen::MatrixXd, 7> bound_matrices(const sim::SensorErrorBounds& b) {
   return {Eigen::MatrixXd(b.gyro),         Eigen::MatrixXd(b.accel),
           Eigen::MatrixXd(b.air_data),     Eigen::MatrixXd(b.baro),
-          Eigen::MatrixXd(b.gps_position), Eigen::MatrixXd(b.gps_velocity)};
+          Eigen::MatrixXd(b.gps_position), Eigen::MatrixXd(b.gps_velocity),
+          Eigen::MatrixXd(b.attitude)};
 }
 
-constexpr std::array<const char*, 6> kBoundNames{
-    {"gyro", "accel", "air_data", "baro", "gps_position", "gps_velocity"}};
+constexpr std::array<const char*, 7> kBoundNames{
+    {"gyro", "accel", "air_data", "baro", "gps_position", "gps_velocity", "attitude"}};
 
 [[noreturn]] void reject(const std::string& field, const std::string& value,
                          const std::string& expected) {
@@ -98,6 +100,7 @@ sim::SensorSuiteParams bounded_sensor_suite_params() {
   p.baro.noise.bounded = true;
   p.gps.position.bounded = true;
   p.gps.velocity.bounded = true;
+  p.attitude.noise.bounded = true;
   return p;
 }
 
@@ -143,11 +146,25 @@ AircraftEsmfModel::AircraftEsmfModel(const AircraftEsmfConfig& config) : config_
 }
 
 AircraftMeasurement AircraftEsmfModel::measurement(const sim::SensorSample& sample,
-                                                   std::uint32_t mask) const {
+                                                   std::uint32_t mask,
+                                                   double heading_reference_rad) const {
   AircraftMeasurement y;
   y.mask = mask & sample.valid_mask & usable_mask_;
   y.rows = spf::measurement_row_indices(y.mask);
-  y.values = spf::select_measurement(sample, y.mask);
+  const Eigen::VectorXd spf_rows = spf::select_measurement(sample, y.mask);
+  if ((y.mask & sim::kSensorAttitude) == 0) {
+    y.values = spf_rows;
+    return y;
+  }
+  y.rows.insert(y.rows.end(), {kRowAttitudeRoll, kRowAttitudePitch, kRowAttitudeHeading});
+  y.values.resize(spf_rows.size() + 3);
+  const double two_pi = 2.0 * sim::kPi;
+  const double heading = sample.attitude_rad(sim::kHeading);
+  const double turns = std::isfinite(heading_reference_rad)
+                           ? std::round((heading_reference_rad - heading) / two_pi)
+                           : 0.0;
+  y.values << spf_rows, sample.attitude_rad(sim::kRoll), sample.attitude_rad(sim::kPitch),
+      heading + two_pi * turns;
   return y;
 }
 

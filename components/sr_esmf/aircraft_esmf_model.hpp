@@ -11,8 +11,9 @@
 //   w_k     in E(0, Q), Q^(1/2) = diag(rate_i dt): per-state disturbance rates (unmodelled
 //           accelerations, turbulence, unknown wind, the filter's integration error)  (eq. 9)
 //   h       the rows of the sensor report present in the measurement, in spf::MeasurementRow
-//           order: gyro p q r | accel x y z | V alpha beta | baro h | GPS N E U, GPS vN vE vU
-//           (sim::ideal_measurements(), the simulator's own measurement models)   (eq. 8)
+//           order: gyro p q r | accel x y z | V alpha beta | baro h | GPS N E U, GPS vN vE vU,
+//           then this filter's own rows 16-18: the flight computer's attitude solution
+//           phi theta psi (sim::ideal_measurements(), the simulator's own models)  (eq. 8)
 //   v_k     each sensor's error in its bounded-mode ellipsoid (sim::SensorErrorBounds: noise
 //           plus constant bias): measurement_blocks(), one block per ellipsoid, for the
 //           filter's sequential updates; measurement_bound_sqrt() is the product bound
@@ -41,6 +42,15 @@ namespace ocp::esmf {
 inline constexpr int kAircraftStateDim = aircraft::kNumStates;  // 12
 
 using AircraftInput = aircraft::InputVector<double>;
+
+/// Rows after the SR-SPF's 16 (spf::MeasurementRow): the attitude solution (sim kSensorAttitude),
+/// which the SR-SPF does not use.
+enum AttitudeRow : int {
+  kRowAttitudeRoll = spf::kNumMeasurementRows,  // 16: phi
+  kRowAttitudePitch,                            // 17: theta
+  kRowAttitudeHeading,                          // 18: psi (unwrapped near the set, see measurement())
+};
+inline constexpr int kNumAircraftMeasurementRows = spf::kNumMeasurementRows + 3;
 
 /// The rows of one sensor report the filter uses.
 struct AircraftMeasurement {
@@ -98,9 +108,13 @@ class AircraftEsmfModel
   std::uint32_t usable_mask() const { return usable_mask_; }
 
   /// The measurement from a report: the sensors of `mask` that sampled (valid_mask) and have a
-  /// bound.
+  /// bound. The attitude solution's heading is reported in (-pi, pi]; the state's psi is not
+  /// wrapped, so the heading row is moved by the multiple of 2 pi that puts it nearest
+  /// `heading_reference_rad` (the set's centre psi; the true psi is then that row's value within
+  /// its error bound as long as the set's psi half-width is below pi minus that bound).
   AircraftMeasurement measurement(const sim::SensorSample& sample,
-                                  std::uint32_t mask = 0xffffffffu) const;
+                                  std::uint32_t mask = 0xffffffffu,
+                                  double heading_reference_rad = 0.0) const;
 
   template <typename T>
   Eigen::Matrix<T, kAircraftStateDim, 1> step(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
@@ -125,7 +139,11 @@ class AircraftEsmfModel
         spf::stack_measurements(sim::ideal_measurements(x, ut, wind, config_.params));
     Eigen::Matrix<T, Eigen::Dynamic, 1> out(static_cast<Eigen::Index>(y.rows.size()));
     for (std::size_t i = 0; i < y.rows.size(); ++i) {
-      out(static_cast<Eigen::Index>(i)) = all(y.rows[i]);
+      const int r = y.rows[i];
+      out(static_cast<Eigen::Index>(i)) = r < spf::kNumMeasurementRows ? all(r)
+                                          : r == kRowAttitudeRoll      ? x(aircraft::kPhi)
+                                          : r == kRowAttitudePitch     ? x(aircraft::kTheta)
+                                                                       : x(aircraft::kPsi);
     }
     return out;
   }
@@ -140,9 +158,9 @@ class AircraftEsmfModel
  private:
   AircraftEsmfConfig config_;
   std::uint32_t usable_mask_ = 0;
-  // Lower triangular square roots of the six error ellipsoids (gyro, accel, air data, baro, GPS
-  // position, GPS velocity), in measurement-row order.
-  std::array<Eigen::MatrixXd, 6> block_sqrt_;
+  // Lower triangular square roots of the seven error ellipsoids (gyro, accel, air data, baro, GPS
+  // position, GPS velocity, attitude), in measurement-row order.
+  std::array<Eigen::MatrixXd, 7> block_sqrt_;
 };
 
 }  // namespace ocp::esmf

@@ -40,6 +40,7 @@ sim::SensorSample to_sample(const msg::SensorReport& r) {
     s.accel_mps2(i) = r.accel_mps2()[k];
     s.gps_position_m(i) = r.gps_position_m()[k];
     s.gps_velocity_mps(i) = r.gps_velocity_mps()[k];
+    s.attitude_rad(i) = r.attitude_rad()[k];
   }
   s.airspeed_mps = r.airspeed_mps();
   s.alpha_rad = r.alpha_rad();

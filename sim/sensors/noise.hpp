@@ -65,6 +65,7 @@ enum class SensorStream : std::uint64_t {
   kBaro = 4,
   kGpsPosition = 5,
   kGpsVelocity = 6,
+  kAttitude = 7,
   kTargetRangeBearing = 16,  // sim/target
 };
 

@@ -36,6 +36,13 @@ double sample_period_s(const SampleSchedule& s, double dt_s) {
 
 }  // namespace
 
+double wrap_heading(double psi_rad) {
+  const double two_pi = 2.0 * kPi;
+  double w = std::remainder(psi_rad, two_pi);  // [-pi, pi]
+  if (w <= -kPi) w += two_pi;
+  return w;
+}
+
 void validate_sensor_suite_params(const SensorSuiteParams& params, double dt_s) {
   validate_sensor(params.gyro, dt_s, "gyro");
   validate_sensor(params.accel, dt_s, "accel");
@@ -44,6 +51,7 @@ void validate_sensor_suite_params(const SensorSuiteParams& params, double dt_s) 
   static_cast<void>(SampleSchedule(params.gps.timing(), dt_s, field("gps")));
   validate_noise_params(params.gps.position, field("gps.position"));
   validate_noise_params(params.gps.velocity, field("gps.velocity"));
+  validate_sensor(params.attitude, dt_s, "attitude");
 }
 
 SensorErrorBounds sensor_error_bounds(const SensorSuiteParams& params) {
@@ -53,6 +61,7 @@ SensorErrorBounds sensor_error_bounds(const SensorSuiteParams& params) {
   validate_noise_params(params.baro.noise, field("baro.noise"));
   validate_noise_params(params.gps.position, field("gps.position"));
   validate_noise_params(params.gps.velocity, field("gps.velocity"));
+  validate_noise_params(params.attitude.noise, field("attitude.noise"));
   SensorErrorBounds b;
   b.gyro = bound_or_zero(params.gyro.noise);
   b.accel = bound_or_zero(params.accel.noise);
@@ -60,6 +69,7 @@ SensorErrorBounds sensor_error_bounds(const SensorSuiteParams& params) {
   b.baro = bound_or_zero(params.baro.noise);
   b.gps_position = bound_or_zero(params.gps.position);
   b.gps_velocity = bound_or_zero(params.gps.velocity);
+  b.attitude = bound_or_zero(params.attitude.noise);
   return b;
 }
 
@@ -97,6 +107,8 @@ SensorSuite::SensorSuite(const SensorSuiteParams& params, double dt_s, std::uint
       gps_position_(gps_schedule_, params_.gps.position, dt_s, seed, SensorStream::kGpsPosition),
       gps_velocity_(gps_schedule_, params_.gps.velocity, dt_s, seed, SensorStream::kGpsVelocity),
       gps_time_(gps_schedule_.latency_ticks()),
+      attitude_(SampleSchedule(params_.attitude.timing(), dt_s, field("attitude")),
+                params_.attitude.noise, dt_s, seed, SensorStream::kAttitude),
       bounds_(sensor_error_bounds(params_)) {}
 
 SensorSample SensorSuite::step(double t_s, const aircraft::StateVector<double>& x,
@@ -131,6 +143,10 @@ SensorSample SensorSuite::step(double t_s, const aircraft::StateVector<double>& 
       sample_.gps_time_s = gps_time_.delayed(gps_schedule_.latency_ticks());
       mask |= kSensorGps;
     }
+  }
+  if (attitude_.step(tick_, truth.attitude_rad, &sample_.attitude_rad)) {
+    sample_.attitude_rad(kHeading) = wrap_heading(sample_.attitude_rad(kHeading));
+    mask |= kSensorAttitude;
   }
   sample_.time_s = t_s;
   sample_.valid_mask = mask;

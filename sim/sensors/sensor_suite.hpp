@@ -43,6 +43,17 @@ inline constexpr std::uint32_t kSensorAccel = 2;
 inline constexpr std::uint32_t kSensorAirData = 4;
 inline constexpr std::uint32_t kSensorBaro = 8;
 inline constexpr std::uint32_t kSensorGps = 16;
+inline constexpr std::uint32_t kSensorAttitude = 32;
+
+/// Indices of the attitude vector (roll, pitch, heading).
+enum AttitudeIndex : int {
+  kRoll = 0,     // phi [rad]
+  kPitch = 1,    // theta [rad]
+  kHeading = 2,  // psi [rad], reported wrapped to (-pi, pi]
+};
+
+/// Heading wrapped to (-pi, pi].
+double wrap_heading(double psi_rad);
 
 /// Indices of the air-data vector (V, alpha, beta).
 enum AirDataIndex : int {
@@ -87,6 +98,11 @@ struct SensorSuiteParams {
   SensorParams<1> baro{true, 20.0, 0.0, white_noise<1>(Eigen::Matrix<double, 1, 1>(1.0))};
   // GPS position [m] and velocity [m/s], north, east, up.
   GpsParams gps;
+  // The flight computer's attitude solution (AHRS) as the payload receives it: roll, pitch,
+  // heading [rad] (README.md).
+  SensorParams<3> attitude{true, 20.0, 0.0,
+                           white_noise<3>(Eigen::Vector3d(0.5 * kPi / 180.0, 0.5 * kPi / 180.0,
+                                                          1.0 * kPi / 180.0))};
 };
 
 /// Throws std::invalid_argument naming the field ("SensorSuiteParams.gps.rate_hz = 3: expected
@@ -102,6 +118,7 @@ struct SensorErrorBounds {
   Eigen::Matrix<double, 1, 1> baro = Eigen::Matrix<double, 1, 1>::Zero();  // [m^2]
   Eigen::Matrix3d gps_position = Eigen::Matrix3d::Zero();  // [m^2], north, east, up
   Eigen::Matrix3d gps_velocity = Eigen::Matrix3d::Zero();  // [m/s]^2, north, east, up
+  Eigen::Matrix3d attitude = Eigen::Matrix3d::Zero();      // [rad^2], roll, pitch, heading
 };
 
 /// The bounds the suite built from `params` will honour (for configuring an estimator without
@@ -119,6 +136,7 @@ struct IdealMeasurements {
   T baro_altitude_m;                      // up
   aircraft::Vector3<T> gps_position_m;    // north, east, up
   aircraft::Vector3<T> gps_velocity_mps;  // north, east, up (ground velocity, wind included)
+  aircraft::Vector3<T> attitude_rad;      // roll phi, pitch theta, heading psi (not wrapped)
 };
 
 template <typename T, typename P>
@@ -135,6 +153,7 @@ IdealMeasurements<T> ideal_measurements(const aircraft::StateVector<T>& x,
   m.gps_position_m << x(kX), x(kY), x(kH);
   const Vector3<T> v_ned = ground_velocity_ned(x, wind_ned_mps);
   m.gps_velocity_mps << v_ned(0), v_ned(1), -v_ned(2);
+  m.attitude_rad << x(kPhi), x(kTheta), x(kPsi);
   return m;
 }
 
@@ -154,6 +173,7 @@ struct SensorSample {
   Eigen::Vector3d gps_position_m = Eigen::Vector3d::Constant(kNaN);    // north, east, up
   Eigen::Vector3d gps_velocity_mps = Eigen::Vector3d::Constant(kNaN);  // north, east, up
   double gps_time_s = kNaN;          // time of validity of the GPS fix (report time - latency)
+  Eigen::Vector3d attitude_rad = Eigen::Vector3d::Constant(kNaN);  // roll, pitch, heading
 
   bool has(std::uint32_t bit) const { return (valid_mask & bit) != 0; }
 };
@@ -186,6 +206,7 @@ class SensorSuite {
   const SampleSchedule& air_data_schedule() const { return air_data_.schedule; }
   const SampleSchedule& baro_schedule() const { return baro_.schedule; }
   const SampleSchedule& gps_schedule() const { return gps_schedule_; }
+  const SampleSchedule& attitude_schedule() const { return attitude_.schedule; }
 
  private:
   template <int N>
@@ -212,6 +233,7 @@ class SensorSuite {
   Channel<3> gps_position_;
   Channel<3> gps_velocity_;
   DelayLine<double> gps_time_;  // truth times, for the fix's time of validity
+  Channel<3> attitude_;
 
   SensorErrorBounds bounds_;
   SensorSample sample_;

@@ -4,7 +4,9 @@
 //
 // The flight test's length and number of seeds can be raised from the environment:
 //   OCP_ESMF_FLIGHT_SEEDS (default 3), OCP_ESMF_FLIGHT_SECONDS (default 40),
-//   OCP_ESMF_FLIGHT_SCALE (default 0.2: sensor bounds, disturbance and initial set scaled)
+//   OCP_ESMF_FLIGHT_SCALE (default 1: the default sensor suite in bounded mode; sensor bounds,
+//   disturbance and initial set scaled together), OCP_ESMF_FLIGHT_SENSOR_SCALE and
+//   OCP_ESMF_FLIGHT_DISTURBANCE_SCALE (further factors on the sensors or the disturbance alone)
 // e.g. the 50 seeds of 3 minutes: OCP_ESMF_FLIGHT_SEEDS=50 OCP_ESMF_FLIGHT_SECONDS=180.
 #include "aircraft_esmf_model.hpp"
 #include "sr_esmf.hpp"
@@ -27,8 +29,9 @@ namespace {
 
 using namespace ocp::aircraft;
 
-constexpr std::uint32_t kAllSensors =
-    sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData | sim::kSensorBaro | sim::kSensorGps;
+constexpr std::uint32_t kAllSensors = sim::kSensorGyro | sim::kSensorAccel |
+                                      sim::kSensorAirData | sim::kSensorBaro | sim::kSensorGps |
+                                      sim::kSensorAttitude;
 
 AircraftEsmfConfig bounded_config() {
   AircraftEsmfConfig c;
@@ -74,6 +77,7 @@ sim::SensorSample full_sample() {
   s.baro_altitude_m = 100.0;
   s.gps_position_m << 10.0, 20.0, 101.0;
   s.gps_velocity_mps << 24.0, 1.0, 0.5;
+  s.attitude_rad << 0.1, 0.05, 3.0;
   return s;
 }
 
@@ -93,7 +97,32 @@ TEST(AircraftEsmfModel, MeasurementTakesTheSensorsThatSampledAndHaveABound) {
   c.sensor_bounds.accel.setZero();
   const AircraftEsmfModel partial(c);
   EXPECT_EQ(partial.usable_mask(), kAllSensors & ~sim::kSensorAccel);
-  EXPECT_EQ(partial.measurement(full_sample()).values.size(), 13);
+  EXPECT_EQ(partial.measurement(full_sample()).values.size(), 16);
+}
+
+TEST(AircraftEsmfModel, AttitudeRowsFollowTheSpfRowsWithTheHeadingUnwrappedNearTheSet) {
+  const AircraftEsmfModel model(bounded_config());
+  sim::SensorSample s = full_sample();
+  const AircraftMeasurement y = model.measurement(s);
+  ASSERT_EQ(y.values.size(), kNumAircraftMeasurementRows);
+  EXPECT_EQ(y.rows.back(), kRowAttitudeHeading);
+  EXPECT_EQ(y.values(16), 0.1);  // roll
+  EXPECT_EQ(y.values(17), 0.05);
+  EXPECT_EQ(y.values(18), 3.0);  // reference 0: already nearest
+  // The set's centre has turned past +pi (psi = 3.4): a reported -2.9 is 2 pi - 2.9 away from
+  // -2.9 + 2 pi = 3.38, the nearest.
+  s.attitude_rad(2) = -2.9;
+  EXPECT_NEAR(model.measurement(s, 0xffffffffu, 3.4).values(18), -2.9 + 2.0 * sim::kPi, 1e-15);
+  // Several turns: psi = -13 (two turns left) and a reading of 0.1 rad.
+  s.attitude_rad(2) = 0.1;
+  EXPECT_NEAR(model.measurement(s, 0xffffffffu, -12.5).values(18), 0.1 - 4.0 * sim::kPi, 1e-12);
+  // h: the state's phi, theta, psi (not wrapped).
+  StateVector<double> x = trim(AircraftParams{}, TrimRequest{}).state;
+  x(kPsi) = 7.0;
+  const Eigen::VectorXd h = model.h(x, InputVector<double>::Zero(), y);
+  EXPECT_EQ(h(16), x(kPhi));
+  EXPECT_EQ(h(17), x(kTheta));
+  EXPECT_EQ(h(18), 7.0);
 }
 
 TEST(AircraftEsmfModel, MeasurementIsTheSimulatorsIdealMeasurement) {
@@ -103,7 +132,7 @@ TEST(AircraftEsmfModel, MeasurementIsTheSimulatorsIdealMeasurement) {
   const Eigen::VectorXd h = model.h(t.state, t.input, y);
   const auto m = sim::ideal_measurements(t.state, t.input, Eigen::Vector3d::Zero().eval(),
                                          AircraftParams{});
-  ASSERT_EQ(h.size(), 16);
+  ASSERT_EQ(h.size(), kNumAircraftMeasurementRows);
   EXPECT_EQ(h.segment<3>(spf::kRowAccelX), m.accel_mps2);
   EXPECT_EQ(h.segment<3>(spf::kRowGpsVelNorth), m.gps_velocity_mps);
   EXPECT_EQ(h(spf::kRowBaro), m.baro_altitude_m);
@@ -116,10 +145,11 @@ TEST(AircraftEsmfModel, ProductMeasurementBoundHoldsEveryStackOfSensorErrors) {
   const AircraftMeasurement y = model.measurement(full_sample());
   const Eigen::MatrixXd l = lower_triangular_sqrt(model.measurement_bound_sqrt(y));
   const sim::SensorErrorBounds b = default_bounded_sensor_errors();
-  const Eigen::Matrix3d blocks[] = {b.gyro, b.accel, b.air_data, b.gps_position, b.gps_velocity};
+  const Eigen::Matrix3d blocks[] = {b.gyro,         b.accel,        b.air_data,
+                                    b.gps_position, b.gps_velocity, b.attitude};
   sim::NoiseRng rng(5);
   for (int k = 0; k < 2000; ++k) {
-    Eigen::VectorXd e(16);
+    Eigen::VectorXd e(kNumAircraftMeasurementRows);
     const auto draw3 = [&](const Eigen::Matrix3d& m) {
       return test::sample_in_ellipsoid<3>(rng, Eigen::Matrix3d(m.llt().matrixL()), 1.0);
     };
@@ -129,6 +159,7 @@ TEST(AircraftEsmfModel, ProductMeasurementBoundHoldsEveryStackOfSensorErrors) {
     e(9) = (rng.uniform() < 0.5 ? -1.0 : 1.0) * std::sqrt(b.baro(0, 0)) * sim::kBoundedRadius;
     e.segment<3>(10) = draw3(blocks[3]);
     e.segment<3>(13) = draw3(blocks[4]);
+    e.segment<3>(16) = draw3(blocks[5]);
     EXPECT_LE(l.triangularView<Eigen::Lower>().solve(e).squaredNorm(), 1.0 + 1e-9);
   }
 }
@@ -181,6 +212,11 @@ struct FlightSetup {
   // Scales the sensor noise bounds, the process disturbance bound and the initial set of the
   // default configuration together (1: the default sensor suite in bounded mode).
   double scale = 1.0;
+  // Separate factors on top of `scale` (1: as `scale`).
+  double sensor_scale = 1.0;
+  double disturbance_scale = 1.0;
+  // The flight computer's attitude solution (sim kSensorAttitude) among the measurements.
+  bool attitude = true;
   SrEsmfOptions options;
 };
 
@@ -212,21 +248,23 @@ FlightStats fly(std::uint64_t seed, const FlightSetup& setup) {
   const Autopilot autopilot{trimmed.input, trimmed.state(kTheta), 100.0};
 
   sim::SensorSuiteParams sensor_params = bounded_sensor_suite_params();
-  sensor_params.gyro.noise.sigma *= setup.scale;
-  sensor_params.accel.noise.sigma *= setup.scale;
-  sensor_params.air_data.noise.sigma *= setup.scale;
-  sensor_params.baro.noise.sigma *= setup.scale;
-  sensor_params.gps.position.sigma *= setup.scale;
-  sensor_params.gps.velocity.sigma *= setup.scale;
+  sensor_params.gyro.noise.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.accel.noise.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.air_data.noise.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.baro.noise.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.gps.position.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.gps.velocity.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.attitude.noise.sigma *= setup.scale * setup.sensor_scale;
+  sensor_params.attitude.enabled = setup.attitude;
   AircraftEsmfConfig config;
   config.sensor_bounds = sim::sensor_error_bounds(sensor_params);
   config.rk4_substeps = kSubsteps;
   AircraftDisturbanceBound& d = config.disturbance;
-  d.airspeed_mps2 *= setup.scale;
-  d.flow_angle_radps *= setup.scale;
-  d.body_rate_radps2 *= setup.scale;
-  d.attitude_radps *= setup.scale;
-  d.position_mps *= setup.scale;
+  d.airspeed_mps2 *= setup.scale * setup.disturbance_scale;
+  d.flow_angle_radps *= setup.scale * setup.disturbance_scale;
+  d.body_rate_radps2 *= setup.scale * setup.disturbance_scale;
+  d.attitude_radps *= setup.scale * setup.disturbance_scale;
+  d.position_mps *= setup.scale * setup.disturbance_scale;
   const AircraftEsmfModel model(config);
   sim::SensorSuite sensors(sensor_params, kSimDt, seed);
   sim::NoiseRng rng(sim::stream_seed(seed, 1000));
@@ -260,7 +298,8 @@ FlightStats fly(std::uint64_t seed, const FlightSetup& setup) {
     // Update with the report of this tick (h at the surfaces now applied), then predict.
     const sim::SensorSample sample = sensors.step(tick * kSimDt, x, u, calm, params);
     ++tick;
-    const Status s = filter.update(model.measurement(sample), u);
+    const Status s =
+        filter.update(model.measurement(sample, 0xffffffffu, filter.center()(kPsi)), u);
     if (s.code != StatusCode::kOk) {
       ++st.not_ok;
       failed = true;
@@ -300,12 +339,14 @@ FlightStats fly(std::uint64_t seed, const FlightSetup& setup) {
 constexpr double kDeg = 57.29577951308232;
 
 TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
-  // Sensors, disturbance and initial set at a fifth of the default suite's (the default suite
-  // itself: the next test). Turns of +-30 deg bank, altitude and airspeed hold.
+  // The default sensor suite in bounded mode, the flight computer's attitude solution included
+  // (without it: the next test). Turns of +-30 deg bank, altitude and airspeed hold.
   const int seeds = env_int("OCP_ESMF_FLIGHT_SEEDS", 3);
   FlightSetup setup;
   setup.seconds = env_int("OCP_ESMF_FLIGHT_SECONDS", 40);
-  setup.scale = env_double("OCP_ESMF_FLIGHT_SCALE", 0.2);
+  setup.scale = env_double("OCP_ESMF_FLIGHT_SCALE", 1.0);
+  setup.sensor_scale = env_double("OCP_ESMF_FLIGHT_SENSOR_SCALE", 1.0);
+  setup.disturbance_scale = env_double("OCP_ESMF_FLIGHT_DISTURBANCE_SCALE", 1.0);
   for (const ParameterChoice choice : {ParameterChoice::kTrace, ParameterChoice::kVolume}) {
     setup.options.parameter_choice = choice;
     int checks = 0;
@@ -331,25 +372,28 @@ TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
         "%.2f %.2f %.2f m, attitude %.2f %.2f %.2f deg (max |phi| %.0f deg)\n",
         setup.scale, name, seeds, setup.seconds, inside, checks, pos(0), pos(1), pos(2),
         att(0) * kDeg, att(1) * kDeg, att(2) * kDeg, max_phi * kDeg);
-    // Not a useless set.
-    EXPECT_LT(pos(0), 5.0) << name;
-    EXPECT_LT(att(0) * kDeg, 5.0) << name;
+    // Not a useless set (README.md "Measured": 29 / 18 m and 4.4 / 4.0 deg at the defaults).
+    EXPECT_LT(pos(0), 40.0 * setup.scale) << name;
+    EXPECT_LT(att(0) * kDeg, 6.0 * setup.scale) << name;
   }
 }
 
-TEST(AircraftEsmf, WithTheDefaultSensorSuiteTheSetsGrowButAreNeverSilentlyWrong) {
-  // At the default suite's bounds the linearisation remainders of the accelerometer and GPS
-  // velocity rows exceed those sensors' own bounds and the sets grow from step to step (README.md
+TEST(AircraftEsmf, WithoutTheAttitudeSolutionTheSetsGrowButAreNeverSilentlyWrong) {
+  // Without the attitude rows, attitude is seen only through the GPS velocity at 4 Hz; at the
+  // default suite's bounds the linearisation remainders of the accelerometer and GPS velocity
+  // rows exceed those sensors' own bounds and the sets grow from step to step (README.md
   // "Limits"); the guarantee still holds at every step until a status says it no longer can
   // (the state box leaves the model's domain).
   FlightSetup setup;
   setup.seconds = 20.0;
   setup.scale = 1.0;
+  setup.attitude = false;
   const FlightStats st = fly(1, setup);
   EXPECT_EQ(st.inside_before_first_failure, st.checks_before_first_failure);
   EXPECT_GT(st.checks_before_first_failure, 10);
+  EXPECT_GT(st.not_ok, 0);  // the attitude rows are what keeps the default suite's sets bounded
   std::printf(
-      "[ flight ] scale 1.00, trace: inside %d/%d steps before the first failing status "
+      "[ flight ] scale 1.00, no attitude, trace: inside %d/%d steps before the first failing status "
       "(%d failing), final attitude semi-axes %.1f %.1f %.1f deg\n",
       st.inside_before_first_failure, st.checks_before_first_failure, st.not_ok,
       st.final_attitude_axes(0) * kDeg, st.final_attitude_axes(1) * kDeg,

@@ -65,6 +65,8 @@ SensorSuiteParams quiet_params() {
   p.gps.rate_hz = 100.0;
   p.gps.position = NoiseParams<3>{};
   p.gps.velocity = NoiseParams<3>{};
+  p.attitude.noise = NoiseParams<3>{};
+  p.attitude.rate_hz = 100.0;
   return p;
 }
 
@@ -93,7 +95,8 @@ TEST(SensorSuite, ZeroNoiseReproducesTheTruthExactly) {
     const Eigen::Vector3d wind(10.0 * uni(rng), 10.0 * uni(rng), 2.0 * uni(rng));
 
     const SensorSample s = suite.step(k * kDt, x, u, wind, ap);
-    ASSERT_EQ(s.valid_mask, kSensorGyro | kSensorAccel | kSensorAirData | kSensorBaro | kSensorGps);
+    ASSERT_EQ(s.valid_mask,
+              kSensorGyro | kSensorAccel | kSensorAirData | kSensorBaro | kSensorGps | kSensorAttitude);
     EXPECT_EQ(s.gyro_radps, Eigen::Vector3d(x(aircraft::kP), x(aircraft::kQ), x(aircraft::kR)));
     EXPECT_EQ(s.accel_mps2, aircraft::specific_force_body(x, u, ap));
     EXPECT_EQ(s.airspeed_mps, x(aircraft::kV));
@@ -105,7 +108,24 @@ TEST(SensorSuite, ZeroNoiseReproducesTheTruthExactly) {
     EXPECT_EQ(s.gps_velocity_mps, Eigen::Vector3d(v_ned(0), v_ned(1), -v_ned(2)));
     EXPECT_EQ(s.gps_time_s, k * kDt);
     EXPECT_EQ(s.time_s, k * kDt);
+    EXPECT_EQ(s.attitude_rad(kRoll), x(aircraft::kPhi));
+    EXPECT_EQ(s.attitude_rad(kPitch), x(aircraft::kTheta));
+    EXPECT_EQ(s.attitude_rad(kHeading), wrap_heading(x(aircraft::kPsi)));
   }
+}
+
+TEST(SensorSuite, AttitudeHeadingIsWrappedToPlusMinusPi) {
+  EXPECT_EQ(wrap_heading(0.25), 0.25);
+  EXPECT_EQ(wrap_heading(kPi), kPi);
+  EXPECT_NEAR(wrap_heading(-kPi), kPi, 1e-15);
+  EXPECT_NEAR(wrap_heading(3.0 * kPi + 0.5), -kPi + 0.5, 1e-12);
+  EXPECT_NEAR(wrap_heading(-2.0 * kPi - 0.5), -0.5, 1e-12);
+  SensorSuite suite(quiet_params(), kDt, 1);
+  State x = cruise_state();
+  x(aircraft::kPsi) = 7.0;  // more than a turn: the state's heading is not wrapped
+  const SensorSample s = run(suite, 1, x).front();
+  ASSERT_TRUE(s.has(kSensorAttitude));
+  EXPECT_NEAR(s.attitude_rad(kHeading), 7.0 - 2.0 * kPi, 1e-12);
 }
 
 TEST(SensorSuite, GpsVelocityIncludesTheWind) {
@@ -130,9 +150,10 @@ TEST(SensorSuite, ValidSampleCountOverTenSecondsIsRateTimesTen) {
   p.air_data.rate_hz = 25.0;
   p.baro.rate_hz = 20.0;
   p.gps.rate_hz = 4.0;
+  p.attitude.rate_hz = 20.0;
   SensorSuite suite(p, kDt, 3);
   const std::vector<SensorSample> samples = run(suite, 1000);  // 10 s
-  int gyro = 0, accel = 0, air = 0, baro = 0, gps = 0;
+  int gyro = 0, accel = 0, air = 0, baro = 0, gps = 0, attitude = 0;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const SensorSample& s = samples[k];
     gyro += s.has(kSensorGyro);
@@ -140,8 +161,10 @@ TEST(SensorSuite, ValidSampleCountOverTenSecondsIsRateTimesTen) {
     air += s.has(kSensorAirData);
     baro += s.has(kSensorBaro);
     gps += s.has(kSensorGps);
+    attitude += s.has(kSensorAttitude);
     EXPECT_EQ(s.has(kSensorGps), k % 25 == 0) << "tick " << k;  // 4 Hz at 100 Hz: every 25th
   }
+  EXPECT_EQ(attitude, 200);
   EXPECT_EQ(gyro, 1000);
   EXPECT_EQ(accel, 500);
   EXPECT_EQ(air, 250);
@@ -156,9 +179,11 @@ TEST(SensorSuite, DisabledSensorNeverReports) {
   SensorSuiteParams p = quiet_params();
   p.air_data.enabled = false;
   p.gps.enabled = false;
+  p.attitude.enabled = false;
   SensorSuite suite(p, kDt, 3);
   for (const SensorSample& s : run(suite, 100)) {
     EXPECT_EQ(s.valid_mask, kSensorGyro | kSensorAccel | kSensorBaro);
+    EXPECT_TRUE(std::isnan(s.attitude_rad(kRoll)));
     EXPECT_TRUE(std::isnan(s.airspeed_mps));
     EXPECT_TRUE(std::isnan(s.gps_position_m(0)));
     EXPECT_TRUE(std::isnan(s.gps_time_s));
@@ -456,6 +481,10 @@ TEST(Noise, SensorErrorBoundsMatchTheSuiteAndAreZeroInGaussianMode) {
   EXPECT_TRUE(b.accel.isApprox(5.0 * 0.05 * 0.05 * Eigen::Matrix3d::Identity()));
   EXPECT_TRUE(b.gyro.isZero(0.0));
   EXPECT_TRUE(b.gps_position.isZero(0.0));
+  EXPECT_TRUE(b.attitude.isZero(0.0));
+  p.attitude.noise.bounded = true;
+  const double roll = 0.5 * kPi / 180.0;
+  EXPECT_NEAR(sensor_error_bounds(p).attitude(0, 0), 5.0 * roll * roll, 1e-18);
 }
 
 TEST(NoiseRng, EngineIsTheStandardMt19937_64) {
@@ -568,6 +597,12 @@ TEST(SensorSuite, InvalidParametersThrowNamingTheField) {
   p = {};
   p.air_data.latency_s = 11.0;
   expect_invalid(build(p), "SensorSuiteParams.air_data.latency_s");
+  p = {};
+  p.attitude.rate_hz = 30.0;
+  expect_invalid(build(p), "SensorSuiteParams.attitude.rate_hz = 30");
+  p = {};
+  p.attitude.noise.sigma(2) = -1.0;
+  expect_invalid(build(p), "SensorSuiteParams.attitude.noise.sigma");
   p = {};
   p.air_data.noise.sigma(1) = -1.0;
   expect_invalid(build(p), "SensorSuiteParams.air_data.noise.sigma");
