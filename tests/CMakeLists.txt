@@ -30,3 +30,11 @@ ocp_link_components(mission_test)
 target_compile_definitions(mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(mission_test)
 gtest_discover_tests(mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+
+# The SR-ESMF component's guarantee on the way-point flight, in this process.
+add_executable(esmf_mission_test esmf_mission_test.cpp)
+target_link_libraries(esmf_mission_test PRIVATE ocp_core ocp_sr_esmf_core GTest::gtest_main)
+ocp_link_components(esmf_mission_test)
+target_compile_definitions(esmf_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ocp_set_warnings(esmf_mission_test)
+gtest_discover_tests(esmf_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)

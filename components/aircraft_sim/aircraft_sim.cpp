@@ -48,6 +48,23 @@ AircraftSimulator::AircraftSimulator(const AircraftSimParams& params, std::uint6
   x_(aircraft::kY) = params_.initial.east_m;
 }
 
+void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s) {
+  for (const SensorFault& f : faults) {
+    if (!(t_s >= f.at_s && t_s < f.until_s)) continue;
+    if (f.sensor == "gyro" && s.has(kSensorGyro)) s.gyro_radps += f.offset;
+    if (f.sensor == "accel" && s.has(kSensorAccel)) s.accel_mps2 += f.offset;
+    if (f.sensor == "air_data" && s.has(kSensorAirData)) {
+      s.airspeed_mps += f.offset(0);
+      s.alpha_rad += f.offset(1);
+      s.beta_rad += f.offset(2);
+    }
+    if (f.sensor == "baro" && s.has(kSensorBaro)) s.baro_altitude_m += f.offset(0);
+    if (f.sensor == "gps_position" && s.has(kSensorGps)) s.gps_position_m += f.offset;
+    if (f.sensor == "gps_velocity" && s.has(kSensorGps)) s.gps_velocity_mps += f.offset;
+    if (f.sensor == "attitude" && s.has(kSensorAttitude)) s.attitude_rad += f.offset;
+  }
+}
+
 StepResult AircraftSimulator::step(double t_s, const aircraft::InputVector<double>& command) {
   using namespace ocp::aircraft;
   const double dt = params_.dt_s;
@@ -59,6 +76,7 @@ StepResult AircraftSimulator::step(double t_s, const aircraft::InputVector<doubl
   const InputVector<double> u = actuators_.step(t_s, dt, command);
   r.wind = wind_.step(t_s, dt, x_(kV), x_(kH), x_(kPsi));
   r.sensors = sensors_.step(t_s, x_, r.achieved, r.wind.w_ned_mps, params_.aircraft);
+  apply_sensor_faults(params_.sensor_faults, t_s, r.sensors);
   if (crashed_) {
     r.status |= kSimCrashed;
     return r;  // on the ground: the state stays where it hit

@@ -39,12 +39,26 @@ struct InitialCondition {
   double turn_rate_radps = 0.0;     ///< steady coordinated turn (0: straight and level)
 };
 
+/// A sensor fault for fault-detection tests: `offset` added to one sensor's reported value while
+/// at_s <= t < until_s (its bit stays set: a faulty reading, not a missing one). Sensors: gyro,
+/// accel, air_data (V, alpha, beta), baro (offset(0)), gps_position, gps_velocity, attitude.
+struct SensorFault {
+  std::string sensor;
+  double at_s = 0.0;
+  double until_s = 0.0;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+};
+
+/// Applies the faults active at t_s to a sample (only the sensors that sampled).
+void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s);
+
 struct AircraftSimParams {
   aircraft::AircraftParams aircraft;
   WindParams wind;
   SensorSuiteParams sensors;
   ActuatorParams actuators;
   std::vector<ScheduledFailure> failures;
+  std::vector<SensorFault> sensor_faults;
   InitialCondition initial;
   double dt_s = 0.01;               ///< RK4 and sensor step (the component's task period)
   /// Domain of the model (aircraft_model.hpp): outside it the step is flagged.

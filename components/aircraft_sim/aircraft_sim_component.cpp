@@ -2,6 +2,7 @@
 // actuators, sensors). Publishes the truth and the sensor sample at t, then advances to t + dt
 // with the newest command stamped before t (the one-tick delay of lockstep).
 #include "aircraft_sim.hpp"
+#include "sensor_report.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/ground_traits.hpp>
@@ -16,17 +17,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 const std::vector<std::string> kChannels = {"thrust", "elevator", "aileron", "rudder", "flap"};
-
-template <int N>
-Eigen::Matrix<double, N, 1> to_vec(const std::vector<double>& v) {
-  Eigen::Matrix<double, N, 1> out;
-  for (int i = 0; i < N; ++i) out(i) = v[static_cast<std::size_t>(i)];
-  return out;
-}
-template <int N>
-std::vector<double> from_vec(const Eigen::Matrix<double, N, 1>& v) {
-  return std::vector<double>(v.data(), v.data() + N);
-}
 
 /// One sensor's parameters under `sensors.<name>.`.
 template <int N>
@@ -172,6 +162,26 @@ class AircraftSimComponent final : public Component {
       f.failure = *make_failure(kind, value, tau);
       p.failures.push_back(f);
     }
+    const ConfigNode* faults = ctx.param_table("sensor_faults", "sensor faults for fault-detection tests: {sensor, at_s, until_s, offset: [..]} added to the reported value");
+    for (TableRow& row : table_rows(ctx, faults, "sensor_faults")) {
+      SensorFault f;
+      f.sensor = row.get<std::string>("sensor", {.choices = {"gyro", "accel", "air_data", "baro", "gps_position", "gps_velocity", "attitude"}});
+      f.at_s = row.get<double>("at_s", {.unit = "s", .min = 0.0});
+      f.until_s = row.get<double>("until_s", {.unit = "s", .min = 0.0});
+      const auto offset = row.get<std::vector<double>>("offset", {.description = "per axis, in the sensor's unit (baro: one value)"});
+      if (!row.finish()) continue;
+      const std::size_t n = f.sensor == "baro" ? 1 : 3;
+      if (offset.size() != n) {
+        row.error("offset", std::to_string(n) + " value(s) for " + f.sensor, std::to_string(offset.size()) + " value(s)");
+        continue;
+      }
+      if (!(f.until_s > f.at_s)) {
+        row.error("until_s", "a time after at_s = " + std::to_string(f.at_s), std::to_string(f.until_s));
+        continue;
+      }
+      for (std::size_t i = 0; i < n; ++i) f.offset(static_cast<int>(i)) = offset[i];
+      p.sensor_faults.push_back(f);
+    }
     report_every_ = 1;
     const double step_hz = ctx.task_rate_hz("step", 100.0);
     const double report_hz = ctx.param<double>("report_rate_hz", {.unit = "Hz", .default_value = 20.0, .min = 1e-3, .description = "sensor report publication rate; divides the step rate"});
@@ -284,20 +294,7 @@ class AircraftSimComponent final : public Component {
     last_ = s;
   }
   void publish_report() {
-    msg::SensorReport m;
-    m.valid_mask(pending_mask_);
-    for (std::size_t i = 0; i < 3; ++i) {
-      m.gyro_radps()[i] = last_.gyro_radps(static_cast<int>(i));
-      m.accel_mps2()[i] = last_.accel_mps2(static_cast<int>(i));
-      m.gps_position_m()[i] = last_.gps_position_m(static_cast<int>(i));
-      m.gps_velocity_mps()[i] = last_.gps_velocity_mps(static_cast<int>(i));
-      m.attitude_rad()[i] = last_.attitude_rad(static_cast<int>(i));
-    }
-    m.airspeed_mps(last_.airspeed_mps);
-    m.alpha_rad(last_.alpha_rad);
-    m.beta_rad(last_.beta_rad);
-    m.baro_altitude_m(last_.baro_altitude_m);
-    m.gps_stamp_ns(std::isfinite(last_.gps_time_s) ? static_cast<std::int64_t>(std::llround(last_.gps_time_s * 1e9)) : -1);
+    msg::SensorReport m = to_report(last_, pending_mask_);
     sensors_.publish(m);
     pending_mask_ = 0;
   }

@@ -74,3 +74,9 @@ if(_ocp_sr_esmf_bench)
   target_link_libraries(esmf_bench PRIVATE ocp_sr_esmf_core benchmark::benchmark)
   ocp_standalone_warnings(esmf_bench)
 endif()
+
+# The DDS adapter, in the top-level build.
+if(COMMAND ocp_add_component)
+  ocp_add_component(ocp_sr_esmf ADAPTER sr_esmf_component.cpp)
+  target_link_libraries(ocp_sr_esmf PUBLIC ocp_sr_esmf_core)
+endif()

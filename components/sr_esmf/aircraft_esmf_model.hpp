@@ -41,7 +41,21 @@ namespace ocp::esmf {
 
 inline constexpr int kAircraftStateDim = aircraft::kNumStates;  // 12
 
-using AircraftInput = aircraft::InputVector<double>;
+/// u_k of eq. 7 over one filter step: thrust and surfaces (eq. 33, aircraft::InputIndex) held
+/// over the step, or one value per RK4 substep: what the plant applied in each of its own steps,
+/// so that f integrates exactly the input the truth had (the simulator's actuators move within
+/// a 0.05 s step; holding their mean instead costs more than the disturbance bound at a rate
+/// limit, README.md). h (eq. 8) uses `u`: pass the input at the measurement's time.
+struct AircraftInput {
+  aircraft::InputVector<double> u = aircraft::InputVector<double>::Zero();
+  /// Empty: u over every substep. Otherwise exactly rk4_substeps entries, in time order (any
+  /// other size: u is used, see AircraftEsmfModel::step).
+  std::vector<aircraft::InputVector<double>> substeps;
+
+  AircraftInput() = default;
+  /// A held input (implicit: an InputVector is an input held over the step).
+  AircraftInput(const aircraft::InputVector<double>& held) : u(held) {}  // NOLINT
+};
 
 /// Rows after the SR-SPF's 16 (spf::MeasurementRow): the attitude solution (sim kSensorAttitude),
 /// which the SR-SPF does not use.
@@ -119,12 +133,15 @@ class AircraftEsmfModel
   template <typename T>
   Eigen::Matrix<T, kAircraftStateDim, 1> step(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
                                               const AircraftInput& u, double dt) const {
-    const aircraft::InputVector<T> ut = u.template cast<T>();
     const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
     const double h = dt / config_.rk4_substeps;
+    const bool per_substep =
+        u.substeps.size() == static_cast<std::size_t>(config_.rk4_substeps);
     aircraft::StateVector<T> out = x;
     for (int i = 0; i < config_.rk4_substeps; ++i) {
-      out = aircraft::rk4_step(out, ut, wind, config_.params, h);
+      const aircraft::InputVector<double>& ui =
+          per_substep ? u.substeps[static_cast<std::size_t>(i)] : u.u;
+      out = aircraft::rk4_step(out, ui.template cast<T>().eval(), wind, config_.params, h);
     }
     return out;
   }
@@ -133,7 +150,7 @@ class AircraftEsmfModel
   Eigen::Matrix<T, Eigen::Dynamic, 1> measure(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
                                               const AircraftInput& u,
                                               const AircraftMeasurement& y) const {
-    const aircraft::InputVector<T> ut = u.template cast<T>();
+    const aircraft::InputVector<T> ut = u.u.template cast<T>();
     const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
     const Eigen::Matrix<T, spf::kNumMeasurementRows, 1> all =
         spf::stack_measurements(sim::ideal_measurements(x, ut, wind, config_.params));

@@ -11,6 +11,8 @@
 #include "target_tracker.hpp"
 #include "two_step.hpp"
 
+#include "components/aircraft_sim/sensor_report.hpp"
+
 #include <ocp/component.hpp>
 #include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/target_traits.hpp>
@@ -30,24 +32,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-sim::SensorSample to_sample(const msg::SensorReport& r) {
-  sim::SensorSample s;
-  s.time_s = to_seconds(r.header().stamp_ns());
-  s.valid_mask = r.valid_mask();
-  for (int i = 0; i < 3; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    s.gyro_radps(i) = r.gyro_radps()[k];
-    s.accel_mps2(i) = r.accel_mps2()[k];
-    s.gps_position_m(i) = r.gps_position_m()[k];
-    s.gps_velocity_mps(i) = r.gps_velocity_mps()[k];
-    s.attitude_rad(i) = r.attitude_rad()[k];
-  }
-  s.airspeed_mps = r.airspeed_mps();
-  s.alpha_rad = r.alpha_rad();
-  s.beta_rad = r.beta_rad();
-  s.baro_altitude_m = r.baro_altitude_m();
-  return s;
-}
 
 /// Packs a lower-triangular matrix row by row (idl/estimation.idl).
 void pack_lower(const Mat& S, std::vector<double>& out) {
@@ -238,7 +222,7 @@ class SrSpfComponent final : public Component {
       commands_.emplace_back(c.header().stamp_ns(), u);
     }
     for (const auto& r : sensors_.take()) {
-      const sim::SensorSample s = to_sample(r);
+      const sim::SensorSample s = sim::to_sample(r);
       const TimeNs stamp = r.header().stamp_ns();
       if (!started_) {
         start_from(s);

@@ -934,8 +934,19 @@ struct Container::Impl {
                       t->stats.overruns, t->stats.stale_inputs);
         s += line;
       }
+      if (!inst.slot->counters.empty()) {
+        std::string c = "  " + inst.slot->name + " counters:";
+        for (const auto& [name, value] : inst.slot->counters) c += " " + name + "=" + std::to_string(value);
+        s += c + "\n";
+      }
     }
     return s;
+  }
+
+  std::map<std::string, std::map<std::string, std::int64_t>> counters() const {
+    std::map<std::string, std::map<std::string, std::int64_t>> out;
+    for (const auto& inst : assembly.instances()) out[inst.slot->name] = inst.slot->counters;
+    return out;
   }
 };
 
@@ -947,6 +958,9 @@ RunSummary Container::run_lockstep() { return impl_->run_lockstep(); }
 RunSummary Container::run_follower() { return impl_->run_follower(); }
 RunSummary Container::run_realtime() { return impl_->run_realtime(); }
 std::string Container::health_table() const { return impl_->health_table(); }
+std::map<std::string, std::map<std::string, std::int64_t>> Container::counters() const {
+  return impl_->counters();
+}
 std::vector<TaskReport> Container::task_reports() const { return impl_->task_reports(); }
 
 }  // namespace ocp

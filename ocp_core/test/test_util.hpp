@@ -83,6 +83,7 @@ struct RunResult {
   RunSummary summary;
   std::vector<TraceLine> trace;
   std::string health_table;
+  std::map<std::string, std::map<std::string, std::int64_t>> counters;  // component -> name -> value
 };
 
 /// Loads a descriptor file (with --set overrides), runs it in this process on `domain` and
@@ -107,6 +108,7 @@ inline RunResult run_deployment(const std::string& file, int domain,
     c.connect();
     r.summary = c.run_lockstep();
     r.health_table = c.health_table();
+    r.counters = c.counters();
   }
   if (!opts.trace_path.empty()) r.trace = read_trace(opts.trace_path);
   return r;

@@ -46,7 +46,7 @@ Scenario make_scenario(RemainderMethod method) {
   sim::SensorSample sample;
   sample.valid_mask = sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData |
                       sim::kSensorBaro | sim::kSensorGps;
-  const auto m = sim::ideal_measurements(sc.x, sc.u, Eigen::Vector3d::Zero().eval(),
+  const auto m = sim::ideal_measurements(sc.x, sc.u.u, Eigen::Vector3d::Zero().eval(),
                                          aircraft::AircraftParams{});
   sample.gyro_radps = m.gyro_radps;
   sample.accel_mps2 = m.accel_mps2;
@@ -139,7 +139,7 @@ void BM_ReachableSets20(benchmark::State& state) {
   filter.initialize(sc.x, sc.s0);
   std::vector<AircraftInput> inputs(20, sc.u);
   for (std::size_t k = 0; k < inputs.size(); ++k) {
-    inputs[k](aircraft::kAileron) = 0.02 * (k < 10 ? 1.0 : -1.0);
+    inputs[k].u(aircraft::kAileron) = 0.02 * (k < 10 ? 1.0 : -1.0);
   }
   for (auto _ : state) {
     std::vector<PredictStatus> st;

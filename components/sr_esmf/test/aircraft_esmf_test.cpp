@@ -119,7 +119,7 @@ TEST(AircraftEsmfModel, AttitudeRowsFollowTheSpfRowsWithTheHeadingUnwrappedNearT
   // h: the state's phi, theta, psi (not wrapped).
   StateVector<double> x = trim(AircraftParams{}, TrimRequest{}).state;
   x(kPsi) = 7.0;
-  const Eigen::VectorXd h = model.h(x, InputVector<double>::Zero(), y);
+  const Eigen::VectorXd h = model.h(x, AircraftInput{}, y);
   EXPECT_EQ(h(16), x(kPhi));
   EXPECT_EQ(h(17), x(kTheta));
   EXPECT_EQ(h(18), 7.0);
@@ -136,6 +136,33 @@ TEST(AircraftEsmfModel, MeasurementIsTheSimulatorsIdealMeasurement) {
   EXPECT_EQ(h.segment<3>(spf::kRowAccelX), m.accel_mps2);
   EXPECT_EQ(h.segment<3>(spf::kRowGpsVelNorth), m.gps_velocity_mps);
   EXPECT_EQ(h(spf::kRowBaro), m.baro_altitude_m);
+}
+
+TEST(AircraftEsmfModel, PerSubstepInputsIntegrateExactlyWhatThePlantApplied) {
+  // The plant's five 0.01 s RK4 steps with the aileron moving at its rate limit; f with the
+  // per-substep inputs is the same computation, f with their mean is not.
+  AircraftEsmfConfig c = bounded_config();
+  c.rk4_substeps = 5;
+  const AircraftEsmfModel model(c);
+  const TrimResult t = trim(AircraftParams{}, TrimRequest{});
+  AircraftInput u;
+  StateVector<double> truth = t.state;
+  InputVector<double> mean = InputVector<double>::Zero();
+  for (int i = 0; i < 5; ++i) {
+    InputVector<double> ui = t.input;
+    ui(kAileron) += 0.035 * (i + 1);  // 3.5 rad/s
+    u.substeps.push_back(ui);
+    mean += ui / 5.0;
+    truth = rk4_step(truth, ui, Eigen::Vector3d::Zero().eval(), AircraftParams{}, 0.01);
+  }
+  u.u = u.substeps.back();
+  EXPECT_EQ(model.f(t.state, u, 0.05), truth);
+  const StateVector<double> held = model.f(t.state, AircraftInput(mean), 0.05);
+  EXPECT_GT(std::abs(held(kPhi) - truth(kPhi)), 1e-5);
+  // A substep list of the wrong length is not used: u is held.
+  AircraftInput wrong = u;
+  wrong.substeps.pop_back();
+  EXPECT_EQ(model.f(t.state, wrong, 0.05), model.f(t.state, AircraftInput(u.u), 0.05));
 }
 
 TEST(AircraftEsmfModel, ProductMeasurementBoundHoldsEveryStackOfSensorErrors) {

@@ -68,8 +68,8 @@ std::vector<Flight> flight_conditions() {
   c.x(aircraft::kPhi) = 0.5;
   c.x(aircraft::kBeta) = 0.05;
   c.x(aircraft::kPsi) = 2.0;
-  c.u(aircraft::kAileron) = 0.1;
-  c.u(aircraft::kElevator) = -0.05;
+  c.u.u(aircraft::kAileron) = 0.1;
+  c.u.u(aircraft::kElevator) = -0.05;
   out.push_back(c);
   return out;
 }

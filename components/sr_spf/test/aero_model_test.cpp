@@ -373,7 +373,10 @@ TEST(AeroModelH, MatchesANoiseFreeSensorSuiteReport) {
   for (int k = 0; k < 40; ++k) {
     const Point pt = random_point(rng);
     const sim::SensorSample s = suite.step(k * 0.05, pt.x, pt.u, cfg.wind_ned_mps, AircraftParams{});
-    seen.insert(s.valid_mask);
+    // The attitude solution (kSensorAttitude, 20 Hz) is in every report; the SR-SPF's rows
+    // ignore it (y and h below take the full mask).
+    EXPECT_TRUE(s.has(sim::kSensorAttitude));
+    seen.insert(s.valid_mask & ~sim::kSensorAttitude);
     const Vec y = select_measurement(s, s.valid_mask);
     const Vec yh = aero_h(model, full_state(pt.x, table2_defaults()), to_vec(pt.u), Vec::Zero(16),
                           s.valid_mask);

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,8 @@ class Container {
 
   /// A per-task table (rate, count, p50/p99/max, overruns, stale inputs).
   std::string health_table() const;
+  /// Every component's health counters (ctx.counter()) in this process: component -> name -> value.
+  std::map<std::string, std::map<std::string, std::int64_t>> counters() const;
 
   std::vector<TaskReport> task_reports() const;
 

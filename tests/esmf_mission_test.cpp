@@ -1,0 +1,184 @@
+// The SR-ESMF component on the way-point flight (deployments/esmf_waypoint_flight.yaml), in this
+// process (lockstep, real Fast DDS): the guarantee of issue 7 through the component, with the
+// simulator's bounded-noise sensors at their default sigmas.
+//
+// Seeds: OCP_ESMF_MISSION_SEEDS (default 6; the issue's 50: OCP_ESMF_MISSION_SEEDS=50).
+#include "../ocp_core/test/test_util.hpp"
+
+#include "ellipsoid.hpp"
+#include "sim/aircraft/aircraft_model.hpp"
+
+#include <ocp/msg/estimation_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace ocp::test {
+namespace {
+
+const std::string kMission = std::string(OCP_SOURCE_DIR) + "/deployments/esmf_waypoint_flight.yaml";
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+using namespace ocp::aircraft;  // StateIndex: the state order of kModelAircraft (eq. 32)
+
+using Vec12 = Eigen::Matrix<double, 12, 1>;
+using Mat12 = Eigen::Matrix<double, 12, 12>;
+
+Vec12 truth_of(const msg::VehicleState& s) {
+  Vec12 x;
+  x(kV) = s.airspeed_mps(), x(kAlpha) = s.alpha_rad(), x(kQ) = s.q_radps(), x(kTheta) = s.theta_rad();
+  x(kP) = s.p_radps(), x(kPhi) = s.phi_rad(), x(kR) = s.r_radps(), x(kPsi) = s.psi_rad();
+  x(kBeta) = s.beta_rad(), x(kX) = s.x_m(), x(kY) = s.y_m(), x(kH) = s.h_m();
+  return x;
+}
+
+struct MissionStats {
+  int sets = 0;
+  int checks = 0;
+  int inside = 0;
+  int invalid = 0;
+  int disjoint = 0;
+  double worst = 0.0;  // largest (x - c)^T Sigma^-1 (x - c)
+  double first_disjoint_s = -1.0, last_disjoint_s = -1.0;
+  int checks_after_35 = 0, inside_after_35 = 0;
+  Eigen::Vector3d position_axes = Eigen::Vector3d::Zero();
+  Eigen::Vector3d attitude_axes = Eigen::Vector3d::Zero();
+  std::map<std::string, std::int64_t> counters;  // the filter's health counters, last report
+};
+
+std::int64_t counter(const MissionStats& st, const std::string& name) {
+  const auto it = st.counters.find(name);
+  return it == st.counters.end() ? -1 : it->second;
+}
+
+MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> sets{"seed=" + std::to_string(seed)};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  const RunResult r = run_deployment(kMission, domain, sets, "esmf_" + std::to_string(seed) + ".txt");
+  std::map<std::int64_t, Vec12> truth;
+  std::vector<msg::EllipsoidalSet> out;
+  MissionStats st;
+  st.counters = r.counters.count("esmf") ? r.counters.at("esmf") : std::map<std::string, std::int64_t>{};
+  for (const auto& l : r.trace) {
+    if (l.topic == "/sim/state") {
+      const auto s = decode<msg::VehicleState>(l);
+      truth[s.header().stamp_ns()] = truth_of(s);
+    } else if (l.topic == "/esmf/set") {
+      out.push_back(decode<msg::EllipsoidalSet>(l));
+    }
+  }
+  int averaged = 0;
+  for (const auto& m : out) {
+    ++st.sets;
+    if (m.status() & msg::kSetInvalid) {
+      ++st.invalid;
+      continue;
+    }
+    if (m.status() & msg::kSetDisjoint) {
+      ++st.disjoint;
+      if (st.first_disjoint_s < 0.0) st.first_disjoint_s = to_seconds(m.state_time_ns());
+      st.last_disjoint_s = to_seconds(m.state_time_ns());
+    }
+    EXPECT_EQ(m.dim(), 12);
+    EXPECT_EQ(m.model(), msg::kModelAircraft);
+    Vec12 c;
+    for (int i = 0; i < 12; ++i) c(i) = m.center()[static_cast<std::size_t>(i)];
+    Mat12 L = Mat12::Zero();
+    std::size_t k = 0;
+    for (int i = 0; i < 12; ++i)
+      for (int j = 0; j <= i; ++j) L(i, j) = m.sqrt_shape()[k++];
+    const auto it = truth.find(m.state_time_ns());
+    if (it == truth.end()) continue;
+    Vec12 e = it->second - c;
+    // The heading is an angle: the set holds psi up to whole turns.
+    e(kPsi) -= 2.0 * std::numbers::pi * std::round(e(kPsi) / (2.0 * std::numbers::pi));
+    const double q = L.triangularView<Eigen::Lower>().solve(e).squaredNorm();
+    ++st.checks;
+    if (q <= 1.0 + 1e-9) ++st.inside;
+    if (to_seconds(m.state_time_ns()) >= 35.0) {
+      ++st.checks_after_35;
+      if (q <= 1.0 + 1e-9) ++st.inside_after_35;
+    }
+    st.worst = std::max(st.worst, q);
+    if (to_seconds(m.state_time_ns()) >= 5.0) {
+      const esmf::Ellipsoid<12> set{c, L};
+      st.position_axes += esmf::projected_semi_axes(set, {kX, kY, kH}).head<3>();
+      st.attitude_axes += esmf::projected_semi_axes(set, {kTheta, kPhi, kPsi}).head<3>();
+      ++averaged;
+    }
+  }
+  if (averaged > 0) {
+    st.position_axes /= averaged;
+    st.attitude_axes /= averaged;
+  }
+  return st;
+}
+
+int env_seeds() {
+  const char* v = std::getenv("OCP_ESMF_MISSION_SEEDS");
+  return v != nullptr ? std::max(1, std::atoi(v)) : 6;
+}
+
+TEST(EsmfMission, TrueStateInsideTheSetAtEveryStepOfTheWaypointFlight) {
+  const int seeds = env_seeds();
+  int checks = 0, inside = 0, invalid = 0, disjoint = 0;
+  double worst = 0.0;
+  Eigen::Vector3d pos = Eigen::Vector3d::Zero(), att = Eigen::Vector3d::Zero();
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const MissionStats st = fly(seed, 51);
+    std::printf("seed %2d: %d sets, inside %d/%d (largest level %.3f), invalid %d, disjoint %d; position %.1f %.1f %.1f m, attitude %.2f %.2f %.2f deg\n",
+                seed, st.sets, st.inside, st.checks, st.worst, st.invalid, st.disjoint, st.position_axes(0),
+                st.position_axes(1), st.position_axes(2), st.attitude_axes(0) * kDeg, st.attitude_axes(1) * kDeg,
+                st.attitude_axes(2) * kDeg);
+    // 20 Hz for 180 s: one set per report after the first full one.
+    EXPECT_GT(st.checks, 3500) << "seed " << seed;
+    EXPECT_EQ(counter(st, "failed_steps"), 0) << "seed " << seed;
+    EXPECT_EQ(counter(st, "steps_without_input"), 0) << "seed " << seed;
+    checks += st.checks;
+    inside += st.inside;
+    invalid += st.invalid;
+    disjoint += st.disjoint;
+    worst = std::max(worst, st.worst);
+    pos += st.position_axes / seeds;
+    att += st.attitude_axes / seeds;
+  }
+  std::printf("[ esmf mission ] %d seeds x 180 s: inside %d/%d (largest level %.3f), invalid %d, disjoint %d; mean semi-axes position %.1f %.1f %.1f m, attitude %.2f %.2f %.2f deg\n",
+              seeds, inside, checks, worst, invalid, disjoint, pos(0), pos(1), pos(2), att(0) * kDeg, att(1) * kDeg,
+              att(2) * kDeg);
+  EXPECT_EQ(inside, checks);
+  EXPECT_EQ(invalid, 0);
+  // Not a useless set (docs/results.md).
+  EXPECT_LT(pos(0), 40.0);
+  EXPECT_LT(att(0) * kDeg, 6.0);
+}
+
+TEST(EsmfMission, ASensorFaultOutsideTheBoundsIsFlaggedInHealthAndTheFilterRecovers) {
+  // From 20 to 25 s the GPS position reads 60 m north of the truth (its bound: +-3.4 m); the
+  // filter is not told. The delta check fires, the sets are flagged, health counts it; after the
+  // fault the sets hold the truth again.
+  const MissionStats st = fly(3, 52, {"components.sim.params.sensor_faults=[{sensor: gps_position, at_s: 20, until_s: 25, offset: [60, 0, 0]}]",
+                                      "stop.after_s=60"});
+  std::printf("GPS fault 20-25 s: %d sets, disjoint %d (first %.2f s, last %.2f s), invalid %d; inside after 35 s %d/%d; health disjoint_updates %lld\n",
+              st.sets, st.disjoint, st.first_disjoint_s, st.last_disjoint_s, st.invalid, st.inside_after_35, st.checks_after_35,
+              static_cast<long long>(counter(st, "disjoint_updates")));
+  EXPECT_GT(st.disjoint, 0);
+  EXPECT_GE(st.first_disjoint_s, 20.0);
+  EXPECT_LT(st.first_disjoint_s, 20.5);
+  EXPECT_GT(counter(st, "disjoint_updates"), 0);
+  EXPECT_EQ(counter(st, "failed_steps"), 0);
+  // Recovered: inside at every step from 10 s after the fault on.
+  EXPECT_GT(st.checks_after_35, 400);
+  EXPECT_EQ(st.inside_after_35, st.checks_after_35);
+}
+
+}  // namespace
+}  // namespace ocp::test
