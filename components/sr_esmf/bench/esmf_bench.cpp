@@ -30,9 +30,13 @@ struct Scenario {
   AircraftMeasurement full;  // ... and GPS: every fifth step (4 Hz)
 };
 
-Scenario make_scenario(RemainderMethod method) {
+// substeps > 1: the component's configuration (deployments/esmf_waypoint_flight.yaml): one RK4
+// step per 0.01 s plant step with the applied surfaces per substep, and the attitude solution
+// among the 20 Hz sensors.
+Scenario make_scenario(RemainderMethod method, int substeps = 1) {
   AircraftEsmfConfig config;
   config.sensor_bounds = default_bounded_sensor_errors();
+  config.rk4_substeps = substeps;
   Scenario sc{AircraftEsmfModel(config), {}, {}, {}, {}, {}};
   sc.model.set_remainder_method(method);
   aircraft::TrimRequest req;
@@ -40,13 +44,23 @@ Scenario make_scenario(RemainderMethod method) {
   const aircraft::TrimResult t = aircraft::trim(aircraft::AircraftParams{}, req);
   sc.x = t.state;
   sc.u = t.input;
+  if (substeps > 1) {
+    for (int i = 0; i < substeps; ++i) {
+      aircraft::InputVector<double> ui = t.input;
+      ui(aircraft::kAileron) += 0.01 * i;  // the actuator moving
+      sc.u.substeps.push_back(ui);
+    }
+    sc.u.u = sc.u.substeps.back();  // h at the report's time
+  }
   Eigen::Matrix<double, 12, 1> s;
   s << 0.3, 0.01, 0.02, 0.01, 0.02, 0.01, 0.02, 0.02, 0.01, 1.5, 1.5, 1.0;  // a flight-size set
   sc.s0 = s.asDiagonal();
   sim::SensorSample sample;
   sample.valid_mask = sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData |
                       sim::kSensorBaro | sim::kSensorGps;
-  const auto m = sim::ideal_measurements(sc.x, sc.u.u, Eigen::Vector3d::Zero().eval(),
+  // With substeps, the report is taken where the step ends (as in the component).
+  const aircraft::StateVector<double> at = substeps > 1 ? sc.model.f(sc.x, sc.u, kDt) : sc.x;
+  const auto m = sim::ideal_measurements(at, sc.u.u, Eigen::Vector3d::Zero().eval(),
                                          aircraft::AircraftParams{});
   sample.gyro_radps = m.gyro_radps;
   sample.accel_mps2 = m.accel_mps2;
@@ -56,15 +70,18 @@ Scenario make_scenario(RemainderMethod method) {
   sample.baro_altitude_m = m.baro_altitude_m;
   sample.gps_position_m = m.gps_position_m;
   sample.gps_velocity_mps = m.gps_velocity_mps;
+  sample.attitude_rad = m.attitude_rad;
+  const std::uint32_t attitude = substeps > 1 ? sim::kSensorAttitude : 0u;
+  sample.valid_mask |= attitude;
   sc.full = sc.model.measurement(sample);
   sc.fast = sc.model.measurement(sample, sim::kSensorGyro | sim::kSensorAccel |
-                                             sim::kSensorAirData | sim::kSensorBaro);
+                                             sim::kSensorAirData | sim::kSensorBaro | attitude);
   return sc;
 }
 
 void run_step(benchmark::State& state, RemainderMethod method, ParameterChoice choice,
-              bool with_gps) {
-  const Scenario sc = make_scenario(method);
+              bool with_gps, int substeps = 1) {
+  const Scenario sc = make_scenario(method, substeps);
   SrEsmfOptions o;
   o.parameter_choice = choice;
   SrEsmf filter(sc.model, o);
@@ -74,7 +91,10 @@ void run_step(benchmark::State& state, RemainderMethod method, ParameterChoice c
     const Status s = filter.update(with_gps ? sc.full : sc.fast);
     benchmark::DoNotOptimize(p.beta);
     benchmark::DoNotOptimize(s.delta);
-    if (!p.ok() || !s.ok()) state.SkipWithError("step failed");
+    if (!p.ok() || !s.ok()) {
+      state.SkipWithError((std::string("step failed: ") + to_string(p.code) + " / " + to_string(s.code)).c_str());
+      break;
+    }
   }
 }
 
@@ -90,6 +110,18 @@ void BM_AircraftStepWithGps(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, true);
 }
 BENCHMARK(BM_AircraftStepWithGps)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
+
+// The component's step (ocp.est.SrEsmf on the way-point flight): five RK4 substeps with the
+// applied surfaces, five blocks (gyro, accel, air data, baro, attitude).
+void BM_ComponentStep(benchmark::State& state) {
+  run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, false, 5);
+}
+BENCHMARK(BM_ComponentStep)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
+
+void BM_ComponentStepWithGps(benchmark::State& state) {
+  run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, true, 5);
+}
+BENCHMARK(BM_ComponentStepWithGps)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 void BM_AircraftStepVolume(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kVolume, false);
