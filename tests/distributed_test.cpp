@@ -111,6 +111,25 @@ TEST(Distributed, SimulatorMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   EXPECT_EQ(a, b);
 }
 
+// The SR-ESMF (interval bounds, QR, one-dimensional searches) on the way-point flight: its
+// sets are the same bytes in three processes and in one.
+TEST(Distributed, SrEsmfMissionInThreeProcessesIsBitIdenticalToOneProcess) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/esmf_waypoint_flight.yaml";
+  const std::string single = tmp("esmf_single.trace");
+  const std::string multi = tmp("esmf_multi.trace");
+  ASSERT_EQ(run({"launch", file, "--domain", "53", "--stop-after", "20", "--single-process", "--trace", single, "-q"},
+                tmp("esmf_single.out")), 0)
+      << slurp(tmp("esmf_single.out"));
+  ASSERT_EQ(run({"launch", file, "--domain", "53", "--stop-after", "20", "--trace", multi, "-q"}, tmp("esmf_multi.out")), 0)
+      << slurp(tmp("esmf_multi.out"));
+  const auto a = topics_of({single});
+  const auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".payload"});
+  ASSERT_EQ(a.count("/esmf/set"), 1u);
+  EXPECT_EQ(a.at("/esmf/set").size(), 399u);  // 20 Hz from the first full report at 0 s
+  EXPECT_EQ(topics_of({multi + ".payload"}).count("/esmf/set"), 1u);
+  EXPECT_EQ(a, b);
+}
+
 TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   const auto before = segments();
   const std::string out = tmp("kill.out");
