@@ -180,5 +180,20 @@ TEST(EsmfMission, ASensorFaultOutsideTheBoundsIsFlaggedInHealthAndTheFilterRecov
   EXPECT_EQ(st.inside_after_35, st.checks_after_35);
 }
 
+TEST(EsmfMission, NonFiniteReadingsAreLeftOutAndTheGuaranteeHolds) {
+  // From 10 to 15 s the GPS reports NaN: those updates go without it, health counts them, and
+  // every set still holds the truth (leaving a measurement out never breaks the guarantee).
+  const MissionStats st = fly(4, 54, {"components.sim.params.sensor_faults=[{sensor: gps_position, at_s: 10, until_s: 15, kind: nan}]",
+                                      "stop.after_s=30"});
+  std::printf("GPS NaN 10-15 s: %d sets, inside %d/%d, invalid %d; health nonfinite_readings %lld, failed_steps %lld\n",
+              st.sets, st.inside, st.checks, st.invalid, static_cast<long long>(counter(st, "nonfinite_readings")),
+              static_cast<long long>(counter(st, "failed_steps")));
+  EXPECT_EQ(counter(st, "nonfinite_readings"), 20);  // 4 Hz for 5 s
+  EXPECT_EQ(counter(st, "failed_steps"), 0);
+  EXPECT_EQ(st.invalid, 0);
+  EXPECT_GT(st.checks, 550);
+  EXPECT_EQ(st.inside, st.checks);
+}
+
 }  // namespace
 }  // namespace ocp::test

@@ -51,17 +51,19 @@ AircraftSimulator::AircraftSimulator(const AircraftSimParams& params, std::uint6
 void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s) {
   for (const SensorFault& f : faults) {
     if (!(t_s >= f.at_s && t_s < f.until_s)) continue;
-    if (f.sensor == "gyro" && s.has(kSensorGyro)) s.gyro_radps += f.offset;
-    if (f.sensor == "accel" && s.has(kSensorAccel)) s.accel_mps2 += f.offset;
+    const Eigen::Vector3d offset =
+        f.not_a_number ? Eigen::Vector3d::Constant(SensorSample::kNaN) : f.offset;
+    if (f.sensor == "gyro" && s.has(kSensorGyro)) s.gyro_radps += offset;
+    if (f.sensor == "accel" && s.has(kSensorAccel)) s.accel_mps2 += offset;
     if (f.sensor == "air_data" && s.has(kSensorAirData)) {
-      s.airspeed_mps += f.offset(0);
-      s.alpha_rad += f.offset(1);
-      s.beta_rad += f.offset(2);
+      s.airspeed_mps += offset(0);
+      s.alpha_rad += offset(1);
+      s.beta_rad += offset(2);
     }
-    if (f.sensor == "baro" && s.has(kSensorBaro)) s.baro_altitude_m += f.offset(0);
-    if (f.sensor == "gps_position" && s.has(kSensorGps)) s.gps_position_m += f.offset;
-    if (f.sensor == "gps_velocity" && s.has(kSensorGps)) s.gps_velocity_mps += f.offset;
-    if (f.sensor == "attitude" && s.has(kSensorAttitude)) s.attitude_rad += f.offset;
+    if (f.sensor == "baro" && s.has(kSensorBaro)) s.baro_altitude_m += offset(0);
+    if (f.sensor == "gps_position" && s.has(kSensorGps)) s.gps_position_m += offset;
+    if (f.sensor == "gps_velocity" && s.has(kSensorGps)) s.gps_velocity_mps += offset;
+    if (f.sensor == "attitude" && s.has(kSensorAttitude)) s.attitude_rad += offset;
   }
 }
 

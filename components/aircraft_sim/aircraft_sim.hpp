@@ -39,14 +39,16 @@ struct InitialCondition {
   double turn_rate_radps = 0.0;     ///< steady coordinated turn (0: straight and level)
 };
 
-/// A sensor fault for fault-detection tests: `offset` added to one sensor's reported value while
-/// at_s <= t < until_s (its bit stays set: a faulty reading, not a missing one). Sensors: gyro,
-/// accel, air_data (V, alpha, beta), baro (offset(0)), gps_position, gps_velocity, attitude.
+/// A sensor fault for fault-detection tests: while at_s <= t < until_s, `offset` is added to one
+/// sensor's reported value (or, with `not_a_number`, the value is NaN: a broken receiver); its
+/// bit stays set: a faulty reading, not a missing one. Sensors: gyro, accel, air_data (V, alpha,
+/// beta), baro (offset(0)), gps_position, gps_velocity, attitude.
 struct SensorFault {
   std::string sensor;
   double at_s = 0.0;
   double until_s = 0.0;
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  bool not_a_number = false;
 };
 
 /// Applies the faults active at t_s to a sample (only the sensors that sampled).

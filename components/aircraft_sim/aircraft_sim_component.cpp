@@ -168,10 +168,12 @@ class AircraftSimComponent final : public Component {
       f.sensor = row.get<std::string>("sensor", {.choices = {"gyro", "accel", "air_data", "baro", "gps_position", "gps_velocity", "attitude"}});
       f.at_s = row.get<double>("at_s", {.unit = "s", .min = 0.0});
       f.until_s = row.get<double>("until_s", {.unit = "s", .min = 0.0});
-      const auto offset = row.get<std::vector<double>>("offset", {.description = "per axis, in the sensor's unit (baro: one value)"});
+      const auto kind = row.get<std::string>("kind", {.default_value = std::string("offset"), .choices = {"offset", "nan"}});
+      const auto offset = row.get<std::vector<double>>("offset", {.default_value = std::vector<double>{}, .description = "per axis, in the sensor's unit (baro: one value); kind offset"});
       if (!row.finish()) continue;
+      f.not_a_number = kind == "nan";
       const std::size_t n = f.sensor == "baro" ? 1 : 3;
-      if (offset.size() != n) {
+      if (!f.not_a_number && offset.size() != n) {
         row.error("offset", std::to_string(n) + " value(s) for " + f.sensor, std::to_string(offset.size()) + " value(s)");
         continue;
       }
@@ -179,7 +181,7 @@ class AircraftSimComponent final : public Component {
         row.error("until_s", "a time after at_s = " + std::to_string(f.at_s), std::to_string(f.until_s));
         continue;
       }
-      for (std::size_t i = 0; i < n; ++i) f.offset(static_cast<int>(i)) = offset[i];
+      for (std::size_t i = 0; i < n && i < offset.size(); ++i) f.offset(static_cast<int>(i)) = offset[i];
       p.sensor_faults.push_back(f);
     }
     report_every_ = 1;

@@ -61,7 +61,9 @@ class SrEsmfComponent final : public Component {
         failures_(ctx.counter("failed_steps")),
         restarts_(ctx.counter("restarts")),
         no_input_(ctx.counter("steps_without_input")),
-        inexact_inputs_(ctx.counter("inexact_inputs")) {
+        inexact_inputs_(ctx.counter("inexact_inputs")),
+        nonfinite_(ctx.counter("nonfinite_readings")),
+        skipped_updates_(ctx.counter("skipped_updates")) {
     AircraftEsmfConfig config;
     std::map<std::string, double> known;
     for (const auto& info : aircraft::aircraft_param_info())
@@ -181,8 +183,15 @@ class SrEsmfComponent final : public Component {
       fail(stamp, std::string("prediction failed: ") + to_string(p.code));
       return;
     }
+    // A sensor whose reading is not finite is left out of this update (the predicted set still
+    // holds the state: leaving out a measurement never breaks the guarantee).
+    const std::uint32_t finite = finite_sensors(s);
+    if ((s.valid_mask & use_mask_ & ~finite) != 0) {
+      nonfinite_.increment();
+      status |= msg::kSetBlockSkipped;
+    }
     const AircraftMeasurement y =
-        filter_->model().measurement(s, use_mask_, filter_->center()(aircraft::kPsi));
+        filter_->model().measurement(s, use_mask_ & finite, filter_->center()(aircraft::kPsi));
     const Status st = filter_->update(y, AircraftInput(u->u));
     steps_.increment();
     if (st.code == StatusCode::kOk) updates_.increment();
@@ -203,10 +212,25 @@ class SrEsmfComponent final : public Component {
       status |= msg::kSetBlockSkipped;
     }
     if (!st.ok() && st.code != StatusCode::kDisjointInflated && st.code != StatusCode::kDisjointSkipped) {
-      fail(stamp, std::string("update failed: ") + to_string(st.code));
-      return;
+      // The update was skipped and the predicted set kept: still a valid set, one measurement
+      // short.
+      skipped_updates_.increment();
+      status |= msg::kSetBlockSkipped;
+      ctx_.report_anomaly("SR-ESMF at t = " + std::to_string(s.time_s) + " s: update skipped (" + to_string(st.code) + "), the predicted set kept");
     }
     publish(stamp, status);
+  }
+
+  /// The kSensor* bits of the sensors whose every reported value is finite.
+  static std::uint32_t finite_sensors(const sim::SensorSample& s) {
+    std::uint32_t m = 0;
+    if (s.gyro_radps.allFinite()) m |= sim::kSensorGyro;
+    if (s.accel_mps2.allFinite()) m |= sim::kSensorAccel;
+    if (std::isfinite(s.airspeed_mps) && std::isfinite(s.alpha_rad) && std::isfinite(s.beta_rad)) m |= sim::kSensorAirData;
+    if (std::isfinite(s.baro_altitude_m)) m |= sim::kSensorBaro;
+    if (s.gps_position_m.allFinite() && s.gps_velocity_mps.allFinite()) m |= sim::kSensorGps;
+    if (s.attitude_rad.allFinite()) m |= sim::kSensorAttitude;
+    return m;
   }
 
   /// A failed step leaves a set that no longer holds the truth at the report's time: say so and
@@ -280,7 +304,7 @@ class SrEsmfComponent final : public Component {
   Input<msg::SensorReport> sensors_;
   Input<msg::ControlSurfaces> surfaces_;
   Output<msg::EllipsoidalSet> set_;
-  Counter steps_, updates_, disjoint_, inflations_, skipped_, failures_, restarts_, no_input_, inexact_inputs_;
+  Counter steps_, updates_, disjoint_, inflations_, skipped_, failures_, restarts_, no_input_, inexact_inputs_, nonfinite_, skipped_updates_;
   int rk4_substeps_ = 5;
   std::optional<Filter> filter_;
   sim::SensorErrorBounds bounds_;
