@@ -37,8 +37,8 @@ components:
   tracker:
     type: ocp.spf.SrSpf
     tasks: {step: {rate_hz: 10}}
-    params: {model: target}
-    ports: {target_measurement: /target/measurement, target: /tracker/target}
+    params: {model: target}        # target.origin: navigation (the default)
+    ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}
   spp:
     type: ocp.plan.Spp
     tasks: {plan: {rate_hz: 1}, guide: {rate_hz: 10}}

@@ -113,7 +113,8 @@ TEST(Recording, LockstepRecordingIsTheSameFileInFourProcessesAndInOne) {
   EXPECT_EQ(descriptor.find("extends"), std::string::npos);
 }
 
-// The golden recording's target measurements replayed into the tracker: its output is the
+// The golden recording's target measurements and sensor reports (the GPS fixes the tracker
+// measures from) replayed into the tracker: its output is the
 // recorded one, bit for bit (the replayer keeps the logical times, seq and source ids).
 TEST(Recording, ReplayedMeasurementsReproduceTheTrackerBitForBit) {
   const std::string out = tmp("replay");
@@ -128,7 +129,7 @@ TEST(Recording, ReplayedMeasurementsReproduceTheTrackerBitForBit) {
       << slurp(tmp("cmp.out"));
   // ... and exactly: no tolerance at all on the tracker's output.
   ocp::CompareTolerances exact;
-  exact.ignore_topics = {"/target/measurement"};
+  exact.ignore_topics = {"/target/measurement", "/sim/sensors"};
   const ocp::CompareResult cmp = ocp::compare_recordings(kGolden, got, exact);
   EXPECT_TRUE(cmp.equal) << cmp.report();
   EXPECT_EQ(cmp.topics.at("/tracker/target").max_abs_difference, 0.0);
@@ -214,7 +215,7 @@ TEST(Recording, OcpReplayInRealTimeIsRecordedByOcpRecord) {
   ASSERT_EQ(rc, 0) << slurp(tmp("replay_live.out"));
   ASSERT_EQ(wait_exit(recorder), 0) << slurp(tmp("record.out"));
   ocp::CompareTolerances t;
-  t.ignore_topics = {"/tracker/*"};
+  t.ignore_topics = {"/tracker/*", "/sim/*"};
   t.topics.push_back({"/target/measurement", {{"log_time_ns", {0, 0, true}}, {"header.stamp_ns", {0, 0, true}}}});
   const ocp::CompareResult cmp = ocp::compare_recordings(kGolden, got, t);
   EXPECT_TRUE(cmp.equal) << cmp.report();

@@ -3,7 +3,8 @@
 //   aircraft_aero    the primary approach: 12 states + the 22 Table 2 derivatives (34 states)
 //   aircraft_coeffs  the two-step method's online part: 12 states + C_D .. C_n (18 states); the
 //                    least-squares fit to the derivatives runs at the end of the run
-//   target           constant-velocity target from pseudorange and bearing (4 states)
+//   target           constant-velocity target from pseudorange and bearing (4 states; 6 with the
+//                    measurement origin's GPS error), measured from the navigation solution
 // Core: sr_spf.hpp (filter), aero_model.hpp, two_step.hpp, target_tracker.hpp.
 #include "sr_spf.hpp"
 #include "actuator_input.hpp"
@@ -84,12 +85,13 @@ class SrSpfComponent final : public Component {
  public:
   explicit SrSpfComponent(ComponentContext& ctx)
       : ctx_(ctx),
-        sensors_(ctx.input<msg::SensorReport>("sensors", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "sensor reports (aircraft models): each one is a filter step"})),
+        sensors_(ctx.input<msg::SensorReport>("sensors", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "sensor reports: each one is a filter step (aircraft models); the GPS fixes, the measurements' origin (target model, origin navigation)"})),
         surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.policy = InputPolicy::kQueue, .depth = 64, .required = false, .description = "commanded surfaces (aircraft models): the filter's u, averaged over each step as the plant held them"})),
         target_in_(ctx.input<msg::TargetMeasurement>("target_measurement", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "pseudorange and bearing (target model)"})),
         estimate_(ctx.output<msg::StateEstimate>("estimate", {.required = false, .description = "mean and square-root covariance, NIS"})),
         target_out_(ctx.output<msg::TargetEstimate>("target", {.required = false, .description = "target track (target model)"})),
         recoveries_(ctx.counter("recoveries")),
+        no_origin_(ctx.counter("measurements_without_origin")),
         updates_(ctx.counter("updates")),
         steps_(ctx.counter("steps")) {
     const auto model = ctx.param<std::string>("model", {.description = "which estimation model", .choices = {"aircraft_aero", "aircraft_coeffs", "target"}});
@@ -102,6 +104,20 @@ class SrSpfComponent final : public Component {
       tp.sigma_range_m = ctx.param<double>("target.sigma_range_m", {.unit = "m", .default_value = 1.0, .min = 1e-6});
       tp.sigma_bearing_rad = kDeg * ctx.param<double>("target.sigma_bearing_deg", {.unit = "deg", .default_value = 1.0, .min = 1e-6});
       tp.sigma_f = sigma_f_;
+      const auto origin = ctx.param<std::string>("target.origin", {.default_value = "navigation",
+          .description = "where the range and bearing are measured from: navigation, the payload's GPS fix on `sensors` "
+                         "extrapolated to the measurement's time with the GPS velocity; measurement, the message's "
+                         "uav_position_m (the simulator's truth: an exact origin)",
+          .choices = {"navigation", "measurement"}});
+      origin_navigation_ = origin == "navigation";
+      origin_sigma_m_ = ctx.param<double>("target.origin_sigma_m", {.unit = "m", .default_value = 1.5, .min = 0.0,
+          .description = "1-sigma horizontal error of a GPS fix, per axis (sim/sensors' default)"});
+      origin_velocity_sigma_mps_ = ctx.param<double>("target.origin_velocity_sigma_mps", {.unit = "m/s", .default_value = 0.1, .min = 0.0,
+          .description = "1-sigma error of the GPS velocity used to extrapolate a fix, per axis"});
+      origin_accel_sigma_mps2_ = ctx.param<double>("target.origin_accel_sigma_mps2", {.unit = "m/s^2", .default_value = 3.0, .min = 0.0,
+          .description = "the UAV's acceleration the straight-line extrapolation misses, 1-sigma per axis (a 30 deg bank turn: 5.7)"});
+      tp.origin_states = ctx.param<bool>("target.origin_states", {.default_value = true,
+          .description = "estimate each fix's error (2 more states, target_tracker.hpp); false: treat it as white noise"});
       target_id_ = static_cast<std::uint32_t>(ctx.param<std::int64_t>("target.id", {.default_value = 1, .min = 0.0, .max = 4.0e9}));
       try {
         tracker_.emplace(tp);
@@ -373,11 +389,18 @@ class SrSpfComponent final : public Component {
   /// one measurement period behind: 1.5 m at 15 m/s and 10 Hz.)
   void step_target(const Tick& tick) {
     if (!tracker_) return;
+    if (origin_navigation_) take_fixes();
     for (const auto& z : target_in_.take()) {
       if (!std::isfinite(z.range_m()) || !std::isfinite(z.bearing_rad())) continue;
-      const TargetMeasurement m{z.range_m(), z.bearing_rad(), Eigen::Vector2d(z.uav_position_m()[0], z.uav_position_m()[1])};
       const TimeNs at = z.header().stamp_ns();
       if (tracker_->initialized() && at < track_time_ns_) continue;  // older than the track: out of order
+      TargetMeasurement m{z.range_m(), z.bearing_rad(), Eigen::Vector2d(z.uav_position_m()[0], z.uav_position_m()[1])};
+      if (origin_navigation_ && !navigation_origin(at, m)) {
+        no_origin_.increment();
+        ctx_.report_anomaly("target measurement at t=" + std::to_string(to_seconds(at)) +
+                            " s: no GPS fix at or before it on `sensors` (origin navigation): skipped");
+        continue;
+      }
       const double dt = tracker_->initialized() ? to_seconds(at - track_time_ns_) : 0.0;
       const StepReport rep = tracker_->step(dt, m);
       steps_.increment();
@@ -405,13 +428,55 @@ class SrSpfComponent final : public Component {
     target_out_.publish(t);
   }
 
+  /// The GPS fixes of the sensor reports received (each once, by its time of validity).
+  void take_fixes() {
+    for (const auto& r : sensors_.take()) {
+      if ((r.valid_mask() & msg::kSensorGps) == 0 || r.gps_stamp_ns() < 0) continue;
+      if (!fixes_.empty() && r.gps_stamp_ns() <= fixes_.back().stamp_ns) continue;  // the same fix again
+      const GpsFix f{r.gps_stamp_ns(), Eigen::Vector2d(r.gps_position_m()[0], r.gps_position_m()[1]),
+                     Eigen::Vector2d(r.gps_velocity_mps()[0], r.gps_velocity_mps()[1])};
+      if (!f.position_ne_m.allFinite() || !f.velocity_ne_mps.allFinite()) continue;
+      fixes_.push_back(f);
+      if (fixes_.size() > kFixHistory) fixes_.pop_front();
+    }
+  }
+
+  /// The measurement's origin from the payload's navigation: the newest fix valid at or before
+  /// `at`, extrapolated to `at` with its velocity (target_tracker.hpp: the fix's error is one
+  /// draw per fix, the extrapolation's is white). False without such a fix.
+  bool navigation_origin(TimeNs at, TargetMeasurement& m) const {
+    const GpsFix* fix = nullptr;
+    for (auto it = fixes_.rbegin(); it != fixes_.rend(); ++it)
+      if (it->stamp_ns <= at) {
+        fix = &*it;
+        break;
+      }
+    if (fix == nullptr) return false;
+    const double tau = to_seconds(at - fix->stamp_ns);
+    m.uav_position_ne_m = fix->position_ne_m + tau * fix->velocity_ne_mps;
+    m.origin_fix_covariance_m2 = origin_sigma_m_ * origin_sigma_m_ * Eigen::Matrix2d::Identity();
+    const double sv = origin_velocity_sigma_mps_ * tau, sa = 0.5 * origin_accel_sigma_mps2_ * tau * tau;
+    m.origin_white_covariance_m2 = (sv * sv + sa * sa) * Eigen::Matrix2d::Identity();
+    m.origin_fix_id = fix->stamp_ns;
+    return true;
+  }
+
+  struct GpsFix {
+    TimeNs stamp_ns = 0;  // time of validity
+    Eigen::Vector2d position_ne_m, velocity_ne_mps;
+  };
+  static constexpr std::size_t kFixHistory = 16;  // 4 s at 4 Hz: the measurements lag by < 0.2 s
+
   ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::SensorReport> sensors_;
   Input<msg::ControlSurfaces> surfaces_;
   Input<msg::TargetMeasurement> target_in_;
   Output<msg::StateEstimate> estimate_;
   Output<msg::TargetEstimate> target_out_;
-  Counter recoveries_, updates_, steps_;
+  Counter recoveries_, no_origin_, updates_, steps_;
+  std::deque<GpsFix> fixes_;
+  bool origin_navigation_ = true;
+  double origin_sigma_m_ = 1.5, origin_velocity_sigma_mps_ = 0.1, origin_accel_sigma_mps2_ = 3.0;
   Model model_ = Model::kAero;
   double sigma_f_ = std::sqrt(3.0);
   AeroModelConfig cfg_;

@@ -104,7 +104,18 @@ class TargetComponent final : public Component {
       no_uav_.increment();
       return;
     }
-    const RangeBearingMeasurement m = sensor_->step(t, x, Eigen::Vector2d(uav->x_m(), uav->y_m()));
+    // The geometry at t: the UAV state is the newest stamped before t (in lockstep one tick
+    // older), so it is carried to t with its velocity over the last two states this step saw
+    // (a 10 ms extrapolation; the error in a 30 deg bank turn is millimetres). Without it the
+    // UAV end of the line of sight lags 0.25 m at 25 m/s, which a tracker using its own
+    // navigation at the measurement's stamp would see as a bias.
+    const double t_uav = to_seconds(uav->header().stamp_ns());
+    Eigen::Vector2d p_uav(uav->x_m(), uav->y_m());
+    if (std::isfinite(previous_t_s_) && t_uav > previous_t_s_ && t_uav - previous_t_s_ <= 0.5)
+      p_uav += (p_uav - previous_uav_) * ((t - t_uav) / (t_uav - previous_t_s_));
+    previous_uav_ = Eigen::Vector2d(uav->x_m(), uav->y_m());
+    previous_t_s_ = t_uav;
+    const RangeBearingMeasurement m = sensor_->step(t, x, p_uav);
     if (!m.valid) return;
     msg::TargetMeasurement out;
     out.target_id(id_);
@@ -112,7 +123,7 @@ class TargetComponent final : public Component {
     out.bearing_rad(m.bearing_rad);
     out.sigma_range_m(sigma_(0));
     out.sigma_bearing_rad(sigma_(1));
-    out.uav_position_m({uav->x_m(), uav->y_m(), uav->h_m()});
+    out.uav_position_m({p_uav.x(), p_uav.y(), uav->h_m()});
     measurement_.publish(out);
   }
 
@@ -125,6 +136,8 @@ class TargetComponent final : public Component {
   std::unique_ptr<TargetTrajectory> trajectory_;
   std::unique_ptr<RangeBearingSensor> sensor_;
   Eigen::Vector2d sigma_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d previous_uav_ = Eigen::Vector2d::Zero();  // the UAV state the last step saw
+  double previous_t_s_ = std::numeric_limits<double>::quiet_NaN();
   std::uint32_t id_ = 1;
 };
 

@@ -35,4 +35,4 @@ components:
     type: ocp.spf.SrSpf
     tasks: {step: {rate_hz: 10}}
     params: {model: target}
-    ports: {target_measurement: /target/measurement, target: /tracker/target}
+    ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}

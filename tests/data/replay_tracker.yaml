@@ -1,5 +1,6 @@
-# Integration test via recorded topics (mission_test, Replay.*): the target measurements of
-# recordings/tracker_run.mcap replayed into the SR-SPF target tracker, its output recorded and
+# Integration test via recorded topics (mission_test, Replay.*): the target measurements and the
+# sensor reports (the GPS fixes: the measurements' origin) of recordings/tracker_run.mcap
+# replayed into the SR-SPF target tracker, its output recorded and
 # compared with the recording's own /tracker/target (replay_tracker_tolerances.yaml).
 deployment: replay_tracker
 description: the target tracker on recorded measurements
@@ -10,10 +11,10 @@ components:
   replay:
     type: ocp.io.Replayer
     tasks: {replay: {rate_hz: 100}}
-    params: {file: recordings/tracker_run.mcap, topics: [/target/measurement]}
+    params: {file: recordings/tracker_run.mcap, topics: [/target/measurement, /sim/sensors]}
   tracker:                         # as in ground_and_target.yaml
     type: ocp.spf.SrSpf
     tasks: {step: {rate_hz: 10}}
     params: {model: target}
-    ports: {target_measurement: /target/measurement, target: /tracker/target}
+    ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}
 record: {topics: [/tracker/target], file: replay_tracker.mcap}

@@ -14,6 +14,7 @@
 #include <Eigen/Cholesky>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -116,20 +117,71 @@ TEST(TargetTracker, RejectsBadInputsWithoutThrowing) {
   EXPECT_NEAR(t.state()(sim::kTargetNorth), 200.0 * std::cos(1.0), 1e-9);
 }
 
+// The origin's covariance enters the measurement noise as J C J^T with J = d[R, theta]/d origin:
+// checked against central differences of sim/target's range_bearing (the model the tracker uses).
+TEST(TargetTracker, OriginCovarianceInflatesTheNoiseByItsProjectionOntoTheMeasurement) {
+  const TargetTrackerParams p;
+  const sim::TargetState<double> target(120.0, -340.0, 0.0, 0.0);
+  const Eigen::Vector2d uav(15.0, 20.0);
+  Eigen::Matrix2d C;
+  C << 2.25, 0.4, 0.4, 1.1;
+  Eigen::Matrix2d J;
+  for (int j = 0; j < 2; ++j) {
+    const Eigen::Vector2d h = 1e-4 * Eigen::Vector2d::Unit(j);
+    const sim::RangeBearing<double> a = sim::range_bearing(target, sim::PositionNe<double>(uav + h));
+    const sim::RangeBearing<double> b = sim::range_bearing(target, sim::PositionNe<double>(uav - h));
+    J(0, j) = (a(sim::kRange) - b(sim::kRange)) / 2e-4;
+    J(1, j) = sim::wrap_angle(a(sim::kBearing) - b(sim::kBearing)) / 2e-4;
+  }
+  const sim::RangeBearing<double> z = sim::range_bearing(target, sim::PositionNe<double>(uav));
+  const Eigen::Matrix2d L = TargetTracker::measurement_sqrt_noise(p, z(sim::kRange), z(sim::kBearing), C);
+  Eigen::Matrix2d want = J * C * J.transpose();
+  want(0, 0) += p.sigma_range_m * p.sigma_range_m;
+  want(1, 1) += p.sigma_bearing_rad * p.sigma_bearing_rad;
+  const Eigen::Matrix2d got = L * L.transpose();
+  EXPECT_NEAR(got(0, 0), want(0, 0), 1e-8);
+  EXPECT_NEAR(got(1, 0), want(1, 0), 1e-10);
+  EXPECT_NEAR(got(1, 1), want(1, 1), 1e-12);
+  EXPECT_EQ(L(0, 1), 0.0);  // lower triangular
+  // No origin covariance: the configured noise alone.
+  const Eigen::Matrix2d L0 = TargetTracker::measurement_sqrt_noise(p, z(sim::kRange), z(sim::kBearing), Eigen::Matrix2d::Zero());
+  EXPECT_DOUBLE_EQ(L0(0, 0), p.sigma_range_m);
+  EXPECT_DOUBLE_EQ(L0(1, 1), p.sigma_bearing_rad);
+}
+
+// How the measurements' origin is given to the tracker in the maneuvering runs.
+enum class Origin {
+  kExact,      // the UAV's true position (no origin covariance)
+  kGpsStates,  // a GPS fix (4 Hz, sigma 1.5 m per axis, white per fix) extrapolated with a
+               // velocity of error 0.1 m/s per axis, its covariances given; origin_states on
+  kGpsWhite,   // the same fixes, origin_states off (the fix's error taken as white)
+};
+
+struct ManeuveringRuns {
+  std::vector<double> nees_sum;  // per step, summed over the runs
+  double nis_total = 0.0, nis_dof = 0.0;
+  double lo = 0.0, hi = 0.0;     // 95 % bounds of the per-step mean NEES
+  int inside = 0;
+  double mean = 0.0;
+};
+
 // Truth moving by the tracker's own model (white acceleration, sigma_a per axis, constant over
 // each 0.1 s step; TargetTrajectory commands set position and velocity at every step), initial
-// velocity drawn from the tracker's prior: the NEES must be chi-square(4).
-TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
+// velocity drawn from the tracker's prior, measured from a UAV orbiting at 300 m: 50 runs x 60 s.
+// (void with an out parameter: ASSERT_* returns from it.)
+void run_maneuvering(Origin origin, ManeuveringRuns& out) {
   constexpr int kRuns = 50;
   constexpr int kSteps = 600;  // 60 s
-  const TargetTrackerParams params;  // defaults: sigma_a = 0.5 m/s^2, sigma_v0 = 20 m/s
+  TargetTrackerParams params;  // defaults: sigma_a = 0.5 m/s^2, sigma_v0 = 20 m/s
+  params.origin_states = origin != Origin::kGpsWhite;
+  constexpr double kFixSigmaM = 1.5, kFixVelocitySigmaMps = 0.1, kFixPeriodS = 0.25;
   // Seeds kSeedBase + run (README, "Tests": how often 95 % bounds fail by chance).
   constexpr int kSeedBase = 100;
-  std::vector<double> nees_sum(kSteps, 0.0);
-  double nis_total = 0.0;
-  double nis_dof = 0.0;
+  out = ManeuveringRuns{};
+  out.nees_sum.assign(kSteps, 0.0);
   for (int run = 0; run < kRuns; ++run) {
     sim::NoiseRng rng(kSeedBase + run);
+    sim::NoiseRng gps(5000 + kSeedBase + run);
     sim::TargetParams tp;
     tp.initial_position_ne_m = Eigen::Vector2d(600.0, -200.0);
     tp.initial_velocity_ne_mps = params.initial_velocity_sigma_mps *
@@ -138,21 +190,40 @@ TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
     sim::RangeBearingSensor sensor(sim::RangeBearingSensorParams{}, kDt, 9000 + kSeedBase + run);
     TargetTracker tracker(params);
     sim::TargetState<double> truth = traj.state_at(0.0);
+    Eigen::Vector2d fix_position = Eigen::Vector2d::Zero(), fix_velocity = Eigen::Vector2d::Zero();
+    double fix_time = -1.0;
+    std::int64_t fix_id = 0;
     int k_measured = -1;
     for (int k = 0; k < kSteps; ++k) {
       const double t = k * kDt;
       truth = traj.state_at(t);
       const Eigen::Vector2d uav = orbit_uav(t);
-      const auto m = to_measurement(sensor.step(t, truth, uav), uav);
-      ASSERT_TRUE(m.has_value());
+      auto m = to_measurement(sensor.step(t, truth, uav), uav);
+      ASSERT_TRUE(m.has_value()) << "run " << run;
+      if (origin != Origin::kExact) {
+        if (fix_time < 0.0 || t >= fix_time + kFixPeriodS - 1e-9) {  // a new fix
+          const Eigen::Vector2d v_true = (orbit_uav(t + 1e-3) - orbit_uav(t - 1e-3)) / 2e-3;
+          fix_position = uav + kFixSigmaM * Eigen::Vector2d(gps.normal(), gps.normal());
+          fix_velocity = v_true + kFixVelocitySigmaMps * Eigen::Vector2d(gps.normal(), gps.normal());
+          fix_time = t;
+          ++fix_id;
+        }
+        const double tau = t - fix_time;
+        m->uav_position_ne_m = fix_position + tau * fix_velocity;
+        m->origin_fix_covariance_m2 = kFixSigmaM * kFixSigmaM * Eigen::Matrix2d::Identity();
+        // The velocity's error over tau, and the orbit's 2.1 m/s^2 the extrapolation misses.
+        const double sv = kFixVelocitySigmaMps * tau, sa = 0.5 * 2.1 * tau * tau;
+        m->origin_white_covariance_m2 = (sv * sv + sa * sa) * Eigen::Matrix2d::Identity();
+        m->origin_fix_id = fix_id;
+      }
       const StepReport r = tracker.step(kDt, m);
       ASSERT_FALSE(r.recovered) << r.message;
       if (r.updated) {
-        nis_total += r.nis;
-        nis_dof += r.innovation_dim;
+        out.nis_total += r.nis;
+        out.nis_dof += r.innovation_dim;
       }
       if (k_measured < 0) k_measured = k;
-      nees_sum[k] += nees(tracker, truth);
+      out.nees_sum[static_cast<std::size_t>(k)] += nees(tracker, truth);
       // The next step's truth: a constant acceleration over the step.
       const Eigen::Vector2d a = params.accel_sigma_mps2 * Eigen::Vector2d(rng.normal(), rng.normal());
       sim::TargetCommand c;
@@ -163,28 +234,54 @@ TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
       c.velocity_ne_mps = truth.tail<2>() + kDt * a;
       ASSERT_TRUE(traj.command(c));
     }
-    ASSERT_EQ(k_measured, 0);
+    EXPECT_EQ(tracker.origin_estimated(), origin == Origin::kGpsStates);
+    EXPECT_EQ(k_measured, 0);
   }
-  const double lo = test::chi_square_quantile(0.025, 4.0 * kRuns) / kRuns;
-  const double hi = test::chi_square_quantile(0.975, 4.0 * kRuns) / kRuns;
-  int inside = 0;
-  double mean = 0.0;
+  out.lo = test::chi_square_quantile(0.025, 4.0 * kRuns) / kRuns;
+  out.hi = test::chi_square_quantile(0.975, 4.0 * kRuns) / kRuns;
   for (int k = 0; k < kSteps; ++k) {
-    const double avg = nees_sum[k] / kRuns;
-    mean += avg / kSteps;
-    if (avg >= lo && avg <= hi) ++inside;
+    const double avg = out.nees_sum[static_cast<std::size_t>(k)] / kRuns;
+    out.mean += avg / kSteps;
+    if (avg >= out.lo && avg <= out.hi) ++out.inside;
   }
-  EXPECT_GE(inside, 0.85 * kSteps);
-  EXPECT_GT(mean, lo);
-  EXPECT_LT(mean, hi);
-  const double nis_lo = test::chi_square_quantile(0.025, nis_dof);
-  const double nis_hi = test::chi_square_quantile(0.975, nis_dof);
-  EXPECT_GT(nis_total, nis_lo);
-  EXPECT_LT(nis_total, nis_hi);
-  std::printf("maneuvering target, %d seeds x 60 s: mean NEES %.3f (per-step 95%% bounds [%.3f, "
-              "%.3f], %d/%d steps inside); NIS per row %.4f (bounds [%.4f, %.4f])\n",
-              kRuns, mean, lo, hi, inside, kSteps, nis_total / nis_dof, nis_lo / nis_dof,
-              nis_hi / nis_dof);
+}
+
+// The maneuvering runs with the exact origin: the NEES must be chi-square(4).
+TEST(TargetTracker, NeesIsConsistentOverFiftySeedsWithAManeuveringTarget) {
+  ManeuveringRuns r;
+  run_maneuvering(Origin::kExact, r);
+  ASSERT_FALSE(r.nees_sum.empty());
+  const auto steps = static_cast<double>(r.nees_sum.size());
+  EXPECT_GE(r.inside, 0.85 * steps);
+  EXPECT_GT(r.mean, r.lo);
+  EXPECT_LT(r.mean, r.hi);
+  const double nis_lo = test::chi_square_quantile(0.025, r.nis_dof);
+  const double nis_hi = test::chi_square_quantile(0.975, r.nis_dof);
+  EXPECT_GT(r.nis_total, nis_lo);
+  EXPECT_LT(r.nis_total, nis_hi);
+  std::printf("maneuvering target, 50 seeds x 60 s: mean NEES %.3f (per-step 95%% bounds [%.3f, "
+              "%.3f], %d/%.0f steps inside); NIS per row %.4f (bounds [%.4f, %.4f])\n",
+              r.mean, r.lo, r.hi, r.inside, steps, r.nis_total / r.nis_dof, nis_lo / r.nis_dof,
+              nis_hi / r.nis_dof);
+}
+
+// The same runs measured from the payload's navigation: 4 Hz GPS fixes with 1.5 m of white error
+// per fix, extrapolated between fixes. With the fix's error estimated (origin_states, the
+// default) the NEES stays chi-square(4); taken as white measurement noise instead, the three
+// measurements of one fix count as independent and the tracker is over-confident.
+TEST(TargetTracker, NeesStaysConsistentWhenTheOriginIsANoisyGpsFix) {
+  ManeuveringRuns states, white;
+  run_maneuvering(Origin::kGpsStates, states);
+  run_maneuvering(Origin::kGpsWhite, white);
+  ASSERT_FALSE(states.nees_sum.empty());
+  const auto steps = static_cast<double>(states.nees_sum.size());
+  std::printf("GPS origin, 50 seeds x 60 s: mean NEES %.3f with the fix's error estimated (%d/%.0f "
+              "steps inside [%.3f, %.3f]), %.3f with it taken as white (%d/%.0f inside)\n",
+              states.mean, states.inside, steps, states.lo, states.hi, white.mean, white.inside, steps);
+  EXPECT_GE(states.inside, 0.85 * steps);
+  EXPECT_GT(states.mean, states.lo);
+  EXPECT_LT(states.mean, states.hi);
+  EXPECT_GT(white.mean, states.hi);  // over-confident
 }
 
 // The paper's geometry: a 15 m/s constant-velocity target, the UAV (25 m/s) flying nearly
