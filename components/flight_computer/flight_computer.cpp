@@ -450,10 +450,22 @@ bool FlightComputer::command_bow_tie(const BowTieCommand& b) {
 bool FlightComputer::command_external(const ExternalTarget& target, double t_s) {
   if (!finite(target.north_m) || !finite(target.east_m) || !finite(target.altitude_m) ||
       !finite(target.airspeed_mps) || !finite(t_s) ||
-      (target.has_start && (!finite(target.start_north_m) || !finite(target.start_east_m)))) {
+      (target.has_start && (!finite(target.start_north_m) || !finite(target.start_east_m))) ||
+      (target.has_next && (!finite(target.next_north_m) || !finite(target.next_east_m)))) {
     return reject();
   }
   const bool entering = mode_ != Mode::kExternal;
+  // The segment the aircraft has flown past by itself (has_next), re-sent by a payload whose
+  // sequencing is a period behind: keep the leg it is on (altitude and airspeed still follow).
+  if (!entering && external_advanced_ && target.has_start == external_passed_.has_start &&
+      target.north_m == external_passed_.north_m && target.east_m == external_passed_.east_m &&
+      target.start_north_m == external_passed_.start_north_m &&
+      target.start_east_m == external_passed_.start_east_m) {
+    external_stamp_s_ = t_s;
+    path_.altitude_m = target.altitude_m;
+    path_.airspeed_mps = airspeed_or_cruise(target.airspeed_mps);
+    return true;
+  }
   const bool moved = std::hypot(target.north_m - external_.north_m,
                                 target.east_m - external_.east_m) >
                      params_.external_rebase_distance_m;
@@ -468,6 +480,7 @@ bool FlightComputer::command_external(const ExternalTarget& target, double t_s) 
   }
   active_ = 0;
   const bool new_path = entering || segment_changed || moved;
+  if (new_path) external_advanced_ = false;
   external_ = target;
   external_stamp_s_ = t_s;
   if (new_path) {
@@ -475,12 +488,7 @@ bool FlightComputer::command_external(const ExternalTarget& target, double t_s) 
     const double seg = std::hypot(target.north_m - target.start_north_m,
                                   target.east_m - target.start_east_m);
     if (target.has_start && seg > 1e-6) {
-      path_.kind = PathKind::kLine;
-      path_.origin_north_m = target.start_north_m;
-      path_.origin_east_m = target.start_east_m;
-      path_.course_rad = std::atan2(target.east_m - target.start_east_m,
-                                    target.north_m - target.start_north_m);
-      path_.length_m = seg;
+      set_line(target.start_north_m, target.start_east_m, target.north_m, target.east_m);
       external_moved_ = false;
       needs_entry_ = false;
     } else {
@@ -507,16 +515,20 @@ bool FlightComputer::command_passthrough(const SurfaceCommands& c, double t_s) {
   return true;
 }
 
-void FlightComputer::set_leg(int target_index, double from_north_m, double from_east_m) {
-  const Waypoint& w = plan_[static_cast<std::size_t>(target_index)];
-  active_ = target_index;
-  const double dn = w.north_m - from_north_m, de = w.east_m - from_east_m;
-  const double len = std::hypot(dn, de);
+void FlightComputer::set_line(double from_north_m, double from_east_m, double to_north_m,
+                              double to_east_m) {
+  const double dn = to_north_m - from_north_m, de = to_east_m - from_east_m;
   path_.kind = PathKind::kLine;
   path_.origin_north_m = from_north_m;
   path_.origin_east_m = from_east_m;
-  if (len > 1e-6) path_.course_rad = std::atan2(de, dn);  // else keep the previous course
-  path_.length_m = len;
+  path_.length_m = std::hypot(dn, de);
+  if (path_.length_m > 1e-6) path_.course_rad = std::atan2(de, dn);  // else keep the previous course
+}
+
+void FlightComputer::set_leg(int target_index, double from_north_m, double from_east_m) {
+  const Waypoint& w = plan_[static_cast<std::size_t>(target_index)];
+  active_ = target_index;
+  set_line(from_north_m, from_east_m, w.north_m, w.east_m);
   path_.altitude_m = w.altitude_m;
   path_.airspeed_mps = airspeed_or_cruise(w.airspeed_mps);
 }
@@ -575,12 +587,7 @@ void FlightComputer::update_guidance(const Kinematics& k) {
   }
   if (mode_ == Mode::kExternal && external_moved_) {
     external_moved_ = false;
-    const double dn = external_.north_m - k.north_m, de = external_.east_m - k.east_m;
-    path_.kind = PathKind::kLine;
-    path_.origin_north_m = k.north_m;
-    path_.origin_east_m = k.east_m;
-    path_.length_m = std::hypot(dn, de);
-    if (path_.length_m > 1e-6) path_.course_rad = std::atan2(de, dn);
+    set_line(k.north_m, k.east_m, external_.north_m, external_.east_m);
   }
 
   // Leg switching: inside the switching radius, or past the bisector of the two legs (past the
@@ -604,6 +611,9 @@ void FlightComputer::update_guidance(const Kinematics& k) {
     } else {
       wn = external_.north_m;
       we = external_.east_m;
+      has_next = external_.has_next;
+      next_n = external_.next_north_m;
+      next_e = external_.next_east_m;
     }
     const double radius = plan_mode ? switching_radius(active_, k.ground_speed_mps)
                                     : params_.acceptance_radius_m;
@@ -626,8 +636,15 @@ void FlightComputer::update_guidance(const Kinematics& k) {
     const bool passed = rn * nn + re * ne >= 0.0;
     if (inside || passed) {
       ++status_.waypoint_switches;
-      if (has_next) {
+      if (has_next && plan_mode) {
         set_leg((active_ + 1) % n, wn, we);
+      } else if (has_next) {
+        // The payload's route goes on: the leg to its next way point, as a segment.
+        external_passed_ = external_;
+        external_advanced_ = true;
+        external_ = ExternalTarget{next_n, next_e, external_.altitude_m, external_.airspeed_mps,
+                                   true, wn, we};  // a segment, no next
+        set_line(wn, we, next_n, next_e);
       } else {
         plan_complete_ = true;
         const double alt = plan_mode ? plan_[static_cast<std::size_t>(active_)].altitude_m

@@ -228,7 +228,12 @@ struct BowTieCommand {
 /// has_start = false: fly direct to the target, on the line from where the aircraft was when the
 /// target last moved by more than external_rebase_distance_m. Past the target (within the
 /// switching radius or beyond the perpendicular through it) the aircraft orbits it
-/// (loiter_radius_m) until a new target arrives.
+/// (loiter_radius_m) until a new target arrives. has_next = true: the payload's route goes on to
+/// (next_north_m, next_east_m); the target is then a fly-by way point (switched within the
+/// acceptance radius or past the bisector of the two legs, as in kWaypoints) and the aircraft
+/// turns onto the leg target -> next itself instead of orbiting the target. A payload that then
+/// re-sends the segment it has just passed (its own sequencing lags by up to a period) does not
+/// turn the aircraft back; the segment target -> next (has_start) continues the same line.
 struct ExternalTarget {
   double north_m = 0.0;
   double east_m = 0.0;
@@ -237,6 +242,9 @@ struct ExternalTarget {
   bool has_start = false;
   double start_north_m = 0.0;
   double start_east_m = 0.0;
+  bool has_next = false;
+  double next_north_m = 0.0;
+  double next_east_m = 0.0;
 };
 
 /// The five commands of paper eq. (33), named as in idl/vehicle.idl's ControlSurfaces, with the
@@ -402,6 +410,8 @@ class FlightComputer {
   double airspeed_or_cruise(double airspeed_mps) const;
   void start_plan(std::vector<Waypoint> waypoints, bool loop, Mode mode);
   void update_guidance(const Kinematics& k);
+  // A line from (from) to (to): the course kept when they coincide.
+  void set_line(double from_north_m, double from_east_m, double to_north_m, double to_east_m);
   void set_leg(int target_index, double from_north_m, double from_east_m);
   void set_loiter(double north_m, double east_m, double altitude_m, double airspeed_mps);
   double switching_radius(int target_index, double ground_speed_mps) const;
@@ -423,6 +433,8 @@ class FlightComputer {
   PathTarget resume_path_;          // guidance target to resume after a pass-through
   ExternalTarget external_;
   bool external_moved_ = false;     // a direct-to target moved: rebase its line at the next step
+  bool external_advanced_ = false;  // flew past an external target onto its next leg ...
+  ExternalTarget external_passed_;  // ... whose segment this was (a late re-send is stale)
   double external_stamp_s_ = 0.0;
 
   // Pass-through.

@@ -176,6 +176,11 @@ class FlightComputerComponent final : public Component {
       target.start_north_m = w.waypoints()[i - 1].position_m()[0];
       target.start_east_m = w.waypoints()[i - 1].position_m()[1];
     }
+    if (i + 1 < w.waypoints().size()) {  // the route goes on: fly by this one, onto the next leg
+      target.has_next = true;
+      target.next_north_m = w.waypoints()[i + 1].position_m()[0];
+      target.next_east_m = w.waypoints()[i + 1].position_m()[1];
+    }
     if (!fc_->command_external(target, t)) rejected_.increment();
   }
 

@@ -727,6 +727,57 @@ TEST(ClosedLoop, ExternalSegmentStreamAt20HzIsFollowed) {
   EXPECT_LT(max_altitude_error_second, 2.0);
 }
 
+// A payload's route through the external stream: W0 -> W1 -> W2 with a 45 deg turn at W1, the
+// segment sent at 10 Hz with its next way point, and the payload's own sequencing a second late
+// (it keeps sending W0 -> W1 until 1 s after the aircraft's perpendicular through W1). With the
+// next way point the aircraft flies by W1 onto the next leg and the late re-sends do not turn
+// it back; without it (has_next = false, the stream before) it reaches W1's acceptance radius,
+// orbits W1 and banks away from the route until the payload catches up.
+TEST(ClosedLoop, ExternalRouteFliesByItsWayPointsDespiteALatePayload) {
+  const double w1n = 800, w1e = 0, w2n = 800 + 600 * std::cos(kPi / 4), w2e = 600 * std::sin(kPi / 4);
+  for (const bool with_next : {true, false}) {
+    ClosedLoop sim(trim_state(100));
+    double passed_w1_at = -1.0, next_send = 0.0, max_off_route = 0.0;
+    bool loitered = false;
+    sim.run(
+        60.0,
+        [&](const ClosedLoop& s) {
+          const double n = s.x(ac::kX), e = s.x(ac::kY);
+          if (passed_w1_at < 0 && n >= w1n) passed_w1_at = s.t_s;
+          if (passed_w1_at < 0 || s.t_s < passed_w1_at + 15.0) loitered |= s.last.status.loitering;
+          // Distance from the route (the two legs), while the aircraft is on it.
+          if (s.t_s > 5.0 && s.t_s < 50.0) {
+            const double d1 = distance_to_segment(n, e, Waypoint{0, 0, 100, 25}, Waypoint{w1n, w1e, 100, 25});
+            const double d2 = distance_to_segment(n, e, Waypoint{w1n, w1e, 100, 25}, Waypoint{w2n, w2e, 100, 25});
+            max_off_route = std::max(max_off_route, std::min(d1, d2));
+          }
+        },
+        [&](ClosedLoop& s) {
+          if (s.t_s + 1e-9 < next_send) return;
+          next_send += 0.1;
+          const bool payload_switched = passed_w1_at >= 0 && s.t_s > passed_w1_at + 1.0;
+          ExternalTarget t = payload_switched ? ExternalTarget{w2n, w2e, 100, 25, true, w1n, w1e}
+                                              : ExternalTarget{w1n, w1e, 100, 25, true, 0, 0};
+          if (!payload_switched && with_next) {
+            t.has_next = true;
+            t.next_north_m = w2n;
+            t.next_east_m = w2e;
+          }
+          EXPECT_TRUE(s.fc.command_external(t, s.t_s));
+        });
+    std::printf("[measured] external route, %s the next way point: max distance from the route %.1f m; "
+                "loitered before the payload caught up: %s\n",
+                with_next ? "with" : "without", max_off_route, loitered ? "yes" : "no");
+    if (with_next) {
+      EXPECT_FALSE(loitered);
+      EXPECT_LT(max_off_route, 30.0);  // the fly-by of a 45 deg turn at the 30 m acceptance radius
+    } else {
+      EXPECT_TRUE(loitered);  // the behaviour the next way point removes
+      EXPECT_GT(max_off_route, 40.0);
+    }
+  }
+}
+
 TEST(ClosedLoop, ExternalDirectToPointReachesItThenLoiters) {
   ClosedLoop sim(trim_state(100));
   ASSERT_TRUE(sim.fc.command_external({500, 800, 100, 0, false, 0, 0}, 0.0));
