@@ -14,11 +14,14 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <numbers>
 
 namespace ocp::test {
@@ -436,66 +439,133 @@ TEST(AileronFailure, ClDeltaADoublesWhenTheSignalIsHalvedAndHalvesForATrueFailur
 
 // Experiment 3: pursuit of a moving target, SR-SPF tracker + SPP + flight computer, 20 seeds
 // (turbulence, sensor and measurement noise) and 20 geometries (the target's offset and course
-// around "nearly opposite"). Each pass is a local minimum of the horizontal UAV-target distance
-// below 150 m; the paper's criterion is each rendezvous within the tracker's 1-sigma position
-// error, its "estimation error sigma" over the run: here the RMS of the track's position error
-// over the pursuit. The instantaneous 1-sigma of the track at the pass is reported too.
+// around "nearly opposite"). The tracker measures from the payload's navigation (the GPS fix),
+// not from the truth. A pass is a local minimum below 150 m of the horizontal UAV-target
+// distance, found from the UAV's 100 Hz states and the target's exact constant-velocity motion
+// between its 10 Hz truth samples, and refined to the closest approach of the relative motion
+// within a 10 ms tick (sampling the distance at the target's 10 Hz overstated it by up to 2 m
+// at the 40 m/s closing speed). The tracker's 1-sigma position error at the pass is its own
+// reported covariance: the RMS radial error it claims, sqrt(trace P_pos) (the expected squared
+// miss of a perfect guidance on its estimate is trace P_pos), and sqrt(lambda_max(P_pos)) is
+// reported beside it; the paper's "estimation error sigma" over the run is the RMS of the
+// track's position error over the run, also reported.
 struct Pass {
-  double t_s, miss_m, track_sigma_m, track_error_m;
+  double t_s, miss_m;
+  double sigma_radial_m;  // sqrt(trace P_pos) of the track at the pass (its own claim)
+  double sigma_major_m;   // sqrt(lambda_max(P_pos))
+  double track_error_m;   // |estimate - truth| at the pass
+  double aim_error_m;     // |UAV - estimate| at the pass: the guidance's share
+  // Across the relative velocity (the direction a miss lies in), signed: the track's error (the
+  // miss of a guidance that flies exactly through the estimate) and the UAV's offset from the
+  // estimate; miss = |track_error_across_m + aim_error_across_m|.
+  double track_error_across_m, aim_error_across_m;
 };
 
-std::vector<Pass> pursuit_passes(const RunResult& r, double* rms_error_m) {
-  std::map<std::int64_t, Eigen::Vector2d> uav, target;
-  std::vector<std::pair<std::int64_t, msg::TargetEstimate>> track;
+struct PursuitRun {
+  std::vector<Pass> passes;
+  double rms_error_m = 0.0;  // track position error over the run
+  double nees_sum = 0.0;     // 2-D position NEES, summed over the track's samples
+  int nees_count = 0;
+};
+
+PursuitRun pursuit_run(const RunResult& r) {
+  struct Truth { Eigen::Vector2d p, v; };
+  struct Track { Eigen::Vector2d p, v; Eigen::Matrix2d P; };
+  std::vector<std::pair<std::int64_t, Eigen::Vector2d>> uav;
+  std::map<std::int64_t, Truth> target;
+  std::map<std::int64_t, Track> track;
   for (const auto& l : r.trace) {
     if (l.topic == "/sim/state") {
       const auto s = decode<msg::VehicleState>(l);
-      uav[s.header().stamp_ns()] = {s.x_m(), s.y_m()};
+      uav.emplace_back(s.header().stamp_ns(), Eigen::Vector2d(s.x_m(), s.y_m()));
     } else if (l.topic == "/target/truth") {
       const auto s = decode<msg::TargetState>(l);
-      target[s.header().stamp_ns()] = {s.position_m()[0], s.position_m()[1]};
+      target[s.header().stamp_ns()] = {{s.position_m()[0], s.position_m()[1]}, {s.velocity_mps()[0], s.velocity_mps()[1]}};
     } else if (l.topic == "/tracker/target") {
       const auto s = decode<msg::TargetEstimate>(l);
-      track.emplace_back(s.header().stamp_ns(), s);
+      const auto& L = s.sqrt_covariance();  // packed lower 4x4: S00, S10, S11, ...
+      Eigen::Matrix2d S;
+      S << L[0], 0.0, L[1], L[2];
+      track[s.header().stamp_ns()] = {{s.position_m()[0], s.position_m()[1]}, {s.velocity_mps()[0], s.velocity_mps()[1]}, S * S.transpose()};
     }
   }
+  PursuitRun run;
   double sum = 0.0;
   int n = 0;
   for (const auto& [t, e] : track) {
     const auto it = target.find(t);
     if (it == target.end()) continue;
-    sum += (Eigen::Vector2d(e.position_m()[0], e.position_m()[1]) - it->second).squaredNorm();
+    const Eigen::Vector2d err = e.p - it->second.p;
+    sum += err.squaredNorm();
     ++n;
+    run.nees_sum += err.dot(e.P.ldlt().solve(err));
+    ++run.nees_count;
   }
-  *rms_error_m = n > 0 ? std::sqrt(sum / n) : std::nan("");
-  std::vector<std::pair<std::int64_t, double>> d;
-  for (const auto& [t, p] : target)
-    if (const auto u = uav.find(t); u != uav.end()) d.emplace_back(t, (u->second - p).norm());
-  std::vector<Pass> passes;
-  for (std::size_t i = 1; i + 1 < d.size(); ++i) {
-    if (!(d[i].second <= d[i - 1].second && d[i].second < d[i + 1].second && d[i].second < 150.0)) continue;
-    // The track published at that time: its error and 1-sigma (sqrt of half the position trace).
-    Pass p{to_seconds(d[i].first), d[i].second, std::nan(""), std::nan("")};
-    for (const auto& [t, e] : track) {
-      if (t != d[i].first) continue;
-      const auto& L = e.sqrt_covariance();
-      p.track_sigma_m = std::sqrt((L[0] * L[0] + L[1] * L[1] + L[2] * L[2]) / 2.0);
-      p.track_error_m = (Eigen::Vector2d(e.position_m()[0], e.position_m()[1]) - target.at(t)).norm();
+  run.rms_error_m = n > 0 ? std::sqrt(sum / n) : std::nan("");
+  // The target between its samples: exact (constant velocity, no moves in this mission).
+  auto target_at = [&](std::int64_t t) -> std::optional<Eigen::Vector2d> {
+    auto it = target.upper_bound(t);
+    if (it == target.begin()) return std::nullopt;
+    --it;
+    return it->second.p + it->second.v * to_seconds(t - it->first);
+  };
+  std::vector<std::pair<std::int64_t, Eigen::Vector2d>> rel;  // UAV - target
+  for (const auto& [t, p] : uav)
+    if (const auto q = target_at(t)) rel.emplace_back(t, p - *q);
+  for (std::size_t i = 1; i + 1 < rel.size(); ++i) {
+    const double d0 = rel[i - 1].second.norm(), d1 = rel[i].second.norm(), d2 = rel[i + 1].second.norm();
+    if (!(d1 <= d0 && d1 < d2 && d1 < 150.0)) continue;
+    // The closest approach of the relative motion, linear within each tick on either side.
+    double best = d1;
+    std::int64_t best_t = rel[i].first;
+    Eigen::Vector2d best_rel = rel[i].second;
+    for (std::size_t k : {i - 1, i}) {
+      const Eigen::Vector2d a = rel[k].second, d = rel[k + 1].second - a;
+      const double s = std::clamp(d.squaredNorm() > 0.0 ? -a.dot(d) / d.squaredNorm() : 0.0, 0.0, 1.0);
+      if ((a + s * d).norm() < best) {
+        best = (a + s * d).norm();
+        best_rel = a + s * d;
+        best_t = rel[k].first + static_cast<std::int64_t>(std::llround(s * static_cast<double>(rel[k + 1].first - rel[k].first)));
+      }
     }
-    passes.push_back(p);
+    Pass p{to_seconds(best_t), best, std::nan(""), std::nan(""), std::nan(""), std::nan(""), std::nan(""), std::nan("")};
+    const Eigen::Vector2d vrel = rel[i + 1].second - rel[i - 1].second;
+    const Eigen::Vector2d across = Eigen::Vector2d(-vrel.y(), vrel.x()).normalized();
+    // The track published last before the pass, predicted to it (its covariance as published).
+    auto it = track.upper_bound(best_t);
+    const auto truth = target_at(best_t);
+    if (it != track.begin() && truth) {
+      --it;
+      const Track& e = it->second;
+      const Eigen::Vector2d est = e.p + e.v * to_seconds(best_t - it->first);
+      p.sigma_radial_m = std::sqrt(e.P.trace());
+      p.sigma_major_m = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(e.P).eigenvalues().maxCoeff());
+      p.track_error_m = (est - *truth).norm();
+      p.aim_error_m = (*truth + best_rel - est).norm();
+      p.track_error_across_m = (est - *truth).dot(across);
+      p.aim_error_across_m = (*truth + best_rel - est).dot(across);
+    }
+    run.passes.push_back(p);
   }
-  return passes;
+  return run;
 }
 
-// Measured (docs/results.md): the passes are 0.4 .. 3.0 m from the target (median 1.7 m; the
-// paper: 1.05 m and 3.03 m, against its tracker's sigma of about 10 m), every seed has both
-// passes; but the track here is better than the paper's (RMS error 1.8 .. 3.8 m over the run,
-// 0.1 .. 0.3 m at the pass), and both passes are within the run's RMS in 13 of 20 seeds, not
-// the issue's 19. This asserts what is achieved, so a regression shows.
-TEST(TargetPursuit, TwoRendezvousPerSeedWithinFiveMetresOverTwentySeeds) {
+// Measured (docs/results.md, experiment 3): both passes in every seed; closest approaches median
+// 0.49 m, max 1.43 m; the tracker's position NEES 1.60 (2 if consistent: slightly conservative);
+// both passes within the run's RMS track error (the paper's sigma) in 20 of 20 seeds, within the
+// track's own 1-sigma at the pass (sqrt trace P_pos, 0.82 .. 0.92 m) in 12 of 20. The latter
+// cannot reach the issue's 19 with an honest tracker: a guidance flying exactly through the
+// estimate misses by the track's error across the relative velocity, a 1-D error that exceeds
+// sqrt(trace P) = sqrt(2) sigma_axis with probability 16 % per pass for a consistent track (11 %
+// at the measured NEES of 1.6), so both passes of a seed are inside in 71 .. 79 % of the seeds
+// (measured: 15 of 20); 19 of 20 would need a bound of about 1.6 sqrt(trace P). The guidance's own
+// error comes on top. Asserted as measured, so a regression shows.
+TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/target_pursuit.yaml";
-  int good = 0;
-  std::vector<double> misses;
+  int good_sigma = 0, good_rms = 0, good_track = 0, good_major = 0;
+  std::vector<double> misses, sigmas, rmss;
+  double nees_sum = 0.0;
+  int nees_count = 0;
   for (int seed = 1; seed <= 20; ++seed) {
     // Geometry per seed: the target 1500 m ahead, 50 .. 240 m to the side, course 170 .. 189 deg.
     const double east = 50.0 + 10.0 * ((seed * 7) % 20);
@@ -504,32 +574,59 @@ TEST(TargetPursuit, TwoRendezvousPerSeedWithinFiveMetresOverTwentySeeds) {
                                                   "components.target.params.initial.east_m=" + std::to_string(east),
                                                   "components.target.params.initial.course_deg=" + std::to_string(course)},
                                        "pursuit_" + std::to_string(seed) + ".txt");
-    double rms = 0.0;
-    const auto passes = pursuit_passes(r, &rms);
-    EXPECT_GE(passes.size(), 2u) << "seed " << seed;
-    bool ok = passes.size() >= 2;
+    const PursuitRun run = pursuit_run(r);
+    EXPECT_GE(run.passes.size(), 2u) << "seed " << seed;
+    bool in_sigma = run.passes.size() >= 2, in_rms = in_sigma, track_in = in_sigma, in_major = in_sigma;
     std::string line;
-    for (std::size_t k = 0; k < passes.size() && k < 2; ++k) {
-      const Pass& p = passes[k];
-      ok = ok && p.miss_m <= rms;
+    for (std::size_t k = 0; k < run.passes.size() && k < 2; ++k) {
+      const Pass& p = run.passes[k];
+      in_sigma = in_sigma && p.miss_m <= p.sigma_radial_m;
+      in_rms = in_rms && p.miss_m <= run.rms_error_m;
+      in_major = in_major && p.miss_m <= p.sigma_major_m;
+      track_in = track_in && std::abs(p.track_error_across_m) <= p.sigma_radial_m;
       misses.push_back(p.miss_m);
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "  pass %zu at %.1f s: %.2f m (track error %.2f m, 1-sigma %.2f m)", k + 1, p.t_s,
-                    p.miss_m, p.track_error_m, p.track_sigma_m);
+      sigmas.push_back(p.sigma_radial_m);
+      char buf[320];
+      std::snprintf(buf, sizeof buf, "  pass %zu at %.2f s: %.2f m (1-sigma radial %.2f m, major %.2f m; track error %.2f m, across %+.2f; UAV-estimate %.2f m, across %+.2f)",
+                    k + 1, p.t_s, p.miss_m, p.sigma_radial_m, p.sigma_major_m, p.track_error_m, p.track_error_across_m,
+                    p.aim_error_m, p.aim_error_across_m);
       line += buf;
     }
-    std::printf("seed %2d (east %3.0f m, course %3.0f deg): track RMS error %.2f m;%s%s\n", seed, east, course, rms,
-                line.c_str(), ok ? "" : "  <- outside");
-    good += ok;
+    rmss.push_back(run.rms_error_m);
+    nees_sum += run.nees_sum;
+    nees_count += run.nees_count;
+    std::printf("seed %2d (east %3.0f m, course %3.0f deg): track RMS error %.2f m, mean NEES %.2f;%s%s\n", seed, east,
+                course, run.rms_error_m, run.nees_sum / run.nees_count, line.c_str(), in_sigma ? "" : "  <- outside 1-sigma");
+    good_sigma += in_sigma;
+    good_rms += in_rms;
+    good_track += track_in;
+    good_major += in_major;
   }
-  std::sort(misses.begin(), misses.end());
   ASSERT_FALSE(misses.empty());
-  std::printf("closest approaches of %zu passes: median %.2f m, 90th percentile %.2f m, max %.2f m; %d/20 seeds with both passes inside\n",
-              misses.size(), misses[misses.size() / 2], misses[misses.size() * 9 / 10], misses.back(), good);
-  EXPECT_EQ(misses.size(), 40u);               // two passes in each of the 20 seeds
-  EXPECT_LT(misses[misses.size() / 2], 2.5);   // median
-  EXPECT_LT(misses.back(), 4.0);               // every pass (the paper's tracker sigma: 10 m)
-  EXPECT_GE(good, 12);                         // both passes within the run's track RMS error
+  auto pct = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  };
+  const double mean_nees = nees_sum / nees_count;
+  std::printf("closest approaches of %zu passes: median %.2f m, 90th percentile %.2f m, max %.2f m, min %.2f m\n",
+              misses.size(), pct(misses, 0.5), pct(misses, 0.9), pct(misses, 1.0), pct(misses, 0.0));
+  std::printf("tracker 1-sigma radial at the passes: min %.2f m, median %.2f m, max %.2f m; run RMS error: min %.2f m, median %.2f m, max %.2f m\n",
+              pct(sigmas, 0.0), pct(sigmas, 0.5), pct(sigmas, 1.0), pct(rmss, 0.0), pct(rmss, 0.5), pct(rmss, 1.0));
+  std::printf("position NEES over %d track samples: mean %.3f (2-D: 2 if consistent)\n", nees_count, mean_nees);
+  std::printf("seeds with both passes inside the run's RMS track error: %d/20; inside the track's 1-sigma at the pass "
+              "(sqrt trace P_pos): %d/20 (sqrt lambda_max: %d/20); a guidance exactly through the estimate would be inside "
+              "sqrt trace P_pos in %d/20\n",
+              good_rms, good_sigma, good_major, good_track);
+  EXPECT_EQ(misses.size(), 40u);              // two passes in each of the 20 seeds
+  EXPECT_LT(pct(misses, 0.5), 0.8);           // median
+  EXPECT_LT(pct(misses, 1.0), 2.0);           // every pass
+  EXPECT_GE(good_rms, 19);                    // issue 6 with the paper's sigma: the run's error
+  EXPECT_GE(good_sigma, 11);                  // the track's own 1-sigma at the pass (see above)
+  // Honest covariance: the mean NEES of the 2-D position (correlated samples: no chi-square
+  // bound applies). Measured 1.60; the fix's error taken as white gave 2.68, the GPS origin
+  // without its covariance 101.
+  EXPECT_GT(mean_nees, 1.0);
+  EXPECT_LT(mean_nees, 2.4);
 }
 
 }  // namespace

@@ -4,8 +4,12 @@
 // newest vehicle state, the goal (a fixed point) or the target estimate (pursuit, eq. 36), and
 // the ground station's obstacles; publishes the reference trajectory x_pla,k (eq. 30, for eq. 31)
 // on `path`, the options it considered on `options`. Task `guide` (10 Hz): the plan's way points
-// for the flight computer's external mode, the active one advanced as the UAV passes them.
+// for the flight computer's external mode, the active one advanced as the UAV passes them; in
+// pursuit, inside `terminal_range_m` of the target, the leg re-aimed every cycle at the
+// intercept point (README.md, "Terminal guidance").
+#include "guard.hpp"
 #include "planner.hpp"
+#include "pursuit.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/estimation_traits.hpp>
@@ -13,6 +17,7 @@
 #include <ocp/msg/vehicle_traits.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -79,6 +84,11 @@ class SppComponent final : public Component {
                        "through the goal instead of starting its end-of-plan loiter there (its acceptance radius before it)"});
     pass_radius_m_ = ctx.param<double>("pass_radius_m", {.unit = "m", .default_value = 15.0, .min = 0.0,
         .description = "guide: a way point closer than this, or passed along its leg, is done"});
+    terminal_range_m_ = ctx.param<double>("terminal_range_m", {.unit = "m", .default_value = 400.0, .min = 0.0,
+        .description = "pursuit: inside this range of the target the guide task aims the leg at the intercept point "
+                       "every cycle, from the UAV's ground velocity and the newest track (0: off)"});
+    terminal_max_angle_rad_ = std::numbers::pi / 180.0 * ctx.param<double>("terminal_max_angle_deg", {.unit = "deg", .default_value = 60.0,
+        .min = 1.0, .max = 180.0, .description = "terminal guidance only while the intercept point is within this angle of the ground course"});
     try {
       planner_.emplace(o);
     } catch (const std::invalid_argument& e) {
@@ -146,6 +156,7 @@ class SppComponent final : public Component {
         }
       }
     }
+    obstacles_now_ = obstacles;
     PlanResult r = planner_->plan(*u, goal, obstacles, tick.time_s());
     plans_.increment();
     publish_options(r);
@@ -171,13 +182,14 @@ class SppComponent final : public Component {
     }
     plan_ = std::move(r);
     current_ = plan_->waypoints.size() > 1 ? 1 : 0;
-    publish_waypoints();
+    if (!terminal(*u, tick)) publish_waypoints();
   }
 
-  void guide(const Tick&) {
-    if (!plan_ || plan_->waypoints.size() < 2) return;
+  void guide(const Tick& tick) {
     const auto u = uav();
     if (!u) return;
+    if (terminal(*u, tick)) return;
+    if (!plan_ || plan_->waypoints.size() < 2) return;
     const auto& w = plan_->waypoints;
     // Advance past every way point the UAV has reached or passed along its leg.
     bool moved = false;
@@ -194,6 +206,52 @@ class SppComponent final : public Component {
       }
     }
     if (moved) publish_waypoints();
+  }
+
+  /// Terminal guidance (pursuit, final approach): the last legs of the streamline path are a
+  /// straight line to the sink, which the 1 Hz plan placed from a track and a ground speed up
+  /// to a second old. Inside terminal_range_m_ this re-aims that line every cycle: the sink of
+  /// eq. (36) is recomputed as the intercept point of the newest track with the UAV's present
+  /// ground speed (predict_intercept: straight lines, constant speeds), and the way points
+  /// become [UAV, intercept, intercept + run_through_m_ along the line]. The flight computer's
+  /// ground-course loop then flies the line through the point where the target will be, so a
+  /// speed change (gusts), a track update or the wind's crab show up within one cycle instead of
+  /// one plan. Only while the intercept is ahead (within terminal_max_angle_rad_ of the ground
+  /// course) and the straight legs clear every obstacle's guard circle; otherwise the plan's own
+  /// way points stand. Returns true when it published (or, just after it stops, suppressed the
+  /// stale plan's way points: the flight computer keeps the run-through leg until the next plan).
+  bool terminal(const UavState& u, const Tick& tick) {
+    const bool was = terminal_active_;
+    terminal_active_ = false;
+    if (!pursuit_ || terminal_range_m_ <= 0.0 || !target_.bound() || !target_.fresh()) return stop_terminal(was);
+    const msg::TargetEstimate& t = *target_.latest();
+    const Vec2 v(t.velocity_mps()[0], t.velocity_mps()[1]);
+    const Vec2 p = Vec2(t.position_m()[0], t.position_m()[1]) + v * (tick.time_s() - to_seconds(t.header().stamp_ns()));
+    if ((p - u.position_ne_m).norm() > terminal_range_m_) return stop_terminal(was);
+    const Intercept in = predict_intercept(u.position_ne_m, u.speed_mps, p, v, 60.0);
+    const Vec2 d = in.point_ne_m - u.position_ne_m;
+    const double dist = d.norm();
+    if (!in.solved || dist < 1e-3) return stop_terminal(was);
+    const Vec2 course(std::cos(u.heading_rad), std::sin(u.heading_rad));
+    if (d.dot(course) < dist * std::cos(terminal_max_angle_rad_)) return stop_terminal(was);
+    const Vec2 run = in.point_ne_m + d / dist * std::max(run_through_m_, 1.0);
+    const double t0 = tick.time_s(), t1 = t0 + in.time_to_go_s, t2 = t1 + std::max(run_through_m_, 1.0) / std::max(u.speed_mps, 1.0);
+    const std::array<Vec2, 3> pts{u.position_ne_m, in.point_ne_m, run};
+    const std::array<double, 3> ts{t0, t1, t2};
+    if (!obstacles_now_.empty() &&
+        !check_path(pts, ts, obstacles_now_, planner_->options().safety_margin_m).clear)
+      return stop_terminal(was);
+    terminal_.clear();
+    for (std::size_t i = 0; i < pts.size(); ++i) terminal_.push_back(Waypoint{pts[i], ts[i], u.speed_mps});
+    terminal_active_ = true;
+    publish_list(terminal_, 1);
+    return true;
+  }
+
+  bool stop_terminal(bool was) {
+    if (!was) return false;
+    plan_.reset();  // planned before the pass: the next plan replaces it
+    return true;
   }
 
   void publish_path(const PlanResult& r, const Tick& tick) {
@@ -217,17 +275,21 @@ class SppComponent final : public Component {
   double waypoint_altitude() const { return std::isfinite(altitude_m_) ? altitude_m_ : altitude_now_; }
 
   void publish_waypoints() {
-    if (!waypoints_.bound() || !plan_) return;
+    if (plan_) publish_list(plan_->waypoints, current_);
+  }
+
+  void publish_list(const std::vector<Waypoint>& list, std::size_t current) {
+    if (!waypoints_.bound() || list.empty()) return;
     msg::Waypoints m;
-    const std::size_t n = std::min<std::size_t>(plan_->waypoints.size(), 64);
+    const std::size_t n = std::min<std::size_t>(list.size(), 64);
     for (std::size_t i = 0; i < n; ++i) {
       msg::Waypoint w;
-      w.position_m({plan_->waypoints[i].position_ne_m.x(), plan_->waypoints[i].position_ne_m.y(), waypoint_altitude()});
+      w.position_m({list[i].position_ne_m.x(), list[i].position_ne_m.y(), waypoint_altitude()});
       w.airspeed_mps(airspeed_mps_);
       w.kind(msg::kWaypointFlyBy);
       m.waypoints().push_back(w);
     }
-    m.current(static_cast<std::uint16_t>(std::min(current_, n - 1)));
+    m.current(static_cast<std::uint16_t>(std::min(current, n - 1)));
     waypoints_.publish(m);
   }
 
@@ -269,6 +331,10 @@ class SppComponent final : public Component {
   Counter plans_, no_path_, stale_;
   std::optional<Planner> planner_;
   std::optional<PlanResult> plan_;
+  std::vector<Obstacle> obstacles_now_;  // the last plan's obstacles (the terminal legs' guard)
+  std::vector<Waypoint> terminal_;
+  bool terminal_active_ = false;
+  double terminal_range_m_ = 400.0, terminal_max_angle_rad_ = 1.0471975511965976;
   std::size_t current_ = 0;
   bool pursuit_ = false;
   Vec2 goal_ne_ = Vec2::Zero();
