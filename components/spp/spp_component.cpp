@@ -217,9 +217,11 @@ class SppComponent final : public Component {
   /// ground-course loop then flies the line through the point where the target will be, so a
   /// speed change (gusts), a track update or the wind's crab show up within one cycle instead of
   /// one plan. Only while the intercept is ahead (within terminal_max_angle_rad_ of the ground
-  /// course) and the straight legs clear every obstacle's guard circle; otherwise the plan's own
-  /// way points stand. Returns true when it published (or, just after it stops, suppressed the
-  /// stale plan's way points: the flight computer keeps the run-through leg until the next plan).
+  /// course), outside the R_min circle the UAV would turn on towards it (inside, a direct leg
+  /// would circle it: eq. (36)'s case, left to the planner), and the straight legs clear every
+  /// obstacle's guard circle; otherwise the plan's own way points stand. Returns true when it
+  /// published (or, just after it stops, suppressed the stale plan's way points: the flight
+  /// computer keeps the run-through leg until the next plan).
   bool terminal(const UavState& u, const Tick& tick) {
     const bool was = terminal_active_;
     terminal_active_ = false;
@@ -234,6 +236,12 @@ class SppComponent final : public Component {
     if (!in.solved || dist < 1e-3) return stop_terminal(was);
     const Vec2 course(std::cos(u.heading_rad), std::sin(u.heading_rad));
     if (d.dot(course) < dist * std::cos(terminal_max_angle_rad_)) return stop_terminal(was);
+    // Reachable: outside the circle of radius R_min the UAV turns on towards it (inside it, a
+    // direct leg would circle it: eq. 36's case, the planner's). `side`: the unit normal to the
+    // course on the intercept's side (north-east: (-e, n) is 90 deg to the right).
+    const double r_min = planner_->options().min_turn_radius_m;
+    const Vec2 side = Vec2(-course.y(), course.x()) * (course.x() * d.y() - course.y() * d.x() >= 0.0 ? 1.0 : -1.0);
+    if ((in.point_ne_m - (u.position_ne_m + r_min * side)).norm() < r_min) return stop_terminal(was);
     const Vec2 run = in.point_ne_m + d / dist * std::max(run_through_m_, 1.0);
     const double t0 = tick.time_s(), t1 = t0 + in.time_to_go_s, t2 = t1 + std::max(run_through_m_, 1.0) / std::max(u.speed_mps, 1.0);
     const std::array<Vec2, 3> pts{u.position_ne_m, in.point_ne_m, run};
