@@ -1,10 +1,14 @@
 # The paper's experiment 3: pursuit of a moving target with the SR-SPF tracker and the SPP
 # (docs/results.md). The target drives a straight line at 15 m/s; the UAV (25 m/s) starts
 # heading nearly opposite to it. The tracker (SR-SPF, constant-velocity model) runs at 10 Hz on
-# pseudorange (sigma_R = 1 m) and bearing (sigma_theta = 1 deg) measured from the UAV; the SPP
-# replans at 1 Hz with the sink at the target's predicted position and eq. (36)'s virtual
-# obstacle beside the UAV; its way points go to the flight computer (external mode). After the
-# first pass it keeps pursuing: the second rendezvous (the paper restarted the algorithm).
+# pseudorange (sigma_R = 1 m) and bearing (sigma_theta = 1 deg) measured from the UAV, and places
+# them at the payload's navigation position: the GPS fix on /sim/sensors (4 Hz, 1.5 m), extra-
+# polated with the GPS velocity, its error estimated per fix (components/sr_spf/README.md). The
+# SPP replans at 1 Hz with the sink at the target's predicted position and eq. (36)'s virtual
+# obstacle beside the UAV; its way points go to the flight computer (external mode), which flies
+# by each onto the next leg; inside 400 m of the target the SPP re-aims the leg at the intercept
+# point at 10 Hz (terminal guidance). After the first pass it keeps pursuing: the second
+# rendezvous (the paper restarted the algorithm).
 deployment: target_pursuit
 description: SR-SPF target tracking + SPP pursuit of a 15 m/s target, two passes
 domain: 0
@@ -37,12 +41,12 @@ components:
   tracker:
     type: ocp.spf.SrSpf
     tasks: {step: {rate_hz: 10}}
-    params: {model: target}        # target.origin: navigation (the default)
+    params: {model: target}        # target.origin: navigation (the default), from `sensors`
     ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}
   spp:
     type: ocp.plan.Spp
     tasks: {plan: {rate_hz: 1}, guide: {rate_hz: 10}}
-    params: {mode: pursuit, min_turn_radius_m: 110}
+    params: {mode: pursuit, min_turn_radius_m: 110}   # terminal_range_m: 400, run_through_m: 300 (defaults)
     ports:
       state: /sim/state
       sensors: /sim/sensors

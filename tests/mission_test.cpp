@@ -624,7 +624,7 @@ TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
   EXPECT_GE(good_sigma, 10);                  // the track's own 1-sigma at the pass (see above)
   // Honest covariance: the mean NEES of the 2-D position (correlated samples: no chi-square
   // bound applies). Measured 1.63; the fix's error taken as white gave 2.68, the GPS origin
-  // without its covariance 101.
+  // without its covariance 137.
   EXPECT_GT(mean_nees, 1.0);
   EXPECT_LT(mean_nees, 2.4);
 }

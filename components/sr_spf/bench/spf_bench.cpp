@@ -1,6 +1,8 @@
 // Google Benchmark of the SR-SPF (README.md, "Benchmarks"):
-//   BM_TargetTrackerStep   one target-tracker step (n = 4, n_w = 2, n_v = 2: 17 sigma points),
-//                          prediction and range/bearing update
+//   BM_TargetTrackerStep   one target-tracker step, prediction and range/bearing update; arg 0:
+//                          an exact origin (n = 4, n_w = 2, n_v = 2: 17 sigma points), 1: a GPS
+//                          origin with its covariances, a new fix every 0.25 s (n = 6, the
+//                          origin's correction estimated: 21 sigma points; the redraw included)
 //   BM_SrSpfStep34         one generic step with n = 34, n_w = 34, n_v = 16 (n_a = 84, 169 sigma
 //                          points) and cheap synthetic models f = x + 0.01 sin(x) + w,
 //                          h = 16 rows of x + 0.01 x^2 + v: the filter's own cost (the real
@@ -19,6 +21,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
 #include <optional>
 
 namespace {
@@ -37,6 +40,7 @@ Vec synthetic_h(const Vec& x, const Vec& v) {
 }
 
 void BM_TargetTrackerStep(benchmark::State& state) {
+  const bool gps_origin = state.range(0) != 0;
   ocp::spf::TargetTracker tracker;
   ocp::sim::NoiseRng rng(1);
   double t = 0.0;
@@ -49,6 +53,11 @@ void BM_TargetTrackerStep(benchmark::State& state) {
     m.range_m = d.norm() + rng.normal();
     m.bearing_rad = std::atan2(d(1), d(0)) + 0.017 * rng.normal();
     m.uav_position_ne_m = uav;
+    if (gps_origin) {
+      m.origin_fix_covariance_m2 = 2.25 * Eigen::Matrix2d::Identity();
+      m.origin_white_covariance_m2 = 1e-3 * Eigen::Matrix2d::Identity();
+      m.origin_fix_id = static_cast<std::int64_t>(std::floor(time / 0.25));
+    }
     return m;
   };
   tracker.step(0.1, measure(t));
@@ -62,7 +71,7 @@ void BM_TargetTrackerStep(benchmark::State& state) {
   }
   state.counters["recovered_steps"] = failed;
 }
-BENCHMARK(BM_TargetTrackerStep)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TargetTrackerStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_SrSpfStep34(benchmark::State& state) {
   const bool with_update = state.range(0) != 0;
