@@ -225,7 +225,9 @@ class SppComponent final : public Component {
   bool terminal(const UavState& u, const Tick& tick) {
     const bool was = terminal_active_;
     terminal_active_ = false;
-    if (!pursuit_ || terminal_range_m_ <= 0.0 || !target_.bound() || !target_.fresh()) return stop_terminal(was);
+    // No track yet is not stale (plan() says the same); a stale one counts in the health.
+    if (!pursuit_ || terminal_range_m_ <= 0.0 || !target_.bound() || target_.latest() == nullptr || !target_.fresh())
+      return stop_terminal(was);
     const msg::TargetEstimate& t = *target_.latest();
     const Vec2 v(t.velocity_mps()[0], t.velocity_mps()[1]);
     const Vec2 p = Vec2(t.position_m()[0], t.position_m()[1]) + v * (tick.time_s() - to_seconds(t.header().stamp_ns()));
