@@ -44,6 +44,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -67,6 +68,10 @@ struct SrEsmfOptions {
   /// kNone is eq. 15 literally; with a state in mixed units (m, rad, rad/s) the metres then
   /// decide beta and rho alone and the small-unit axes balloon (README.md), hence kRelative.
   TraceWeighting trace_weighting = TraceWeighting::kRelative;
+  /// Per-state factors on the trace of eq. 15 (and of rho's choice), on top of trace_weighting:
+  /// empty (all 1), or N values > 0. Larger: that axis counts more when a single weight trades
+  /// some axes against others (e.g. position for an obstacle constraint).
+  Eigen::VectorXd state_weights;
   double fixed_beta = 0.5;    // kFixed: beta_k of B6, in (0, 1)
   double fixed_rho = 0.5;     // kFixed: rho_k+1 of B11, in (0, 1)
   double fixed_beta_q = 0.5;  // kFixed: beta_Q of B5, in (0, 1)
@@ -192,6 +197,13 @@ double set_log_det(const LevelSet<N>& set) {
 
 namespace detail {
 
+/// The trace weights of a state-space choice: `w` (empty: all 1) times options.state_weights.
+inline VectorX state_trace_weights(const VectorX& w, const SrEsmfOptions& options) {
+  if (options.state_weights.size() == 0) return w;
+  if (w.size() == 0) return options.state_weights;
+  return w.cwiseProduct(options.state_weights);
+}
+
 /// The remainder half-widths and centre shift of B3/B8 with the rounding allowance.
 void remainder_half_widths(const RemainderBox& box, const VectorX& value, const MatrixX& jacobian,
                            const VectorX& s, const SrEsmfOptions& options, VectorX* half_widths,
@@ -245,11 +257,11 @@ LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& 
                   ? 1.0
                   : choose_weight(qbar_sqrt, q_sqrt, choice_q, options.fixed_beta_q,
                                   options.search,
-                                  relative ? relative_trace_weights(qbar_sqrt, q_sqrt) : VectorX());
+                                  detail::state_trace_weights(relative ? relative_trace_weights(qbar_sqrt, q_sqrt) : VectorX(), options));
     const MatrixX qhat_sqrt = minkowski_sum_sqrt(qbar_sqrt, q_sqrt, *beta_q);        // B5
     *beta = choose_weight(as, qhat_sqrt, options.parameter_choice, options.fixed_beta,
                           options.search,
-                          relative ? relative_trace_weights(as, qhat_sqrt) : VectorX(),
+                          detail::state_trace_weights(relative ? relative_trace_weights(as, qhat_sqrt) : VectorX(), options),
                           from.delta);                                              // eq. 15/16
     return minkowski_sum_sqrt(as, qhat_sqrt, *beta);                                // B6
   };
@@ -260,14 +272,15 @@ LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& 
     // sum is (1 - b)(1 - delta) + b, so delta shrinks by (1 - b) every time.
     const auto segments_with = [&](ParameterChoice choice, LevelSet<N>* set, double* beta) {
       *beta = choose_weight(as, q_sqrt, choice, options.fixed_beta, options.search,
-                            relative ? relative_trace_weights(as, q_sqrt) : VectorX(), from.delta);
+                            detail::state_trace_weights(relative ? relative_trace_weights(as, q_sqrt) : VectorX(), options),
+                            from.delta);
       MatrixX sb = minkowski_sum_sqrt(as, q_sqrt, *beta);                           // B6, Q_hat = Q
       double delta = (1.0 - *beta) * from.delta;
       for (int i = 0; i < N; ++i) {
         if (!(c(i) > 0.0)) continue;
         const VectorX seg = VectorX::Unit(N, i) * c(i);
         const double b = choose_weight(sb, seg, choice, options.fixed_beta_q, options.search,
-                                       relative ? relative_trace_weights(sb, seg) : VectorX(),
+                                       detail::state_trace_weights(relative ? relative_trace_weights(sb, seg) : VectorX(), options),
                                        delta);
         sb = rank_one_sum_sqrt(sb, seg, b);
         delta *= 1.0 - b;
@@ -353,6 +366,12 @@ class SrEsmf {
   explicit SrEsmf(Model model, SrEsmfOptions options = SrEsmfOptions{})
       : model_(std::move(model)), options_(std::move(options)) {
     validate_options(options_);
+    if (options_.state_weights.size() != 0 && options_.state_weights.size() != N) {
+      throw std::invalid_argument("SrEsmfOptions.state_weights has " +
+                                  std::to_string(options_.state_weights.size()) +
+                                  " values: expected none or one per state (" +
+                                  std::to_string(N) + ")");
+    }
   }
 
   /// x_0 in E(center, S S^T) (eq. 9); delta_0 = 0. Any square root S is accepted.
@@ -491,7 +510,8 @@ Status SrEsmf<Model>::update(const Measurement& y, const Input& u) {
     const MatrixX& r_sqrt = block.bound_sqrt;
     const bool no_remainder = rbar_axes.isZero(0.0);
     MatrixX s_pred = work.shape_sqrt_bar;
-    const VectorX rho_weights = relative ? relative_trace_weights(s_pred) : VectorX();
+    const VectorX rho_weights =
+        detail::state_trace_weights(relative ? relative_trace_weights(s_pred) : VectorX(), options_);
     // B10 with beta_R chosen as choice_r, and rho for it.
     const auto plan = [&](ParameterChoice choice_r, double* beta_r, MatrixX* rhat_sqrt,
                           UpdateGeometry* g, RhoChoice* rc) {

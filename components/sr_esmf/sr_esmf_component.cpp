@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <deque>
@@ -107,6 +108,9 @@ class SrEsmfComponent final : public Component {
     SrEsmfOptions options;
     const auto choice = ctx.param<std::string>("parameter_choice", {.default_value = std::string("trace"), .description = "beta_k, rho_k+1: eq. 15 (trace) or eq. 16 (volume)", .choices = {"trace", "volume"}});
     options.parameter_choice = choice == "volume" ? ParameterChoice::kVolume : ParameterChoice::kTrace;
+    const auto weights = ctx.param<std::vector<double>>("trace_state_weights", {.default_value = std::vector<double>(kAircraftStateDim, 1.0), .min = 1e-6, .description = "trace mode: per-state factors on eq. 15's trace (state order of eq. 32); e.g. 3 on x, y, h for a tighter position, a looser attitude", .size = kAircraftStateDim});
+    if (std::any_of(weights.begin(), weights.end(), [](double w) { return w != 1.0; }))
+      options.state_weights = Eigen::Map<const Eigen::VectorXd>(weights.data(), kAircraftStateDim);
     options.inflation_factor = ctx.param<double>("inflation_factor", {.default_value = options.inflation_factor, .min = 1.0 + 1e-9, .description = "delta check: R_hat multiplied by this until the sets intersect"});
     options.max_inflations = static_cast<int>(ctx.param<std::int64_t>("max_inflations", {.default_value = options.max_inflations, .min = 0.0, .max = 1000.0}));
     options.inflate_process = ctx.param<bool>("inflate_process", {.default_value = options.inflate_process, .description = "also inflate the predicted set when the sets are disjoint"});

@@ -374,6 +374,11 @@ TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
   setup.scale = env_double("OCP_ESMF_FLIGHT_SCALE", 1.0);
   setup.sensor_scale = env_double("OCP_ESMF_FLIGHT_SENSOR_SCALE", 1.0);
   setup.disturbance_scale = env_double("OCP_ESMF_FLIGHT_DISTURBANCE_SCALE", 1.0);
+  if (const double w = env_double("OCP_ESMF_POSITION_WEIGHT", 1.0); w != 1.0) {
+    setup.options.state_weights = Eigen::VectorXd::Ones(12);
+    setup.options.state_weights(kX) = setup.options.state_weights(kY) = w;
+    setup.options.state_weights(kH) = w;
+  }
   for (const ParameterChoice choice : {ParameterChoice::kTrace, ParameterChoice::kVolume}) {
     setup.options.parameter_choice = choice;
     int checks = 0;
@@ -403,6 +408,30 @@ TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
     EXPECT_LT(pos(0), 40.0 * setup.scale) << name;
     EXPECT_LT(att(0) * kDeg, 6.0 * setup.scale) << name;
   }
+}
+
+TEST(AircraftEsmf, StateWeightsTradeAttitudeForPosition) {
+  // Trace mode with position counted three times: a smaller position set, a larger attitude
+  // set, the guarantee kept (README.md: 29 -> 17 m, 4.4 -> 5.5 deg over 60 s).
+  FlightSetup setup;
+  setup.seconds = 30.0;
+  const FlightStats plain = fly(2, setup);
+  setup.options.state_weights = Eigen::VectorXd::Ones(12);
+  setup.options.state_weights(kX) = setup.options.state_weights(kY) = setup.options.state_weights(kH) = 3.0;
+  const FlightStats weighted = fly(2, setup);
+  std::printf("[ flight ] position weight 3: position %.1f -> %.1f m, attitude %.2f -> %.2f deg\n",
+              plain.position_axes(0), weighted.position_axes(0), plain.attitude_axes(0) * kDeg,
+              weighted.attitude_axes(0) * kDeg);
+  EXPECT_EQ(weighted.inside, weighted.checks);
+  EXPECT_EQ(weighted.not_ok, 0);
+  EXPECT_LT(weighted.position_axes(0), 0.8 * plain.position_axes(0));
+  EXPECT_GT(weighted.attitude_axes(0), plain.attitude_axes(0));
+  // One weight per state, positive.
+  SrEsmfOptions bad;
+  bad.state_weights = Eigen::VectorXd::Ones(11);
+  EXPECT_THROW((SrEsmf<AircraftEsmfModel>(AircraftEsmfModel(bounded_config()), bad)), std::invalid_argument);
+  bad.state_weights = -Eigen::VectorXd::Ones(12);
+  EXPECT_THROW(validate_options(bad), std::invalid_argument);
 }
 
 TEST(AircraftEsmf, WithoutTheAttitudeSolutionTheSetsGrowButAreNeverSilentlyWrong) {
