@@ -178,7 +178,9 @@ class SrEsmfComponent final : public Component {
     const double dt = to_seconds(stamp - last_stamp_);
     last_stamp_ = stamp;
     if (!u) {
-      no_input_.increment();  // nothing applied is known yet: the set cannot be predicted
+      // Nothing applied is known yet: the set cannot be carried to this report's time.
+      no_input_.increment();
+      fail(stamp, "no applied input received yet");
       return;
     }
     std::uint32_t status = 0;
