@@ -18,10 +18,15 @@ std::uint32_t fnv1a32(const std::string& s) {
 }
 
 const ConfigNode* find_param(const ConfigNode& params, const std::string& dotted) {
+  // At each level the rest of the key may be written whole ("target.origin_states: false", as
+  // the unknown-parameter check accepts it) or nested ("target: {origin_states: false}").
   const ConfigNode* n = &params;
   std::size_t start = 0;
   while (true) {
     if (!n->is_map()) return nullptr;
+    if (start > 0 || dotted.find('.') != std::string::npos) {
+      if (const ConfigNode* whole = n->find(dotted.substr(start))) return whole;
+    }
     const std::size_t dot = dotted.find('.', start);
     const std::string part = dotted.substr(start, dot == std::string::npos ? dot : dot - start);
     n = n->find(part);

@@ -116,6 +116,16 @@ TEST(Params, DottedKeysReachIntoNestedMaps) {
   EXPECT_EQ(detail::convert_param<std::vector<double>>(*v, "wind.mean_mps", {}),
             (std::vector<double>{0, 5, 0}));
   EXPECT_EQ(detail::find_param(n, "wind.gust"), nullptr);
+  // A dotted key written whole inside a map (a flow map: {target.origin_states: false}) is the
+  // same parameter; it was accepted by the unknown-parameter check and then not read.
+  const ConfigNode m = parse_yaml_text("{model: target, target.origin_states: false, a: {b.c: 4}}\n", "m.yaml");
+  const ConfigNode* w = detail::find_param(m, "target.origin_states");
+  ASSERT_NE(w, nullptr);
+  EXPECT_FALSE(detail::convert_param<bool>(*w, "target.origin_states", {}));
+  const ConfigNode* bc = detail::find_param(m, "a.b.c");
+  ASSERT_NE(bc, nullptr);
+  EXPECT_EQ(detail::convert_param<double>(*bc, "a.b.c", {}), 4.0);
+  EXPECT_EQ(detail::find_param(m, "target.origin"), nullptr);
 }
 
 TEST(Describe, EveryRegisteredTypeDeclaresPortsAndDescribesItsParameters) {
