@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -96,6 +97,12 @@ void validate(const PlannerOptions& o) {
   positive("output_dt_s", o.output_dt_s);
   positive("integration_step_m", o.integration_step_m);
   positive("strength_c", o.strength_c);
+  if (!(o.turn_hysteresis >= 0.0 && std::isfinite(o.turn_hysteresis))) {
+    bad("turn_hysteresis", o.turn_hysteresis, "a finite value >= 0");
+  }
+  if (!(o.turn_sign_angle_rad > 0.0 && o.turn_sign_angle_rad < std::numbers::pi)) {
+    bad("turn_sign_angle_rad", o.turn_sign_angle_rad, "an angle in (0, pi)");
+  }
   if (o.circulation_ratios.empty()) bad("circulation_ratios.size()", 0, "at least one value");
   for (std::size_t i = 0; i < o.circulation_ratios.size(); ++i) {
     if (!std::isfinite(o.circulation_ratios[i])) {
@@ -665,19 +672,37 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
   select_best(uav, obstacles, r);
 }
 
+namespace {
+
+/// The sign of an option's first turn: the first tangent more than `angle` off the UAV's
+/// heading (+1 right, -1 left); 0 when it never turns that far.
+int first_turn_sign(const PathOption& opt, double heading_rad, double angle) {
+  for (const Vec2& d : opt.directions) {
+    const double off = std::remainder(std::atan2(d.y(), d.x()) - heading_rad, 2.0 * std::numbers::pi);
+    if (std::abs(off) > angle) return off > 0.0 ? 1 : -1;
+  }
+  return 0;
+}
+
+}  // namespace
+
 void Planner::select_best(const UavState& uav, std::span<const Obstacle> obstacles, PlanResult& r) {
   const PlannerOptions& o = options_;
   const double V = uav.speed_mps;
   const double h_out = V * o.output_dt_s;
   std::vector<int> order;
+  std::vector<double> ranked(r.options.size(), 0.0);
   for (std::size_t i = 0; i < r.options.size(); ++i) {
     const PathOption& opt = r.options[i];
     if (opt.status != OptionStatus::kAccepted) continue;
     if (o.require_flyable && !opt.flyable) continue;
     order.push_back(static_cast<int>(i));
+    // The hysteresis ranks the options; each option's own cost is left as scored.
+    const int sign = first_turn_sign(opt, uav.heading_rad, o.turn_sign_angle_rad);
+    ranked[i] = opt.cost + (last_turn_sign_ != 0 && sign == -last_turn_sign_ ? o.turn_hysteresis : 0.0);
   }
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return r.options[static_cast<std::size_t>(a)].cost < r.options[static_cast<std::size_t>(b)].cost;
+    return ranked[static_cast<std::size_t>(a)] < ranked[static_cast<std::size_t>(b)];
   });
   r.best = -1;
   for (int idx : order) {
@@ -737,6 +762,9 @@ void Planner::select_best(const UavState& uav, std::span<const Obstacle> obstacl
     opt.max_curvature_1pm = max_discrete_curvature(fine_points_, uav.heading_rad, h_out);
     opt.flyable = opt.max_curvature_1pm * o.min_turn_radius_m <= 1.0 + o.flyable_tolerance;
     r.best = idx;
+    if (const int sign = first_turn_sign(opt, uav.heading_rad, o.turn_sign_angle_rad); sign != 0) {
+      last_turn_sign_ = sign;
+    }
     return;
   }
 }

@@ -130,6 +130,12 @@ struct PlannerOptions {
   double clearance_weight = 0.2;
   double desired_clearance_m = 20.0;
   double flyable_tolerance = 0.02;   // flyable: kappa_max R_min <= 1 + this
+  // Turn-direction hysteresis: an option whose first turn (the first heading change beyond
+  // turn_sign_angle_rad) goes the other way than the last returned plan's costs this much more.
+  // Keeps successive plans from alternating between a left and a right turn of nearly equal
+  // cost (a target dead astern after a pass). 0: off.
+  double turn_hysteresis = 0.05;
+  double turn_sign_angle_rad = 0.1745;  // 10 deg
   bool require_flyable = false;      // true: no flyable option -> no path
   // --- way points
   double waypoint_tolerance_m = 5.0; // max distance of the path's samples from the legs
@@ -236,6 +242,8 @@ class Planner {
                   double t_now_s);
 
   const PlannerOptions& options() const { return options_; }
+  /// The last returned plan's first turn: +1 right, -1 left, 0 none yet (turn_hysteresis).
+  int last_turn_sign() const { return last_turn_sign_; }
 
  private:
   void plan_round(const UavState& uav, const Vec2& sink, std::span<const Obstacle> obstacles,
@@ -246,6 +254,7 @@ class Planner {
   void select_best(const UavState& uav, std::span<const Obstacle> obstacles, PlanResult& result);
 
   PlannerOptions options_;
+  int last_turn_sign_ = 0;  // of the last returned plan's first turn: +1 right, -1 left, 0 none
   MovingField field_;
   std::vector<MovingCircle> circles_;
   Streamline streamline_;

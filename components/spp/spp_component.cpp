@@ -78,6 +78,8 @@ class SppComponent final : public Component {
         .description = "eq. (36): a circle of radius R_min beside the UAV"});
     o.circulation_ratios = ctx.param<std::vector<double>>("circulation_ratios", {.default_value = o.circulation_ratios,
         .description = "per obstacle; options = 20 lead-ins x these (100 by default)"});
+    o.turn_hysteresis = ctx.param<double>("turn_hysteresis", {.default_value = o.turn_hysteresis, .min = 0.0,
+        .description = "added to the cost of options whose first turn goes the other way than the last plan's (0: off)"});
     o.waypoint_tolerance_m = ctx.param<double>("waypoint_tolerance_m", {.unit = "m", .default_value = o.waypoint_tolerance_m, .min = 0.1});
     run_through_m_ = ctx.param<double>("run_through_m", {.unit = "m", .default_value = 300.0, .min = 0.0,
         .description = "a way point this far beyond the goal, on the last leg's line: the flight computer flies "

@@ -52,7 +52,7 @@ class SrEsmfComponent final : public Component {
   explicit SrEsmfComponent(ComponentContext& ctx)
       : ctx_(ctx),
         sensors_(ctx.input<msg::SensorReport>("sensors", {.policy = InputPolicy::kQueue, .depth = 64, .description = "sensor reports (bounded-noise sensors): each one is a filter step"})),
-        surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.policy = InputPolicy::kQueue, .depth = 512, .description = "the input the plant applied (the simulator's achieved surfaces), averaged over each step"})),
+        surfaces_(ctx.input<msg::ControlSurfaces>("surfaces", {.policy = InputPolicy::kQueue, .depth = 512, .description = "the input the plant applied (the simulator's achieved surfaces): f integrates one per RK4 substep, h takes the one at the report's time"})),
         set_(ctx.output<msg::EllipsoidalSet>("set", {.description = "the state set E(center, L L^T) (eq. 9), delta (B15)"})),
         steps_(ctx.counter("steps")),
         updates_(ctx.counter("updates")),

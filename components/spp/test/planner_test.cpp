@@ -195,6 +195,36 @@ TEST(Planner, GoalBehindIsReachedByATangentLeadInWithoutAHeadingJump) {
   EXPECT_NEAR(r.trajectory[1].curvature_1pm, 1.0 / planner.options().min_turn_radius_m, 1e-3);
 }
 
+TEST(Planner, TurnHysteresisKeepsTheFirstTurnsDirectionWhenTheOtherIsBarelyCheaper) {
+  // The goal dead astern, then a hair to the other side: without hysteresis the second plan
+  // turns the other way; with it, the same way as the first (the pursuit's post-pass case).
+  const std::vector<Obstacle> none;
+  const auto first_turn = [](const PlanResult& r) {
+    return r.trajectory.size() > 1 ? (r.trajectory[1].curvature_1pm > 0.0 ? 1 : -1) : 0;
+  };
+  for (const double hysteresis : {0.0, 0.05}) {
+    PlannerOptions o;
+    o.turn_hysteresis = hysteresis;
+    Planner planner(o);
+    const PlanResult a = planner.plan(uav_at(Vec2(0, 0), 0.0), Goal::point(Vec2(-800, 3)), none, 0.0);
+    ASSERT_TRUE(a.ok()) << a.reason;
+    EXPECT_EQ(first_turn(a), 1);  // the goal a little to the right: turn right
+    EXPECT_EQ(planner.last_turn_sign(), 1);
+    const PlanResult b = planner.plan(uav_at(Vec2(0, 0), 0.0), Goal::point(Vec2(-800, -3)), none, 1.0);
+    ASSERT_TRUE(b.ok()) << b.reason;
+    EXPECT_EQ(first_turn(b), hysteresis > 0.0 ? 1 : -1) << "hysteresis " << hysteresis;
+  }
+  // Far to the left, the hysteresis does not keep a much longer right turn.
+  Planner planner;
+  ASSERT_TRUE(planner.plan(uav_at(Vec2(0, 0), 0.0), Goal::point(Vec2(-800, 3)), none, 0.0).ok());
+  const PlanResult c = planner.plan(uav_at(Vec2(0, 0), 0.0), Goal::point(Vec2(-300, -400)), none, 1.0);
+  ASSERT_TRUE(c.ok()) << c.reason;
+  EXPECT_EQ(first_turn(c), -1);
+  PlannerOptions bad;
+  bad.turn_hysteresis = -1.0;
+  EXPECT_THROW(Planner{bad}, std::invalid_argument);
+}
+
 TEST(Planner, RequireFlyableTurnsAnUnflyableBestIntoNoPath) {
   PlannerOptions o;
   o.require_flyable = true;
