@@ -594,6 +594,29 @@ Instance describe_instance(const std::string& type, Diagnostics& diags) {
   inst.slot->params = ConfigNode::map(SourceLoc{});
   ComponentContext ctx(*inst.slot);
   inst.component = info->factory(ctx);
+  // A required choice (e.g. an estimator's `model`) may decide which other parameters exist:
+  // describe every variant, each parameter a variant adds marked with the choice that adds it.
+  const std::vector<ParamInfo> base = inst.slot->param_schema;
+  for (const ParamInfo& selector : base) {
+    if (!selector.required || selector.choices.empty() || selector.type != "string") continue;
+    for (const std::string& choice : selector.choices) {
+      detail::ComponentSlot variant;
+      Diagnostics ignored;  // the variant may lack other required values: only its schema counts
+      variant.name = "describe";
+      variant.type = type;
+      variant.logger = inst.slot->logger;
+      variant.diagnostics = &ignored;
+      variant.params = parse_yaml_text(selector.key + ": " + choice + "\n", "describe");
+      ComponentContext vctx(variant);
+      const auto component = info->factory(vctx);
+      for (ParamInfo p : variant.param_schema) {
+        const auto& schema = inst.slot->param_schema;
+        if (std::any_of(schema.begin(), schema.end(), [&](const ParamInfo& q) { return q.key == p.key; })) continue;
+        p.description += (p.description.empty() ? "" : " ") + std::string("(") + selector.key + ": " + choice + ")";
+        inst.slot->param_schema.push_back(std::move(p));
+      }
+    }
+  }
   return inst;
 }
 

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 namespace ocp::test {
 namespace {
 
@@ -126,6 +128,23 @@ TEST(Params, DottedKeysReachIntoNestedMaps) {
   ASSERT_NE(bc, nullptr);
   EXPECT_EQ(detail::convert_param<double>(*bc, "a.b.c", {}), 4.0);
   EXPECT_EQ(detail::find_param(m, "target.origin"), nullptr);
+}
+
+TEST(Describe, EveryVariantOfARequiredChoiceIsDescribed) {
+  // The SR-SPF's parameters depend on its required `model`: describe lists them all, each
+  // variant's own marked with the choice that adds it, once.
+  Diagnostics d;
+  const Instance inst = describe_instance("ocp.spf.SrSpf", d);
+  ASSERT_NE(inst.component, nullptr);
+  const auto& schema = inst.slot->param_schema;
+  const auto find = [&](const std::string& key) {
+    return std::find_if(schema.begin(), schema.end(), [&](const ParamInfo& p) { return p.key == key; });
+  };
+  ASSERT_NE(find("target.sigma_range_m"), schema.end());
+  EXPECT_NE(find("target.sigma_range_m")->description.find("(model: target)"), std::string::npos);
+  ASSERT_NE(find("model"), schema.end());
+  EXPECT_EQ(find("model")->description.find("(model:"), std::string::npos);
+  EXPECT_EQ(std::count_if(schema.begin(), schema.end(), [](const ParamInfo& p) { return p.key == "sigma_f"; }), 1);
 }
 
 TEST(Describe, EveryRegisteredTypeDeclaresPortsAndDescribesItsParameters) {
