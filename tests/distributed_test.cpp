@@ -252,7 +252,9 @@ TEST(Distributed, APortThatCannotMatchFailsASingleProcessStartToo) {
 
 TEST(Distributed, TopicsAndEchoInspectARunningRealTimeDeployment) {
   const std::string out = tmp("rt.out");
-  const pid_t launcher = start({"launch", kDemo, "--domain", "48", "--stop-after", "6", "--set",
+  // 10 s of real time: `topics` listens 3 s and `echo` then needs its writer and two samples,
+  // which on a loaded machine took longer than the 6 s this ran before.
+  const pid_t launcher = start({"launch", kDemo, "--domain", "48", "--stop-after", "10", "--set",
                                 "clock.mode=realtime", "--set", "clock.speed=1"}, out);
   const auto deadline = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < deadline && slurp(out).find("starting") == std::string::npos)
