@@ -50,6 +50,8 @@ struct MissionStats {
   double worst = 0.0;  // largest (x - c)^T Sigma^-1 (x - c)
   double first_disjoint_s = -1.0, last_disjoint_s = -1.0;
   int checks_after_35 = 0, inside_after_35 = 0;
+  int suspect = 0;                      // sets flagged kSetSuspect
+  double first_suspect_s = -1.0, last_suspect_s = -1.0;
   Eigen::Vector3d position_axes = Eigen::Vector3d::Zero();
   Eigen::Vector3d attitude_axes = Eigen::Vector3d::Zero();
   std::map<std::string, std::int64_t> counters;  // the filter's health counters, last report
@@ -83,6 +85,11 @@ MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {
       ++st.invalid;
       continue;
     }
+    if (m.status() & msg::kSetSuspect) {
+      ++st.suspect;
+      if (st.first_suspect_s < 0.0) st.first_suspect_s = to_seconds(m.state_time_ns());
+      st.last_suspect_s = to_seconds(m.state_time_ns());
+    }
     if (m.status() & msg::kSetDisjoint) {
       ++st.disjoint;
       if (st.first_disjoint_s < 0.0) st.first_disjoint_s = to_seconds(m.state_time_ns());
@@ -104,7 +111,7 @@ MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {
     const double q = L.triangularView<Eigen::Lower>().solve(e).squaredNorm();
     ++st.checks;
     if (q <= 1.0 + 1e-9) ++st.inside;
-    if (to_seconds(m.state_time_ns()) >= 35.0) {
+    if (to_seconds(m.state_time_ns()) >= 35.0 && !(m.status() & msg::kSetSuspect)) {
       ++st.checks_after_35;
       if (q <= 1.0 + 1e-9) ++st.inside_after_35;
     }
@@ -143,6 +150,10 @@ TEST(EsmfMission, TrueStateInsideTheSetAtEveryStepOfTheWaypointFlight) {
     EXPECT_GT(st.checks, 3500) << "seed " << seed;
     EXPECT_EQ(counter(st, "failed_steps"), 0) << "seed " << seed;
     EXPECT_EQ(counter(st, "steps_without_input"), 0) << "seed " << seed;
+    EXPECT_EQ(counter(st, "inexact_inputs"), 0) << "seed " << seed;  // every step with the plant's own inputs
+    EXPECT_EQ(counter(st, "misaligned_gps_fixes"), 0) << "seed " << seed;
+    EXPECT_EQ(st.checks, st.sets - st.invalid) << "seed " << seed;  // every set compared with the truth
+    EXPECT_EQ(st.suspect, 0) << "seed " << seed;
     checks += st.checks;
     inside += st.inside;
     invalid += st.invalid;
@@ -175,7 +186,11 @@ TEST(EsmfMission, ASensorFaultOutsideTheBoundsIsFlaggedInHealthAndTheFilterRecov
   EXPECT_LT(st.first_disjoint_s, 20.5);
   EXPECT_GT(counter(st, "disjoint_updates"), 0);
   EXPECT_EQ(counter(st, "failed_steps"), 0);
-  // Recovered: inside at every step from 10 s after the fault on.
+  // In between the sets follow the faulty fixes: flagged kSetSuspect from the first fired delta
+  // check until suspect_for_s (10 s) after the last.
+  EXPECT_EQ(st.first_suspect_s, st.first_disjoint_s);
+  EXPECT_NEAR(st.last_suspect_s, st.last_disjoint_s + 10.0, 0.051);
+  // Recovered: unflagged and inside at every step from then on.
   EXPECT_GT(st.checks_after_35, 400);
   EXPECT_EQ(st.inside_after_35, st.checks_after_35);
 }

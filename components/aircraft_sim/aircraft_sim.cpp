@@ -49,21 +49,23 @@ AircraftSimulator::AircraftSimulator(const AircraftSimParams& params, std::uint6
 }
 
 void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s) {
+  // Every field of the sensor, sampled in this step or held from an earlier one: the report
+  // carries the newest sample of each sensor, which may be an earlier step's.
   for (const SensorFault& f : faults) {
     if (!(t_s >= f.at_s && t_s < f.until_s)) continue;
     const Eigen::Vector3d offset =
         f.not_a_number ? Eigen::Vector3d::Constant(SensorSample::kNaN) : f.offset;
-    if (f.sensor == "gyro" && s.has(kSensorGyro)) s.gyro_radps += offset;
-    if (f.sensor == "accel" && s.has(kSensorAccel)) s.accel_mps2 += offset;
-    if (f.sensor == "air_data" && s.has(kSensorAirData)) {
+    if (f.sensor == "gyro") s.gyro_radps += offset;
+    if (f.sensor == "accel") s.accel_mps2 += offset;
+    if (f.sensor == "air_data") {
       s.airspeed_mps += offset(0);
       s.alpha_rad += offset(1);
       s.beta_rad += offset(2);
     }
-    if (f.sensor == "baro" && s.has(kSensorBaro)) s.baro_altitude_m += offset(0);
-    if (f.sensor == "gps_position" && s.has(kSensorGps)) s.gps_position_m += offset;
-    if (f.sensor == "gps_velocity" && s.has(kSensorGps)) s.gps_velocity_mps += offset;
-    if (f.sensor == "attitude" && s.has(kSensorAttitude)) s.attitude_rad += offset;
+    if (f.sensor == "baro") s.baro_altitude_m += offset(0);
+    if (f.sensor == "gps_position") s.gps_position_m += offset;
+    if (f.sensor == "gps_velocity") s.gps_velocity_mps += offset;
+    if (f.sensor == "attitude") s.attitude_rad += offset;
   }
 }
 

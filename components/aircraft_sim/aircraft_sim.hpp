@@ -51,7 +51,7 @@ struct SensorFault {
   bool not_a_number = false;
 };
 
-/// Applies the faults active at t_s to a sample (only the sensors that sampled).
+/// Applies the faults active at t_s to a sample (every field of the faulted sensor).
 void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s);
 
 struct AircraftSimParams {

@@ -48,8 +48,8 @@ inline constexpr int kAircraftStateDim = aircraft::kNumStates;  // 12
 /// limit, README.md). h (eq. 8) uses `u`: pass the input at the measurement's time.
 struct AircraftInput {
   aircraft::InputVector<double> u = aircraft::InputVector<double>::Zero();
-  /// Empty: u over every substep. Otherwise exactly rk4_substeps entries, in time order (any
-  /// other size: u is used, see AircraftEsmfModel::step).
+  /// Empty: u held over rk4_substeps RK4 steps. Otherwise one RK4 step of dt / size per entry,
+  /// in time order (the plant's own steps).
   std::vector<aircraft::InputVector<double>> substeps;
 
   AircraftInput() = default;
@@ -134,13 +134,14 @@ class AircraftEsmfModel
   Eigen::Matrix<T, kAircraftStateDim, 1> step(const Eigen::Matrix<T, kAircraftStateDim, 1>& x,
                                               const AircraftInput& u, double dt) const {
     const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
-    const double h = dt / config_.rk4_substeps;
-    const bool per_substep =
-        u.substeps.size() == static_cast<std::size_t>(config_.rk4_substeps);
+    // One RK4 step per given input (the plant's own steps, dt / count each), else rk4_substeps
+    // steps with u held.
+    const int n = u.substeps.empty() ? config_.rk4_substeps : static_cast<int>(u.substeps.size());
+    const double h = dt / n;
     aircraft::StateVector<T> out = x;
-    for (int i = 0; i < config_.rk4_substeps; ++i) {
+    for (int i = 0; i < n; ++i) {
       const aircraft::InputVector<double>& ui =
-          per_substep ? u.substeps[static_cast<std::size_t>(i)] : u.u;
+          u.substeps.empty() ? u.u : u.substeps[static_cast<std::size_t>(i)];
       out = aircraft::rk4_step(out, ui.template cast<T>().eval(), wind, config_.params, h);
     }
     return out;

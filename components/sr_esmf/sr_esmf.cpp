@@ -48,8 +48,10 @@ void validate_options(const SrEsmfOptions& o) {
   if (!(o.inflation_delta_max > 0.0 && o.inflation_delta_max < 1.0)) {
     reject("inflation_delta_max", o.inflation_delta_max, "a value in (0, 1)");
   }
-  if (!o.state_weights.allFinite() || (o.state_weights.array() <= 0.0).any()) {
-    reject("state_weights", 0, "finite values > 0 (or none)");
+  for (Eigen::Index i = 0; i < o.state_weights.size(); ++i) {
+    if (!(o.state_weights(i) > 0.0 && std::isfinite(o.state_weights(i)))) {
+      reject("state_weights[i]", o.state_weights(i), "finite values > 0 (or none)");
+    }
   }
   if (!(o.rounding_margin >= 0.0 && o.rounding_margin < 1e-3)) {
     reject("rounding_margin", o.rounding_margin, "0 <= rounding_margin < 1e-3");

@@ -231,6 +231,10 @@ LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& 
     return given;
   };
   if (!(std::isfinite(dt) && dt > 0.0)) return fail(StatusCode::kBadInput);
+  // state_weights: none or one per state (SrEsmf's constructor throws; this is the free function).
+  if (options.state_weights.size() != 0 && options.state_weights.size() != N) {
+    return fail(StatusCode::kBadInput);
+  }
   const Eigen::Matrix<double, N, 1> s = from.half_widths();                         // B2
   const Eigen::Matrix<double, N, 1> fx = model.f(from.center, u, dt);              // B1
   const Eigen::Matrix<double, N, N> a = model.jacobian_f(from.center, u, dt);      // A_k

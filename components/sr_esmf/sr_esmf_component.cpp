@@ -5,8 +5,8 @@
 // health.
 //
 // One filter step per sensor report, in stamp order: predict (B1-B6) from the last report's
-// stamp to this one with the input averaged over that interval, then update (B7-B15) with the
-// report's sensors. The filter starts from the first report in which every state is measured
+// stamp to this one with the plant's applied input, one per plant step, then update (B7-B15)
+// with the report's sensors. The filter starts from the first report in which every state is measured
 // directly (gyro, air data, attitude, GPS, baro), with the set those sensors' own bounds give,
 // so the first set holds the truth by construction; after a failure it starts again the same way.
 #include "aircraft_esmf_model.hpp"
@@ -63,6 +63,7 @@ class SrEsmfComponent final : public Component {
         restarts_(ctx.counter("restarts")),
         no_input_(ctx.counter("steps_without_input")),
         inexact_inputs_(ctx.counter("inexact_inputs")),
+        misaligned_(ctx.counter("misaligned_gps_fixes")),
         nonfinite_(ctx.counter("nonfinite_readings")),
         skipped_updates_(ctx.counter("skipped_updates")) {
     AircraftEsmfConfig config;
@@ -91,7 +92,7 @@ class SrEsmfComponent final : public Component {
     sigma3("gps.position", "m", sp.gps.position.sigma);
     sigma3("gps.velocity", "m/s", sp.gps.velocity.sigma);
     sigma3("attitude", "rad", sp.attitude.noise.sigma);
-    bool configured = true;
+    bool& configured = configured_;
     try {
       config.sensor_bounds = sim::sensor_error_bounds(sp);
     } catch (const std::invalid_argument& e) {
@@ -103,6 +104,13 @@ class SrEsmfComponent final : public Component {
         {"baro", sim::kSensorBaro}, {"gps", sim::kSensorGps}, {"attitude", sim::kSensorAttitude}}};
     for (const auto& [name, bit] : uses)
       if (ctx.param<bool>(std::string("sensors.") + name + ".use", {.default_value = true, .description = "intersect with this sensor's measurements"})) use_mask_ |= bit;
+    if ((use_mask_ & kDirectSensors) != kDirectSensors) {
+      ctx.config_error("sensors", "gyro, air_data, baro, gps and attitude in use (the first set is built from them)",
+                       "one of them with use: false");
+      configured_ = false;
+    }
+    suspect_for_ns_ = static_cast<TimeNs>(1e9 * ctx.param<double>("suspect_for_s", {.unit = "s", .default_value = 10.0, .min = 0.0,
+        .description = "sets are flagged kSetSuspect for this long after a delta check fired (the assumptions were violated)"}));
     initial_margin_ = ctx.param<double>("initial_margin", {.default_value = 1.0, .min = 1.0, .max = 100.0, .description = "the first set: the direct sensors' bounds times this"});
 
     SrEsmfOptions options;
@@ -134,13 +142,18 @@ class SrEsmfComponent final : public Component {
       u << c.thrust_n(), c.elevator_rad(), c.aileron_rad(), c.rudder_rad(), c.flap_rad();
       if (u.allFinite()) applied_.emplace_back(c.header().stamp_ns(), u);
     }
-    for (const auto& r : sensors_.take()) filter_step(r.header().stamp_ns(), sim::to_sample(r));
+    for (const auto& r : sensors_.take()) filter_step(r.header().stamp_ns(), r.gps_stamp_ns(), sim::to_sample(r));
+    // Not started: only the newest applied input can matter.
+    if (!filter_->initialized() || restart_pending_) {
+      while (applied_.size() > 1) applied_.pop_front();
+    }
   }
 
   /// The input over (t0, t1] (eq. 7's u_k): the surfaces the plant applied, one per plant step
-  /// (its RK4 step to t uses what it publishes at t), as per-substep inputs when there is one per
-  /// filter substep; otherwise (a gap, another rate) their mean held over the step, counted in
-  /// health. `u` is the one stamped t1: h of eq. 8 at the report's time. nullopt: none known yet.
+  /// (its RK4 step to t uses what it publishes at t), as one RK4 substep each. When the one
+  /// stamped t1 is missing (a gap, surfaces from elsewhere): their mean, or the last one, held
+  /// over the step, counted in health and flagged kSetInexactInput. `u` is the one stamped t1:
+  /// h of eq. 8 at the report's time. nullopt: none known yet.
   std::optional<AircraftInput> input_over(TimeNs t0, TimeNs t1) {
     std::vector<aircraft::InputVector<double>> in;
     bool at_end = false;
@@ -152,20 +165,28 @@ class SrEsmfComponent final : public Component {
     }
     if (!last_input_) return std::nullopt;
     AircraftInput u(*last_input_);
-    if (in.size() == static_cast<std::size_t>(rk4_substeps_) && at_end) {
-      u.substeps = std::move(in);
+    if (!in.empty() && at_end) {
+      u.substeps = std::move(in);  // one RK4 step per plant step
+      inexact_ = false;
       return u;
     }
     inexact_inputs_.increment();
+    inexact_ = true;
     if (!in.empty()) {
       aircraft::InputVector<double> mean = aircraft::InputVector<double>::Zero();
       for (const auto& v : in) mean += v / static_cast<double>(in.size());
-      u.substeps.assign(static_cast<std::size_t>(rk4_substeps_), mean);
+      u = AircraftInput(mean);
     }
     return u;
   }
 
-  void filter_step(TimeNs stamp, const sim::SensorSample& s) {
+  void filter_step(TimeNs stamp, TimeNs gps_stamp, sim::SensorSample s) {
+    // Every reading is taken as the state at the report's stamp (zero latency, sensors sampling
+    // on report ticks): a GPS fix of another time is left out.
+    if (s.has(sim::kSensorGps) && gps_stamp != stamp) {
+      s.valid_mask &= ~sim::kSensorGps;
+      misaligned_.increment();
+    }
     if (!filter_->initialized() || restart_pending_) {
       if (start_from(s)) {
         last_stamp_ = stamp;
@@ -183,7 +204,7 @@ class SrEsmfComponent final : public Component {
       fail(stamp, "no applied input received yet");
       return;
     }
-    std::uint32_t status = 0;
+    std::uint32_t status = inexact_ ? msg::kSetInexactInput : 0u;
     const PredictStatus p = filter_->predict(*u, dt);
     if (!p.ok()) {
       fail(stamp, std::string("prediction failed: ") + to_string(p.code));
@@ -191,7 +212,12 @@ class SrEsmfComponent final : public Component {
     }
     // A sensor whose reading is not finite is left out of this update (the predicted set still
     // holds the state: leaving out a measurement never breaks the guarantee).
-    const std::uint32_t finite = finite_sensors(s);
+    std::uint32_t finite = finite_sensors(s);
+    // The heading row is unwrapped to the turn nearest the centre: right only while the set's
+    // psi half-width plus the sensor's bound stays below pi.
+    if (filter_->level_set().half_widths()(aircraft::kPsi) + std::sqrt(bounds_.attitude(2, 2)) >= sim::kPi) {
+      finite &= ~sim::kSensorAttitude;
+    }
     if ((s.valid_mask & use_mask_ & ~finite) != 0) {
       nonfinite_.increment();
       status |= msg::kSetBlockSkipped;
@@ -202,6 +228,7 @@ class SrEsmfComponent final : public Component {
     steps_.increment();
     if (st.code == StatusCode::kOk) updates_.increment();
     if (st.sets_disjoint) {
+      last_disjoint_ = stamp;
       disjoint_.increment();
       inflations_.increment(st.inflation_steps);
       status |= msg::kSetDisjoint;
@@ -224,6 +251,7 @@ class SrEsmfComponent final : public Component {
       status |= msg::kSetBlockSkipped;
       ctx_.report_anomaly("SR-ESMF at t = " + std::to_string(s.time_s) + " s: update skipped (" + to_string(st.code) + "), the predicted set kept");
     }
+    if (last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_) status |= msg::kSetSuspect;
     publish(stamp, status);
   }
 
@@ -310,8 +338,9 @@ class SrEsmfComponent final : public Component {
   Input<msg::SensorReport> sensors_;
   Input<msg::ControlSurfaces> surfaces_;
   Output<msg::EllipsoidalSet> set_;
-  Counter steps_, updates_, disjoint_, inflations_, skipped_, failures_, restarts_, no_input_, inexact_inputs_, nonfinite_, skipped_updates_;
+  Counter steps_, updates_, disjoint_, inflations_, skipped_, failures_, restarts_, no_input_, inexact_inputs_, misaligned_, nonfinite_, skipped_updates_;
   int rk4_substeps_ = 5;
+  bool inexact_ = false;
   std::optional<Filter> filter_;
   sim::SensorErrorBounds bounds_;
   std::uint32_t use_mask_ = 0;
@@ -322,6 +351,9 @@ class SrEsmfComponent final : public Component {
   std::int64_t disjoint_since_report_ = 0;
   TimeNs last_stamp_ = 0;
   bool restart_pending_ = false;
+  bool configured_ = true;
+  TimeNs suspect_for_ns_ = 10'000'000'000;
+  TimeNs last_disjoint_ = -1;  // state time of the last fired delta check (-1: none)
 };
 
 }  // namespace ocp::esmf

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <string>
+#include <vector>
 
 namespace ocp::detail {
 
@@ -17,23 +19,37 @@ std::uint32_t fnv1a32(const std::string& s) {
   return h;
 }
 
+namespace {
+
+// Segments [i, n) of a dotted name under `n`: the keys of a map may join any number of
+// segments with dots; the nested form (one segment per key) is tried first, so an override
+// written nested (`--set`, `extends:`) wins over a dotted key written whole.
+const ConfigNode* find_segments(const ConfigNode& n, const std::vector<std::string>& segs,
+                                std::size_t i) {
+  if (!n.is_map()) return nullptr;
+  std::string key;
+  for (std::size_t j = i; j < segs.size(); ++j) {
+    key += (j > i ? "." : "") + segs[j];
+    const ConfigNode* child = n.find(key);
+    if (child == nullptr) continue;
+    if (j + 1 == segs.size()) return child;
+    if (const ConfigNode* found = find_segments(*child, segs, j + 1)) return found;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 const ConfigNode* find_param(const ConfigNode& params, const std::string& dotted) {
-  // At each level the rest of the key may be written whole ("target.origin_states: false", as
-  // the unknown-parameter check accepts it) or nested ("target: {origin_states: false}").
-  const ConfigNode* n = &params;
+  std::vector<std::string> segs;
   std::size_t start = 0;
   while (true) {
-    if (!n->is_map()) return nullptr;
-    if (start > 0 || dotted.find('.') != std::string::npos) {
-      if (const ConfigNode* whole = n->find(dotted.substr(start))) return whole;
-    }
     const std::size_t dot = dotted.find('.', start);
-    const std::string part = dotted.substr(start, dot == std::string::npos ? dot : dot - start);
-    n = n->find(part);
-    if (n == nullptr) return nullptr;
-    if (dot == std::string::npos) return n;
+    segs.push_back(dotted.substr(start, dot == std::string::npos ? dot : dot - start));
+    if (dot == std::string::npos) break;
     start = dot + 1;
   }
+  return find_segments(params, segs, 0);
 }
 
 namespace {

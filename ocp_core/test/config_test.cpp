@@ -128,6 +128,12 @@ TEST(Params, DottedKeysReachIntoNestedMaps) {
   ASSERT_NE(bc, nullptr);
   EXPECT_EQ(detail::convert_param<double>(*bc, "a.b.c", {}), 4.0);
   EXPECT_EQ(detail::find_param(m, "target.origin"), nullptr);
+  // Mixed forms, and the nested form (what --set and extends: write) before the whole key.
+  const ConfigNode x = parse_yaml_text("{a.b: {c: 4}, t.o: false, t: {o: true}}\n", "x.yaml");
+  ASSERT_NE(detail::find_param(x, "a.b.c"), nullptr);
+  EXPECT_EQ(detail::convert_param<double>(*detail::find_param(x, "a.b.c"), "a.b.c", {}), 4.0);
+  ASSERT_NE(detail::find_param(x, "t.o"), nullptr);
+  EXPECT_TRUE(detail::convert_param<bool>(*detail::find_param(x, "t.o"), "t.o", {}));
 }
 
 TEST(Describe, EveryVariantOfARequiredChoiceIsDescribed) {

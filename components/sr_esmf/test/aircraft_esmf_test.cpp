@@ -159,10 +159,14 @@ TEST(AircraftEsmfModel, PerSubstepInputsIntegrateExactlyWhatThePlantApplied) {
   EXPECT_EQ(model.f(t.state, u, 0.05), truth);
   const StateVector<double> held = model.f(t.state, AircraftInput(mean), 0.05);
   EXPECT_GT(std::abs(held(kPhi) - truth(kPhi)), 1e-5);
-  // A substep list of the wrong length is not used: u is held.
-  AircraftInput wrong = u;
-  wrong.substeps.pop_back();
-  EXPECT_EQ(model.f(t.state, wrong, 0.05), model.f(t.state, AircraftInput(u.u), 0.05));
+  // Another count: one RK4 step per entry, of dt / count (here the plant at 80 Hz).
+  AircraftInput four;
+  StateVector<double> truth4 = t.state;
+  for (int i = 0; i < 4; ++i) {
+    four.substeps.push_back(u.substeps[static_cast<std::size_t>(i)]);
+    truth4 = rk4_step(truth4, four.substeps.back(), Eigen::Vector3d::Zero().eval(), AircraftParams{}, 0.0125);
+  }
+  EXPECT_EQ(model.f(t.state, four, 0.05), truth4);
 }
 
 TEST(AircraftEsmfModel, ProductMeasurementBoundHoldsEveryStackOfSensorErrors) {
@@ -412,7 +416,7 @@ TEST(AircraftEsmf, GuaranteeOverAManoeuvringFlightWithBoundedNoise) {
 
 TEST(AircraftEsmf, StateWeightsTradeAttitudeForPosition) {
   // Trace mode with position counted three times: a smaller position set, a larger attitude
-  // set, the guarantee kept (README.md: 29 -> 17 m, 4.4 -> 5.5 deg over 60 s).
+  // set, the guarantee kept (measured over these 30 s: 29.4 -> 17.0 m, 4.5 -> 5.6 deg).
   FlightSetup setup;
   setup.seconds = 30.0;
   const FlightStats plain = fly(2, setup);
