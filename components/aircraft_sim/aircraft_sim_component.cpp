@@ -2,7 +2,7 @@
 // actuators, sensors). Publishes the truth and the sensor sample at t, then advances to t + dt
 // with the newest command stamped before t (the one-tick delay of lockstep).
 #include "aircraft_sim.hpp"
-#include "sensor_report.hpp"
+#include "aircraft_sim_component.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/ground_traits.hpp>

@@ -150,6 +150,7 @@ AircraftMeasurement AircraftEsmfModel::measurement(const sim::SensorSample& samp
                                                    double heading_reference_rad) const {
   AircraftMeasurement y;
   y.mask = mask & sample.valid_mask & usable_mask_;
+  if (!gps_fix_at_report_time(sample)) y.mask &= ~sim::kSensorGps;
   y.rows = spf::measurement_row_indices(y.mask);
   const Eigen::VectorXd spf_rows = spf::select_measurement(sample, y.mask);
   if ((y.mask & sim::kSensorAttitude) == 0) {

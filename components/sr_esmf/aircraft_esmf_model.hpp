@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -72,6 +73,12 @@ struct AircraftMeasurement {
   std::vector<int> rows;   // indices into the 16-row layout (spf::MeasurementRow), in order
   Eigen::VectorXd values;  // y, in the order of rows
 };
+
+/// True unless the report carries a GPS fix whose time of validity is known and not the
+/// report's own (a fix without a time, NaN, is taken as the report's).
+inline bool gps_fix_at_report_time(const sim::SensorSample& s) {
+  return !s.has(sim::kSensorGps) || !std::isfinite(s.gps_time_s) || s.gps_time_s == s.time_s;
+}
 
 /// Per-state disturbance rates: w_k in E(0, diag((rate dt)^2)) over a step of dt (eq. 9).
 struct AircraftDisturbanceBound {
@@ -122,7 +129,8 @@ class AircraftEsmfModel
   std::uint32_t usable_mask() const { return usable_mask_; }
 
   /// The measurement from a report: the sensors of `mask` that sampled (valid_mask) and have a
-  /// bound. The attitude solution's heading is reported in (-pi, pi]; the state's psi is not
+  /// bound, all taken as the state at the report's time_s; a GPS fix of another time of validity
+  /// (latency) is left out (gps_fix_at_report_time()). The attitude solution's heading is reported in (-pi, pi]; the state's psi is not
   /// wrapped, so the heading row is moved by the multiple of 2 pi that puts it nearest
   /// `heading_reference_rad` (the set's centre psi; the true psi is then that row's value within
   /// its error bound as long as the set's psi half-width is below pi minus that bound).

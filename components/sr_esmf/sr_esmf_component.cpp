@@ -12,7 +12,7 @@
 #include "aircraft_esmf_model.hpp"
 #include "sr_esmf.hpp"
 
-#include "components/aircraft_sim/sensor_report.hpp"
+#include "components/aircraft_sim/aircraft_sim_component.hpp"
 #include "sim/aircraft/aircraft_params.hpp"
 #include "sim/sensors/sensor_suite.hpp"
 
@@ -71,7 +71,6 @@ class SrEsmfComponent final : public Component {
     for (const auto& info : aircraft::aircraft_param_info())
       known[info.key] = ctx.param<double>("known." + info.key, {.unit = info.unit, .default_value = info.default_value, .description = "the filter's model (not the simulator's truth)"});
     config.rk4_substeps = static_cast<int>(ctx.param<std::int64_t>("rk4_substeps", {.default_value = 5, .min = 1.0, .max = 1000.0, .description = "RK4 steps per filter step (f of eq. 7): one per plant step, to integrate the applied surfaces exactly"}));
-    rk4_substeps_ = config.rk4_substeps;
     config.wind_ned_mps = sim::to_vec<3>(ctx.param<std::vector<double>>("wind_ned_mps", {.unit = "m/s", .default_value = std::vector<double>{0.0, 0.0, 0.0}, .description = "the steady wind f and h assume (north, east, down)", .size = 3}));
     AircraftDisturbanceBound& d = config.disturbance;
     d.airspeed_mps2 = ctx.param<double>("disturbance.airspeed_mps2", {.unit = "m/s^2", .default_value = d.airspeed_mps2, .min = 0.0, .description = "bound of w_k (eq. 9) per unit time"});
@@ -92,12 +91,11 @@ class SrEsmfComponent final : public Component {
     sigma3("gps.position", "m", sp.gps.position.sigma);
     sigma3("gps.velocity", "m/s", sp.gps.velocity.sigma);
     sigma3("attitude", "rad", sp.attitude.noise.sigma);
-    bool& configured = configured_;
     try {
       config.sensor_bounds = sim::sensor_error_bounds(sp);
     } catch (const std::invalid_argument& e) {
       ctx.config_error("sensors", "sigmas > 0 for bounded sensors", e.what());
-      configured = false;
+      configured_ = false;
     }
     const std::array<std::pair<const char*, std::uint32_t>, 6> uses{{
         {"gyro", sim::kSensorGyro}, {"accel", sim::kSensorAccel}, {"air_data", sim::kSensorAirData},
@@ -122,7 +120,7 @@ class SrEsmfComponent final : public Component {
     options.inflation_factor = ctx.param<double>("inflation_factor", {.default_value = options.inflation_factor, .min = 1.0 + 1e-9, .description = "delta check: R_hat multiplied by this until the sets intersect"});
     options.max_inflations = static_cast<int>(ctx.param<std::int64_t>("max_inflations", {.default_value = options.max_inflations, .min = 0.0, .max = 1000.0}));
     options.inflate_process = ctx.param<bool>("inflate_process", {.default_value = options.inflate_process, .description = "also inflate the predicted set when the sets are disjoint"});
-    if (!configured) return;
+    if (!configured_) return;
     try {
       config.params = aircraft::aircraft_params_from_map(known);
       filter_.emplace(AircraftEsmfModel(config), options);
@@ -142,7 +140,7 @@ class SrEsmfComponent final : public Component {
       u << c.thrust_n(), c.elevator_rad(), c.aileron_rad(), c.rudder_rad(), c.flap_rad();
       if (u.allFinite()) applied_.emplace_back(c.header().stamp_ns(), u);
     }
-    for (const auto& r : sensors_.take()) filter_step(r.header().stamp_ns(), r.gps_stamp_ns(), sim::to_sample(r));
+    for (const auto& r : sensors_.take()) filter_step(r.header().stamp_ns(), sim::to_sample(r));
     // Not started: only the newest applied input can matter.
     if (!filter_->initialized() || restart_pending_) {
       while (applied_.size() > 1) applied_.pop_front();
@@ -167,11 +165,9 @@ class SrEsmfComponent final : public Component {
     AircraftInput u(*last_input_);
     if (!in.empty() && at_end) {
       u.substeps = std::move(in);  // one RK4 step per plant step
-      inexact_ = false;
       return u;
     }
-    inexact_inputs_.increment();
-    inexact_ = true;
+    inexact_inputs_.increment();  // u held over the step: substeps stay empty
     if (!in.empty()) {
       aircraft::InputVector<double> mean = aircraft::InputVector<double>::Zero();
       for (const auto& v : in) mean += v / static_cast<double>(in.size());
@@ -180,13 +176,10 @@ class SrEsmfComponent final : public Component {
     return u;
   }
 
-  void filter_step(TimeNs stamp, TimeNs gps_stamp, sim::SensorSample s) {
-    // Every reading is taken as the state at the report's stamp (zero latency, sensors sampling
-    // on report ticks): a GPS fix of another time is left out.
-    if (s.has(sim::kSensorGps) && gps_stamp != stamp) {
-      s.valid_mask &= ~sim::kSensorGps;
-      misaligned_.increment();
-    }
+  void filter_step(TimeNs stamp, const sim::SensorSample& s) {
+    // Every reading is taken as the state at the report's stamp: the model leaves out a GPS fix
+    // of another time (latency); counted here.
+    if (!gps_fix_at_report_time(s)) misaligned_.increment();
     if (!filter_->initialized() || restart_pending_) {
       if (start_from(s)) {
         last_stamp_ = stamp;
@@ -204,7 +197,7 @@ class SrEsmfComponent final : public Component {
       fail(stamp, "no applied input received yet");
       return;
     }
-    std::uint32_t status = inexact_ ? msg::kSetInexactInput : 0u;
+    std::uint32_t status = u->substeps.empty() ? msg::kSetInexactInput : 0u;
     const PredictStatus p = filter_->predict(*u, dt);
     if (!p.ok()) {
       fail(stamp, std::string("prediction failed: ") + to_string(p.code));
@@ -280,10 +273,7 @@ class SrEsmfComponent final : public Component {
   /// The first set: every state from its direct sensor, each within that sensor's bound, so the
   /// box of half-widths c holds the truth and the ellipsoid sqrt(n) c around it (B4) holds the box.
   bool start_from(const sim::SensorSample& s) {
-    if ((s.valid_mask & kDirectSensors & use_mask_) != (kDirectSensors & use_mask_) ||
-        (use_mask_ & kDirectSensors) != kDirectSensors) {
-      return false;
-    }
+    if ((s.valid_mask & kDirectSensors) != kDirectSensors || !gps_fix_at_report_time(s)) return false;
     using namespace ocp::aircraft;
     Eigen::Matrix<double, kAircraftStateDim, 1> x, c;
     const Eigen::Vector3d gyro = axis_bounds(bounds_.gyro), air = axis_bounds(bounds_.air_data),
@@ -339,8 +329,6 @@ class SrEsmfComponent final : public Component {
   Input<msg::ControlSurfaces> surfaces_;
   Output<msg::EllipsoidalSet> set_;
   Counter steps_, updates_, disjoint_, inflations_, skipped_, failures_, restarts_, no_input_, inexact_inputs_, misaligned_, nonfinite_, skipped_updates_;
-  int rk4_substeps_ = 5;
-  bool inexact_ = false;
   std::optional<Filter> filter_;
   sim::SensorErrorBounds bounds_;
   std::uint32_t use_mask_ = 0;

@@ -12,7 +12,7 @@
 #include "target_tracker.hpp"
 #include "two_step.hpp"
 
-#include "components/aircraft_sim/sensor_report.hpp"
+#include "components/aircraft_sim/aircraft_sim_component.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/estimation_traits.hpp>

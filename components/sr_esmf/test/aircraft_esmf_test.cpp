@@ -6,7 +6,8 @@
 //   OCP_ESMF_FLIGHT_SEEDS (default 3), OCP_ESMF_FLIGHT_SECONDS (default 40),
 //   OCP_ESMF_FLIGHT_SCALE (default 1: the default sensor suite in bounded mode; sensor bounds,
 //   disturbance and initial set scaled together), OCP_ESMF_FLIGHT_SENSOR_SCALE and
-//   OCP_ESMF_FLIGHT_DISTURBANCE_SCALE (further factors on the sensors or the disturbance alone)
+//   OCP_ESMF_FLIGHT_DISTURBANCE_SCALE (further factors on the sensors or the disturbance alone),
+//   OCP_ESMF_POSITION_WEIGHT (state_weights on x, y, h; default 1)
 // e.g. the 50 seeds of 3 minutes: OCP_ESMF_FLIGHT_SEEDS=50 OCP_ESMF_FLIGHT_SECONDS=180.
 #include "aircraft_esmf_model.hpp"
 #include "sr_esmf.hpp"
@@ -98,6 +99,13 @@ TEST(AircraftEsmfModel, MeasurementTakesTheSensorsThatSampledAndHaveABound) {
   const AircraftEsmfModel partial(c);
   EXPECT_EQ(partial.usable_mask(), kAllSensors & ~sim::kSensorAccel);
   EXPECT_EQ(partial.measurement(full_sample()).values.size(), 16);
+  // A GPS fix valid at another time (latency) is not the state at the report's time: left out.
+  s = full_sample();
+  s.time_s = 10.0;
+  s.gps_time_s = 9.9;
+  EXPECT_EQ(model.measurement(s).mask, kAllSensors & ~sim::kSensorGps);
+  s.gps_time_s = 10.0;
+  EXPECT_EQ(model.measurement(s).mask, kAllSensors);
 }
 
 TEST(AircraftEsmfModel, AttitudeRowsFollowTheSpfRowsWithTheHeadingUnwrappedNearTheSet) {

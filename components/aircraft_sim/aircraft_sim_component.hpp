@@ -1,7 +1,7 @@
-// The sensor report on the wire and in the sim: msg::SensorReport (idl/vehicle.idl) <->
-// sim::SensorSample (sim/sensors), field by field (the names match), and the Eigen <-> parameter
-// vector conversions the adapters of the simulator and of the estimators share. Header-only, for
-// the DDS adapters (*_component.cpp); the cores never see messages.
+// The simulator adapter's message conversions, shared with the estimators' adapters:
+// msg::SensorReport (idl/vehicle.idl) <-> sim::SensorSample (sim/sensors), field by field (the
+// names match), and the Eigen <-> parameter vector conversions. Header-only, adapter side
+// (*_component.cpp): the cores never see messages.
 #pragma once
 
 #include "sim/sensors/sensor_suite.hpp"
