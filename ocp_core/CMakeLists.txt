@@ -27,8 +27,13 @@ target_link_libraries(ocp_mcap PRIVATE ${ZSTD_LIBRARY})
 ocp_set_warnings(ocp_mcap)
 
 # ocp_core: the container (DDS binding, executor) on top of the API.
-add_library(ocp_core STATIC src/dds.cpp src/container.cpp src/launcher.cpp src/idl_cdr.cpp src/introspect.cpp
+add_library(ocp_core STATIC src/dds.cpp src/container.cpp src/lockstep_tick.cpp src/launcher.cpp src/idl_cdr.cpp src/introspect.cpp
   src/mcap_compare.cpp)
 target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs ocp_mcap fastrtps fastcdr Threads::Threads)
 ocp_set_warnings(ocp_core)
 # ocp_core/test is added by the top level after components/, so its tests can link them.
+
+# ocp_testing: the component test harness (ocp/testing/harness.hpp), for the components' tests.
+add_library(ocp_testing STATIC src/testing/harness.cpp)
+target_link_libraries(ocp_testing PUBLIC ocp_core)
+ocp_set_warnings(ocp_testing)

@@ -21,10 +21,7 @@ class SetPointComponent final : public Component {
  public:
   explicit SetPointComponent(ComponentContext& ctx)
       : out_(ctx.output<msg::Signal>("setpoint", {.description = "set point, value[0]"})) {
-    wave_.amplitude = ctx.param<double>("amplitude", {.default_value = 1.0, .description = "step height"});
-    wave_.period_s = ctx.param<double>(
-        "period_s", {.unit = "s", .default_value = 2.0, .min = 1e-3, .description = "square-wave period"});
-    wave_.offset = ctx.param<double>("offset", {.default_value = 0.0, .description = "low level"});
+    ctx.params("", wave_);
     // No default rate: the descriptor says how often the set point is published.
     ctx.periodic("step", this, &SetPointComponent::step);
   }
@@ -48,10 +45,7 @@ class PiControllerComponent final : public Component {
         measurement_(ctx.input<msg::Signal>(
             "measurement", {.max_age_s = 0.1, .description = "plant output, value[0]"})),
         command_(ctx.output<msg::Signal>("command", {.description = "plant input, value[0]"})),
-        pi_(ctx.param<double>("kp", {.default_value = 1.0, .min = 0.0, .description = "proportional gain"}),
-            ctx.param<double>("ki", {.unit = "1/s", .default_value = 0.0, .min = 0.0, .description = "integral gain"}),
-            ctx.param<double>("u_min", {.default_value = -10.0, .description = "lower command limit"}),
-            ctx.param<double>("u_max", {.default_value = 10.0, .description = "upper command limit"})),
+        pi_(ctx.params<PiGains>()),
         fallbacks_(ctx.counter("fallbacks")) {
     ctx.periodic("step", this, &PiControllerComponent::step, {.default_rate_hz = 50.0});
   }
@@ -84,10 +78,7 @@ class PlantComponent final : public Component {
   explicit PlantComponent(ComponentContext& ctx)
       : command_(ctx.input<msg::Signal>("command", {.description = "input u, value[0]"})),
         measurement_(ctx.output<msg::Signal>("measurement", {.description = "state x, value[0]"})),
-        plant_(ctx.param<double>("pole_radps", {.unit = "rad/s", .default_value = 1.0, .min = 0.0,
-                                                .description = "pole a of dx/dt = -a x + b u"}),
-               ctx.param<double>("gain", {.default_value = 1.0, .description = "input gain b"}),
-               ctx.param<double>("x0", {.default_value = 0.0, .description = "initial state"})) {
+        plant_(ctx.params<FirstOrderPlantParams>()) {
     ctx.periodic("step", this, &PlantComponent::step, {.default_rate_hz = 100.0});
   }
 

@@ -9,7 +9,7 @@
 #include <ocp/msg/ground_traits.hpp>
 #include <ocp/msg/planning_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
-#include <ocp/table.hpp>
+#include <ocp/param_struct.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -16,7 +16,7 @@
 // In realtime mode the run time advances with the wall clock (times clock.speed).
 #include <ocp/component.hpp>
 #include <ocp/mcap.hpp>
-#include <ocp/table.hpp>
+#include <ocp/param_struct.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <fnmatch.h>

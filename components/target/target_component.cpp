@@ -7,7 +7,7 @@
 #include <ocp/msg/ground_traits.hpp>
 #include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
-#include <ocp/table.hpp>
+#include <ocp/param_struct.hpp>
 
 #include <cmath>
 #include <limits>

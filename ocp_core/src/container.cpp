@@ -2,6 +2,7 @@
 
 #include <ocp/dds.hpp>
 #include <ocp/detail/dds_backends.hpp>
+#include <ocp/detail/lockstep.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <ocp/msg/clock_traits.hpp>
@@ -424,43 +425,7 @@ struct Container::Impl {
   /// Runs every task due at tick k, then health when due. Returns the number of tasks run.
   std::uint32_t run_tick(std::uint64_t k, TimeNs t, std::uint64_t health_div) {
     std::uint32_t ran = 0;
-    for (auto& inst : assembly.instances()) {
-      auto& slot = *inst.slot;
-      if (slot.failed) continue;
-      slot.clock.now_ns = t;
-      if (slot.poll_control) slot.poll_control();
-      if (slot.paused) {
-        // Stopped: no task runs; what message tasks would have seen is dropped, not queued.
-        for (auto& task : slot.tasks)
-          if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
-        continue;
-      }
-      for (auto& task : slot.tasks) {
-        const bool due = task->kind == detail::TaskKind::kPeriodic
-                             ? (k % task->divisor == 0)
-                             : task->trigger->unseen() > 0;
-        if (!due) continue;
-        ++ran;
-        Tick tick{k, t, task->period_ns};
-        slot.clock.current_task = &task->stats;
-        const auto t0 = Clock::now();
-        try {
-          task->fn(tick);
-        } catch (const std::exception& e) {
-          slot.failed = true;
-          slot.anomaly = "task " + task->name + " threw at t=" + std::to_string(to_seconds(t)) +
-                         " s: " + e.what();
-          slot.logger->error("{}", slot.anomaly);
-        }
-        const TimeNs exec =
-            std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-        task->stats.record(exec, task->period_ns);
-        task->stats.mark_run(t);
-        slot.clock.current_task = nullptr;
-        if (task->kind == detail::TaskKind::kMessage) task->trigger->mark_seen();
-        if (slot.failed) break;
-      }
-    }
+    for (auto& inst : assembly.instances()) ran += detail::run_due_tasks(*inst.slot, k, t);
     if (k % health_div == 0) publish_health(t);
     return ran;
   }

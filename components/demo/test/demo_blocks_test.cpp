@@ -16,18 +16,18 @@ TEST(SquareWave, IsHighInTheFirstHalfOfEachPeriod) {
 }
 
 TEST(PiController, ProportionalPartIsKpTimesError) {
-  PiController pi(2.0, 0.0, -10, 10);
+  PiController pi({.kp = 2.0, .ki = 0.0, .u_min = -10, .u_max = 10});
   EXPECT_DOUBLE_EQ(pi.step(1.0, 0.25, 0.02), 1.5);
 }
 
 TEST(PiController, IntegralAccumulatesErrorTimesDt) {
-  PiController pi(0.0, 1.0, -10, 10);
+  PiController pi({.kp = 0.0, .ki = 1.0, .u_min = -10, .u_max = 10});
   pi.step(1.0, 0.0, 0.5);
   EXPECT_DOUBLE_EQ(pi.step(1.0, 0.0, 0.5), 1.0);
 }
 
 TEST(PiController, DoesNotWindUpWhileSaturated) {
-  PiController pi(1.0, 10.0, -1, 1);
+  PiController pi({.kp = 1.0, .ki = 10.0, .u_min = -1, .u_max = 1});
   for (int i = 0; i < 1000; ++i) EXPECT_LE(pi.step(5.0, 0.0, 0.01), 1.0);
   // The integral stopped growing when the output saturated, so reversing the error brings the
   // output off the limit at once instead of after a long unwinding.
@@ -36,12 +36,12 @@ TEST(PiController, DoesNotWindUpWhileSaturated) {
 }
 
 TEST(FirstOrderPlant, EulerStepMatchesTheFormula) {
-  FirstOrderPlant p(2.0, 3.0, 1.0);
+  FirstOrderPlant p({.pole_radps = 2.0, .gain = 3.0, .x0 = 1.0});
   EXPECT_DOUBLE_EQ(p.step(1.0, 0.1), 1.0 + 0.1 * (3.0 - 2.0));
 }
 
 TEST(FirstOrderPlant, ConvergesToTheStaticGain) {
-  FirstOrderPlant p(1.0, 2.0, 0.0);
+  FirstOrderPlant p({.pole_radps = 1.0, .gain = 2.0, .x0 = 0.0});
   for (int i = 0; i < 10000; ++i) p.step(1.0, 0.01);
   EXPECT_NEAR(p.x(), 2.0, 1e-9);
 }

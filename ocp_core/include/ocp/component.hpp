@@ -261,6 +261,31 @@ class ComponentContext {
     }
   }
 
+  /// Reads a whole parameter struct with its visit() (param_struct.hpp): keys "prefix.field"
+  /// ("field" for an empty prefix), defaults from the members' values. Reports like param().
+  template <class S>
+  void params(const std::string& prefix, S& s);
+  /// The same into a default-constructed S: `pi_(ctx.params<PiGains>())`.
+  template <class S>
+  S params(const std::string& prefix = {}) {
+    S s{};
+    params(prefix, s);
+    return s;
+  }
+
+  /// True when the descriptor sets the parameter (a non-null value).
+  bool has_param(const std::string& key) const {
+    const ConfigNode* n = detail::find_param(slot_.params, key);
+    return n != nullptr && !n->is_null();
+  }
+  /// Where the descriptor sets the parameter, or nullptr.
+  const SourceLoc* param_loc(const std::string& key) const {
+    const ConfigNode* n = detail::find_param(slot_.params, key);
+    return n != nullptr ? &n->loc() : nullptr;
+  }
+  /// Adds a line to what `ocp describe` prints without reading anything (a table's row fields).
+  void declare_param_info(ParamInfo info) { slot_.param_schema.push_back(std::move(info)); }
+
   /// A file-name parameter: a relative path is taken relative to the directory of the
   /// descriptor file that sets it (so a descriptor can name its data files next to itself,
   /// whatever the working directory); set with --set, relative to the working directory.
@@ -333,6 +358,8 @@ struct ComponentRegistrar {
 };
 
 }  // namespace ocp
+
+#include <ocp/param_struct.hpp>
 
 #define OCP_CONCAT_INNER(a, b) a##b
 #define OCP_CONCAT(a, b) OCP_CONCAT_INNER(a, b)

@@ -28,6 +28,32 @@ struct ParamSpec {
   std::vector<std::string> choices;        ///< strings: the allowed values
 };
 
+/// What a parameter struct's visit() says about one field (ComponentContext::params): the same
+/// as ParamSpec without the default, which is the member's value before reading. In the same
+/// order as ParamSpec, so a core writes
+///
+///   template <class V>
+///   void visit(V& v) {
+///     v("accel_sigma_mps2", accel_sigma_mps2, {.unit = "m/s^2", .min = 0.0,
+///                                              .description = "white acceleration, 1 sigma"});
+///     v("sigma_bearing_deg", sigma_bearing_rad, {.unit = "deg", .min = 1e-6, .scale = kDeg});
+///   }
+///
+/// without including the framework (the visitor's type brings FieldSpec along).
+struct FieldSpec {
+  std::string unit;                        ///< SI unit, "" for dimensionless
+  std::optional<double> min;               ///< in the descriptor's unit (before scale)
+  std::optional<double> max;
+  std::string description;
+  std::optional<std::size_t> size;         ///< std::vector fields: required number of elements
+  /// String fields: the allowed values. Enum fields: the names of the values 0, 1, 2, ...
+  std::vector<std::string> choices;
+  bool required = false;                   ///< no default: the descriptor must set it
+  /// member = scale * descriptor value (a field in rad the descriptor gives in degrees); the
+  /// default shown is member / scale. A value the descriptor does not set is left as it is.
+  double scale = 1.0;
+};
+
 /// What `ocp describe` prints about one parameter.
 struct ParamInfo {
   std::string key;
