@@ -44,6 +44,9 @@ if(OCP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
 endif()
+if(OCP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
 
 # The shared contract: every idl/*.idl becomes the library ocp_msgs.
 ocp_add_idl(ocp_msgs
@@ -61,6 +64,8 @@ if(OCP_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(OCP_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# No core links the middleware; no folder includes another's headers without linking it.
+ocp_check_layering()

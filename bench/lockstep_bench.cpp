@@ -4,7 +4,7 @@
 //   Demo rates: bench/ten_components.yaml as written (10/50/100 Hz at a 100 Hz tick).
 //   All at tick rate: every periodic task at 100 Hz, so every component runs every tick.
 //   Mission / MissionRecorded*: tests/data/ground_and_target.yaml (simulator, autopilot, target,
-//   tracker, ground station; 45.1 s) without and with a recorder of every topic (ocp.io.Recorder,
+//   tracker, ground station; 45.1 s) without and with a recorder of every topic (ocp.recorder.Recorder,
 //   docs/recording.md), uncompressed and zstd: the recorder's cost on a lockstep run.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>

@@ -1,6 +1,6 @@
 // The SeaScan simulator alone (components/aircraft_sim core: model + wind + actuators + sensors),
 // one core, at 100 Hz: simulated seconds per wall-clock second. Target (issue 4): >= 2000x.
-#include "aircraft_sim.hpp"
+#include "components/aircraft_sim/aircraft_sim.hpp"
 
 #include <benchmark/benchmark.h>
 

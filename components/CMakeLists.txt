@@ -1,3 +1,5 @@
+# One folder per component (docs/architecture.md); aircraft_io first: adapters link it.
+add_subdirectory(aircraft_io)
 add_subdirectory(demo)
 add_subdirectory(ground_station)
 add_subdirectory(aircraft_sim)

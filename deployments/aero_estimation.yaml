@@ -19,10 +19,9 @@ components:
     params:
       excitation: {start_s: 5, spacing_s: 4, pulse_s: 0.25, elevator_deg: 3, aileron_deg: 5, rudder_deg: 5}
   spf:
-    type: ocp.spf.SrSpf
+    type: ocp.sr_spf.AircraftAero
     tasks: {step: {rate_hz: 20}}
     params:
-      model: aircraft_aero
       prior:                       # guesses: the paper's values off by 20-40 %
         C_D_alpha: 0.12
         C_D_delta_e: 0.13
@@ -52,7 +51,6 @@ components:
         derivative_fraction_per_sqrt_s: 0.05
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:
-    type: ocp.spf.SrSpf
+    type: ocp.sr_spf.TwoStep
     tasks: {step: {rate_hz: 20}}
-    params: {model: aircraft_coeffs}
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /two_step/estimate}

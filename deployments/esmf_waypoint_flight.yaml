@@ -18,7 +18,7 @@ processes:
 
 components:
   sim:
-    type: ocp.sim.Aircraft
+    type: ocp.aircraft_sim.Aircraft
     tasks: {step: {rate_hz: 100}}
     params:
       initial: {airspeed_mps: 25, altitude_m: 100, heading_deg: 0}
@@ -30,7 +30,7 @@ components:
       sensors: /sim/sensors
       surfaces: /sim/surfaces
   autopilot:
-    type: ocp.fc.FlightComputer
+    type: ocp.flight_computer.FlightComputer
     tasks: {control: {rate_hz: 50}}
     params:
       mode: bow_tie
@@ -44,7 +44,7 @@ components:
       surfaces: /ap/surfaces
       status: /ap/status
   esmf:
-    type: ocp.est.SrEsmf
+    type: ocp.sr_esmf.SrEsmf
     tasks: {step: {rate_hz: 20}}
     params: {parameter_choice: trace}
     ports:

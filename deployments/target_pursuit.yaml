@@ -23,7 +23,7 @@ processes:
 
 components:
   sim:
-    type: ocp.sim.Aircraft
+    type: ocp.aircraft_sim.Aircraft
     tasks: {step: {rate_hz: 100}}
     params:
       initial: {airspeed_mps: 25, altitude_m: 100, heading_deg: 10, north_m: 0, east_m: 0}
@@ -34,17 +34,17 @@ components:
       state: /sim/state
       sensors: /sim/sensors
   target:
-    type: ocp.sim.Target
+    type: ocp.target.Target
     tasks: {step: {rate_hz: 10}}
     params: {initial: {north_m: 1500, east_m: 150, speed_mps: 15, course_deg: 175}}
     ports: {uav: /sim/state, measurement: /target/measurement, truth: /target/truth}
   tracker:
-    type: ocp.spf.SrSpf
+    type: ocp.sr_spf.TargetTracker
     tasks: {step: {rate_hz: 10}}
-    params: {model: target}        # target.origin: navigation (the default), from `sensors`
+    # origin: navigation (the default): the measurements are placed at the GPS fix on `sensors`
     ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}
   spp:
-    type: ocp.plan.Spp
+    type: ocp.spp.Spp
     tasks: {plan: {rate_hz: 1}, guide: {rate_hz: 10}}
     params: {mode: pursuit, min_turn_radius_m: 110}   # terminal_range_m: 400, run_through_m: 300 (defaults)
     ports:
@@ -55,7 +55,7 @@ components:
       waypoints: /spp/waypoints
       options: /spp/options
   autopilot:
-    type: ocp.fc.FlightComputer
+    type: ocp.flight_computer.FlightComputer
     tasks: {control: {rate_hz: 50}}
     params: {mode: external, altitude_m: 100, airspeed_mps: 25}
     ports:

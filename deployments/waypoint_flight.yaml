@@ -14,7 +14,7 @@ processes:                       # the multi-process launcher: the aircraft and 
 
 components:
   sim:
-    type: ocp.sim.Aircraft
+    type: ocp.aircraft_sim.Aircraft
     tasks: {step: {rate_hz: 100}}
     params:
       initial: {airspeed_mps: 25, altitude_m: 100, heading_deg: 0}
@@ -27,7 +27,7 @@ components:
       wind: /sim/wind
       surfaces: /sim/surfaces
   autopilot:
-    type: ocp.fc.FlightComputer
+    type: ocp.flight_computer.FlightComputer
     tasks: {control: {rate_hz: 50}}
     params:
       mode: bow_tie

@@ -25,7 +25,7 @@ gtest_discover_tests(recording_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 
 # Missions through the real components, in this process (lockstep, real Fast DDS).
 add_executable(mission_test mission_test.cpp)
-target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core ocp_sr_spf_aero GTest::gtest_main)
+target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core ocp_sr_spf_core GTest::gtest_main)
 ocp_link_components(mission_test)
 target_compile_definitions(mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(mission_test)

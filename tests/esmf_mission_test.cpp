@@ -5,7 +5,7 @@
 // Seeds: OCP_ESMF_MISSION_SEEDS (default 6; the 50: OCP_ESMF_MISSION_SEEDS=50).
 #include "../ocp_core/test/test_util.hpp"
 
-#include "ellipsoid.hpp"
+#include "components/sr_esmf/ellipsoid.hpp"
 #include "sim/aircraft/aircraft_model.hpp"
 
 #include <ocp/msg/estimation_traits.hpp>

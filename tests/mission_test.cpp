@@ -3,7 +3,7 @@
 // Each test runs on its own DDS domain.
 #include "../ocp_core/test/test_util.hpp"
 
-#include "flight_computer.hpp"
+#include "components/flight_computer/flight_computer.hpp"
 #include "components/sr_spf/aero_model.hpp"
 
 #include <ocp/msg/estimation_traits.hpp>

@@ -108,7 +108,7 @@ TEST(Recording, LockstepRecordingIsTheSameFileInFourProcessesAndInOne) {
   EXPECT_EQ(meta[0].metadata.at("seed"), "1");
   EXPECT_FALSE(meta[0].metadata.at("framework_version").empty());
   const std::string& descriptor = meta[0].metadata.at("descriptor");
-  EXPECT_NE(descriptor.find("ocp.sim.Aircraft"), std::string::npos);  // from the extended base
+  EXPECT_NE(descriptor.find("ocp.aircraft_sim.Aircraft"), std::string::npos);  // from the extended base
   EXPECT_NE(descriptor.find("popup_obstacle"), std::string::npos);
   EXPECT_EQ(descriptor.find("extends"), std::string::npos);
 }
@@ -140,7 +140,7 @@ TEST(Recording, ReplayedMeasurementsReproduceTheTrackerBitForBit) {
 TEST(Recording, AChangedParameterFailsTheComparisonWithAReadableFirstDivergence) {
   const std::string out = tmp("replay_changed");
   ASSERT_EQ(run({"launch", kSrc + "/tests/data/replay_tracker.yaml", "--domain", "34", "--out", out, "-q",
-                 "--set", "components.tracker.params.target.accel_sigma_mps2=0.6"},
+                 "--set", "components.tracker.params.accel_sigma_mps2=0.6"},
                 tmp("replay_changed.out")), 0)
       << slurp(tmp("replay_changed.out"));
   EXPECT_EQ(run({"compare", kGolden, out + "/replay_tracker.mcap", "-t",
@@ -167,7 +167,7 @@ TEST(Recording, ReplayReplacesTheSimulatorForTheEstimator) {
   const std::string rep = write("aero_replay.yaml",
       "extends: " + base + "\ndeployment: aero_replay\nstop: {after_s: 20}\nprocesses: null\n"
       "components:\n  sim: null\n  autopilot: null\n  two_step: null\n"
-      "  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
+      "  replay:\n    type: ocp.recorder.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
       "    params: {file: " + out1 + "/aero.mcap, topics: [/sim/sensors, /ap/surfaces]}\n"
       "record: {topics: [/spf/estimate], file: aero.mcap}\n");
   ASSERT_EQ(run({"launch", rep, "--domain", "35", "--out", tmp("aero2"), "-q"}, tmp("aero2.out")), 0)
@@ -185,7 +185,7 @@ TEST(Recording, ReplayReplacesTheSimulatorForTheEstimator) {
 TEST(Recording, AlignFirstMessageStartsTheSelectedTopicAtTheShift) {
   const std::string file = write("align.yaml",
       "deployment: align\nclock: {mode: lockstep, tick_hz: 100, speed: max}\nstop: {after_s: 5}\n"
-      "components:\n  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
+      "components:\n  replay:\n    type: ocp.recorder.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
       "    params: {file: " + kGolden + ", topics: [/tracker/target], align: first_message, time_shift_s: 0.5,"
       " start_s: 20}\n"
       "record: {topics: [/tracker/target], file: align.mcap}\n");

@@ -48,6 +48,54 @@ AircraftSimulator::AircraftSimulator(const AircraftSimParams& params, std::uint6
   x_(aircraft::kY) = params_.initial.east_m;
 }
 
+Failure failure_of(FailureSpec::Kind kind, double value, double tau) {
+  switch (kind) {
+    case FailureSpec::Kind::kClear: return Failure::none();
+    case FailureSpec::Kind::kEffectiveness: return Failure::loss_of_effectiveness(value);
+    case FailureSpec::Kind::kStuck:
+      return std::isnan(value) ? Failure::stuck_at_current() : Failure::stuck_at(value);
+    case FailureSpec::Kind::kFloating: return Failure::floating(std::isnan(value) ? 0.0 : value, tau);
+  }
+  return Failure::none();
+}
+
+SensorFault SensorFaultSpec::fault() const {
+  SensorFault f;
+  f.sensor = sensor;
+  f.at_s = at_s;
+  f.until_s = until_s;
+  f.not_a_number = kind == Kind::kNaN;
+  for (std::size_t i = 0; i < axes() && i < offset.size(); ++i) f.offset(static_cast<int>(i)) = offset[i];
+  return f;
+}
+
+AircraftSimParams AircraftSimConfig::resolve(double dt_s) const {
+  AircraftSimParams p = sim;
+  p.dt_s = dt_s;
+  double w20 = 0.0;
+  if (turbulence == Turbulence::kLight) w20 = w20_mps(TurbulenceSeverity::kLight);
+  if (turbulence == Turbulence::kModerate) w20 = w20_mps(TurbulenceSeverity::kModerate);
+  if (turbulence == Turbulence::kSevere) w20 = w20_mps(TurbulenceSeverity::kSevere);
+  p.wind.turbulence_w20_mps = turbulence_w20_mps.value_or(w20);
+  auto& s = p.sensors;
+  s.gyro.noise.bounded = sensor_bounded[0].value_or(sensors_bounded);
+  s.accel.noise.bounded = sensor_bounded[1].value_or(sensors_bounded);
+  s.air_data.noise.bounded = sensor_bounded[2].value_or(sensors_bounded);
+  s.baro.noise.bounded = sensor_bounded[3].value_or(sensors_bounded);
+  s.attitude.noise.bounded = sensor_bounded[4].value_or(sensors_bounded);
+  s.gps.position.bounded = s.gps.velocity.bounded = sensor_bounded[5].value_or(sensors_bounded);
+  for (const FailureSpec& f : failures)
+    p.failures.push_back(ScheduledFailure{f.at_s, f.channel, failure_of(f.kind, f.value, f.time_constant_s)});
+  for (const SensorFaultSpec& f : sensor_faults) p.sensor_faults.push_back(f.fault());
+  return p;
+}
+
+std::uint64_t AircraftSimConfig::steps_per_report(double step_hz) const {
+  const double ratio = step_hz / report_rate_hz;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) return 0;
+  return static_cast<std::uint64_t>(std::llround(ratio));
+}
+
 void apply_sensor_faults(const std::vector<SensorFault>& faults, double t_s, SensorSample& s) {
   // Every field of the sensor, sampled in this step or held from an earlier one: the report
   // carries the newest sample of each sensor, which may be an earlier step's.

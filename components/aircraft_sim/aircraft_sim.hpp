@@ -23,11 +23,17 @@
 #include "sim/sensors/sensor_suite.hpp"
 #include "sim/wind/wind_model.hpp"
 
+#include <array>
 #include <cstdint>
+#include <limits>
+#include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace ocp::sim {
+
+inline constexpr double kDeg = std::numbers::pi / 180.0;
 
 /// Where and how the flight starts: trimmed at this airspeed, altitude and turn rate.
 struct InitialCondition {
@@ -37,6 +43,16 @@ struct InitialCondition {
   double north_m = 0.0;
   double east_m = 0.0;
   double turn_rate_radps = 0.0;     ///< steady coordinated turn (0: straight and level)
+
+  template <class V>
+  void visit(V& v) {
+    v("airspeed_mps", airspeed_mps, {.unit = "m/s", .min = 10.0, .max = 60.0});
+    v("altitude_m", altitude_m, {.unit = "m", .min = 1.0, .max = 10000.0});
+    v("heading_deg", heading_rad, {.unit = "deg", .scale = kDeg});
+    v("north_m", north_m, {.unit = "m"});
+    v("east_m", east_m, {.unit = "m"});
+    v("turn_rate_degps", turn_rate_radps, {.unit = "deg/s", .min = -30.0, .max = 30.0, .scale = kDeg});
+  }
 };
 
 /// A sensor fault for fault-detection tests: while at_s <= t < until_s, `offset` is added to one
@@ -66,6 +82,87 @@ struct AircraftSimParams {
   /// Domain of the model (aircraft_model.hpp): outside it the step is flagged.
   double min_airspeed_mps = 8.0;
   double max_abs_theta_rad = 1.4;   ///< 80 deg (Euler singularity at 90)
+};
+
+/// A scheduled actuator failure as a descriptor writes it (a row of `failures`).
+struct FailureSpec {
+  enum class Kind { kEffectiveness, kStuck, kFloating, kClear };
+  double at_s = 0.0;
+  aircraft::InputIndex channel = aircraft::kThrust;
+  Kind kind = Kind::kEffectiveness;
+  double value = std::numeric_limits<double>::quiet_NaN();  ///< effectiveness, or stuck position
+  double time_constant_s = 0.0;                             ///< floating: the surface's lag
+
+  template <class V>
+  void visit(V& v) {
+    v("at_s", at_s, {.unit = "s", .min = 0.0, .required = true});
+    v("channel", channel, {.choices = {"thrust", "elevator", "aileron", "rudder", "flap"}, .required = true});
+    v("kind", kind, {.choices = {"effectiveness", "stuck", "floating", "clear"}, .required = true});
+    v("value", value, {.description = "effectiveness in [0, 1]; stuck: the position (NaN: where it is)"});
+    v("time_constant_s", time_constant_s, {.unit = "s", .min = 0.0});
+  }
+  template <class E>
+  void check(E& error) const {
+    if (kind == Kind::kEffectiveness && !(value >= 0.0 && value <= 1.0))
+      error("value", "an effectiveness in [0, 1]", std::to_string(value));
+  }
+};
+
+/// The failure of a kind: clear, effectiveness (value), stuck (at value, or where it is when
+/// value is NaN), floating (trailing towards value, or 0, with time constant tau).
+Failure failure_of(FailureSpec::Kind kind, double value, double tau);
+
+/// A sensor fault as a descriptor writes it (a row of `sensor_faults`).
+struct SensorFaultSpec {
+  enum class Kind { kOffset, kNaN };
+  std::string sensor;
+  double at_s = 0.0;
+  double until_s = 0.0;
+  Kind kind = Kind::kOffset;
+  std::vector<double> offset;
+
+  template <class V>
+  void visit(V& v) {
+    v("sensor", sensor, {.choices = {"gyro", "accel", "air_data", "baro", "gps_position", "gps_velocity", "attitude"}, .required = true});
+    v("at_s", at_s, {.unit = "s", .min = 0.0, .required = true});
+    v("until_s", until_s, {.unit = "s", .min = 0.0, .required = true});
+    v("kind", kind, {.choices = {"offset", "nan"}});
+    v("offset", offset, {.description = "per axis, in the sensor's unit (baro: one value); kind offset"});
+  }
+  std::size_t axes() const { return sensor == "baro" ? 1 : 3; }
+  template <class E>
+  void check(E& error) const {
+    if (kind == Kind::kOffset && offset.size() != axes()) {
+      error("offset", std::to_string(axes()) + " value(s) for " + sensor, std::to_string(offset.size()) + " value(s)");
+    } else if (!(until_s > at_s)) {
+      error("until_s", "a time after at_s = " + std::to_string(at_s), std::to_string(until_s));
+    }
+  }
+  SensorFault fault() const;
+};
+
+/// The simulator as a descriptor configures it (the parameters of the component
+/// ocp.aircraft_sim.Aircraft): the simulator's parameters, the presets that set some of them
+/// (wind.turbulence, sensors.bounded), the failure and fault tables and the report rate.
+struct AircraftSimConfig {
+  enum class Turbulence { kNone, kLight, kModerate, kSevere };
+  AircraftSimParams sim;            ///< dt_s: from the step rate (resolve)
+  Turbulence turbulence = Turbulence::kNone;
+  std::optional<double> turbulence_w20_mps;       ///< overrides `turbulence`
+  bool sensors_bounded = false;                   ///< the default of each sensor's `bounded`
+  /// Per sensor (gyro, accel, air data, baro, attitude, GPS): bounded mode; unset: sensors_bounded.
+  std::array<std::optional<bool>, 6> sensor_bounded{};
+  std::vector<FailureSpec> failures;
+  std::vector<SensorFaultSpec> sensor_faults;
+  double report_rate_hz = 20.0;
+
+  template <class V>
+  void visit(V& v);
+
+  /// The simulator's parameters: the presets applied, the tables converted, dt_s set.
+  AircraftSimParams resolve(double dt_s) const;
+  /// Steps per sensor report at this step rate; 0 when report_rate_hz does not divide it.
+  std::uint64_t steps_per_report(double step_hz) const;
 };
 
 /// Bits of StepResult::status.
@@ -116,5 +213,62 @@ class AircraftSimulator {
   SensorSuite sensors_;
   bool crashed_ = false;
 };
+
+namespace detail {
+
+template <class V, int N>
+void visit_sensor(V& v, const std::string& name, const std::string& unit, SensorParams<N>& s,
+                  std::optional<bool>& bounded) {
+  const std::string k = "sensors." + name + ".";
+  v(k + "enabled", s.enabled);
+  v(k + "rate_hz", s.rate_hz, {.unit = "Hz", .min = 1e-3});
+  v(k + "latency_s", s.latency_s, {.unit = "s", .min = 0.0, .max = 10.0});
+  v(k + "sigma", s.noise.sigma, {.unit = unit, .min = 0.0, .description = "white noise, 1 sigma per axis"});
+  v(k + "bias", s.noise.bias, {.unit = unit});
+  v(k + "bias_random_walk", s.noise.bias_random_walk, {.unit = unit + "/sqrt(s)", .min = 0.0});
+  v(k + "bounded", bounded, {.description = "noise uniform in the ellipsoid (N+2) diag(sigma^2), bias included in the bound; unset: sensors.bounded"});
+}
+
+}  // namespace detail
+
+template <class V>
+void AircraftSimConfig::visit(V& v) {
+  v("aircraft", sim.aircraft);
+  v("initial", sim.initial);
+  auto& w = sim.wind;
+  v("wind.speed_mps", w.steady_speed_mps, {.unit = "m/s", .min = 0.0, .description = "steady wind speed"});
+  v("wind.from_deg", w.steady_from_deg, {.unit = "deg", .description = "direction it blows from, clockwise from north"});
+  v("wind.ned_mps", w.steady_ned_mps, {.unit = "m/s", .description = "steady wind added as NED components"});
+  v("wind.turbulence", turbulence, {.description = "Dryden (MIL-F-8785C low altitude): W20 15, 30, 45 kt; or set turbulence_w20_mps",
+                                    .choices = {"none", "light", "moderate", "severe"}});
+  v("wind.turbulence_w20_mps", turbulence_w20_mps, {.unit = "m/s", .min = 0.0, .description = "wind speed at 20 ft; overrides turbulence"});
+  v("wind.turbulence_axes", w.turbulence_axes, {.choices = {"flight_path", "mean_wind"}});
+  v("wind.gusts", w.gusts, {.description = "1-cosine gusts: {start_s, duration_s or length_m, amplitude_ned_mps: [n, e, d], hold}"});
+  v("sensors.bounded", sensors_bounded, {.description = "every sensor in bounded-noise mode (set-membership filters)"});
+  auto& ss = sim.sensors;
+  detail::visit_sensor(v, "gyro", "rad/s", ss.gyro, sensor_bounded[0]);
+  detail::visit_sensor(v, "accel", "m/s^2", ss.accel, sensor_bounded[1]);
+  detail::visit_sensor(v, "air_data", "m/s, rad, rad", ss.air_data, sensor_bounded[2]);
+  detail::visit_sensor(v, "baro", "m", ss.baro, sensor_bounded[3]);
+  detail::visit_sensor(v, "attitude", "rad", ss.attitude, sensor_bounded[4]);
+  v("sensors.gps.enabled", ss.gps.enabled);
+  v("sensors.gps.rate_hz", ss.gps.rate_hz, {.unit = "Hz", .min = 1e-3});
+  v("sensors.gps.latency_s", ss.gps.latency_s, {.unit = "s", .min = 0.0, .max = 10.0});
+  v("sensors.gps.position_sigma", ss.gps.position.sigma, {.unit = "m", .min = 0.0});
+  v("sensors.gps.velocity_sigma", ss.gps.velocity.sigma, {.unit = "m/s", .min = 0.0});
+  v("sensors.gps.bounded", sensor_bounded[5], {.description = "unset: sensors.bounded"});
+  for (int c = 0; c < kNumActuators; ++c) {
+    auto& ch = sim.actuators.channels[static_cast<std::size_t>(c)];
+    const std::string k = std::string("actuators.") + actuator_name(c) + ".";
+    const std::string unit = c == aircraft::kThrust ? "N" : "rad";
+    v(k + "min", ch.position_min, {.unit = unit});
+    v(k + "max", ch.position_max, {.unit = unit});
+    v(k + "rate_max", ch.rate_max_per_s, {.unit = unit + "/s", .min = 1e-9});
+    v(k + "lag_s", ch.lag_time_constant_s, {.unit = "s", .min = 0.0});
+  }
+  v("failures", failures, {.description = "actuator failures: {at_s, channel, kind: effectiveness|stuck|floating|clear, value, time_constant_s}"});
+  v("sensor_faults", sensor_faults, {.description = "sensor faults for fault-detection tests: {sensor, at_s, until_s, offset: [..]} added to the reported value"});
+  v("report_rate_hz", report_rate_hz, {.unit = "Hz", .min = 1e-3, .description = "sensor report publication rate; divides the step rate"});
+}
 
 }  // namespace ocp::sim

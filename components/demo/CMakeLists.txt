@@ -1,9 +1,9 @@
-ocp_add_component(ocp_demo
-  CORE demo_blocks.cpp
-  ADAPTER demo_component.cpp)
+# components/demo: the framework's demo blocks (README.md): set point, PI controller, plant.
+ocp_add_core(ocp_demo_core
+  SOURCES demo_blocks.cpp
+  TESTS test/demo_blocks_test.cpp)
 
-if(OCP_BUILD_TESTS)
-  add_executable(demo_blocks_test test/demo_blocks_test.cpp test/demo_component_test.cpp)
-  target_link_libraries(demo_blocks_test PRIVATE ocp_demo ocp_testing GTest::gtest_main)
-  gtest_discover_tests(demo_blocks_test DISCOVERY_TIMEOUT 30)
-endif()
+ocp_add_component(ocp_demo
+  ADAPTER demo_component.cpp
+  LIBS ocp_demo_core
+  TESTS test/demo_component_test.cpp)

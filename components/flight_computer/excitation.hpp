@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cmath>
+#include <numbers>
 
 namespace ocp::fc {
 
@@ -21,6 +22,17 @@ struct ExcitationParams {
   double aileron_rad = 0.0;
   double rudder_rad = 0.0;
   bool enabled() const { return elevator_rad != 0.0 || aileron_rad != 0.0 || rudder_rad != 0.0; }
+
+  template <class V>
+  void visit(V& v) {
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    v("start_s", start_s, {.unit = "s", .min = 0.0, .description = "first doublet (system identification)"});
+    v("spacing_s", spacing_s, {.unit = "s", .min = 0.01, .description = "between doublets; channels take turns: elevator, aileron, rudder"});
+    v("pulse_s", pulse_s, {.unit = "s", .min = 0.001, .description = "half-width of a doublet"});
+    v("elevator_deg", elevator_rad, {.unit = "deg", .description = "doublet amplitude; 0: none", .scale = kDeg});
+    v("aileron_deg", aileron_rad, {.unit = "deg", .scale = kDeg});
+    v("rudder_deg", rudder_rad, {.unit = "deg", .scale = kDeg});
+  }
 };
 
 /// The offsets [elevator, aileron, rudder] to add to the commands at time t.

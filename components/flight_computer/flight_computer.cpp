@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+#include <numbers>
 
 namespace ocp::fc {
 
@@ -12,8 +13,7 @@ namespace ac = ocp::aircraft;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kHalfPi = 0.5 * kPi;
+constexpr double kHalfPi = 0.5 * std::numbers::pi;
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -29,80 +29,11 @@ double clamp_flag(double v, double lo, double hi, bool* flag) {
   return v;
 }
 
-// ----- parameter table -----------------------------------------------------------------------
-
-struct ParamEntry {
-  const char* key;
-  const char* unit;
-  const char* description;
-  double FlightComputerParams::*d;
-  int FlightComputerParams::*i;
+// What a visit() passes besides the name and the member; this file's own visitor needs no more.
+struct FieldSpecStub {
+  std::string unit;
+  std::string description;
 };
-
-#define OCP_FC_D(name, unit, text) ParamEntry{#name, unit, text, &FlightComputerParams::name, nullptr}
-#define OCP_FC_I(name, unit, text) ParamEntry{#name, unit, text, nullptr, &FlightComputerParams::name}
-
-const std::vector<ParamEntry>& param_entries() {
-  static const std::vector<ParamEntry> entries = {
-      OCP_FC_D(thrust_min_n, "N", "thrust command lower limit"),
-      OCP_FC_D(thrust_max_n, "N", "thrust command upper limit"),
-      OCP_FC_D(elevator_limit_rad, "rad", "elevator command limit (symmetric)"),
-      OCP_FC_D(aileron_limit_rad, "rad", "aileron command limit (symmetric)"),
-      OCP_FC_D(rudder_limit_rad, "rad", "rudder command limit (symmetric)"),
-      OCP_FC_D(flap_min_rad, "rad", "flap command lower limit"),
-      OCP_FC_D(flap_max_rad, "rad", "flap command upper limit"),
-      OCP_FC_D(flap_command_rad, "rad", "flap held in the autopilot modes"),
-      OCP_FC_D(trim_airspeed_mps, "m/s", "airspeed of the feed-forward trim"),
-      OCP_FC_D(trim_thrust_n, "N", "trim thrust (feed-forward)"),
-      OCP_FC_D(trim_elevator_rad, "rad", "trim elevator (feed-forward)"),
-      OCP_FC_D(trim_alpha_rad, "rad", "trim angle of attack (= trim pitch in level flight)"),
-      OCP_FC_D(zero_lift_alpha_rad, "rad", "zero-lift angle of attack, -C_L0/C_L_alpha"),
-      OCP_FC_D(elevator_per_alpha, "rad/rad", "trim elevator slope, -C_m_alpha/C_m_delta_e"),
-      OCP_FC_D(mass_kg, "kg", "mass for the climb thrust feed-forward"),
-      OCP_FC_D(gravity_mps2, "m/s^2", "gravity"),
-      OCP_FC_D(cruise_airspeed_mps, "m/s", "airspeed when a command gives none"),
-      OCP_FC_D(airspeed_min_mps, "m/s", "airspeed command lower limit"),
-      OCP_FC_D(airspeed_max_mps, "m/s", "airspeed command upper limit"),
-      OCP_FC_D(airspeed_kp_n_per_mps, "N/(m/s)", "thrust per airspeed error"),
-      OCP_FC_D(airspeed_ki_n_per_m, "N/m", "thrust per integrated airspeed error"),
-      OCP_FC_D(altitude_kp_per_s, "1/s", "climb-rate command per altitude error"),
-      OCP_FC_D(climb_rate_max_mps, "m/s", "climb-rate command limit"),
-      OCP_FC_D(descent_rate_max_mps, "m/s", "descent-rate command limit"),
-      OCP_FC_D(climb_kp_rad_per_mps, "rad/(m/s)", "pitch command per climb-rate error"),
-      OCP_FC_D(climb_ki_rad_per_m, "rad/m", "pitch command per integrated climb-rate error"),
-      OCP_FC_D(pitch_min_rad, "rad", "pitch command lower limit"),
-      OCP_FC_D(pitch_max_rad, "rad", "pitch command upper limit"),
-      OCP_FC_D(pitch_kp, "rad/rad", "elevator per pitch error"),
-      OCP_FC_D(pitch_ki_per_s, "1/s", "elevator per integrated pitch error"),
-      OCP_FC_D(pitch_rate_kd_s, "s", "elevator per pitch rate (q damping)"),
-      OCP_FC_D(bank_max_rad, "rad", "bank command limit"),
-      OCP_FC_D(course_kp, "rad/rad", "bank command per course error"),
-      OCP_FC_D(roll_kp, "rad/rad", "aileron per bank error"),
-      OCP_FC_D(roll_rate_kd_s, "s", "aileron per roll rate (p damping)"),
-      OCP_FC_D(aileron_rudder_gain, "rad/rad", "rudder per aileron (adverse-yaw interconnect)"),
-      OCP_FC_D(sideslip_kp, "rad/rad", "rudder per sideslip"),
-      OCP_FC_D(yaw_rate_kd_s, "s", "rudder per washed-out yaw rate (yaw damper)"),
-      OCP_FC_D(yaw_washout_tau_s, "s", "yaw-damper washout time constant"),
-      OCP_FC_D(path_approach_angle_rad, "rad", "line vector field chi_inf"),
-      OCP_FC_D(path_gain_per_m, "1/m", "line vector field k_path"),
-      OCP_FC_D(orbit_gain, "-", "circle vector field k_orbit"),
-      OCP_FC_D(acceptance_radius_m, "m", "minimum way-point switching radius"),
-      OCP_FC_I(turn_anticipation, "0/1", "switch early by the fillet lead distance"),
-      OCP_FC_D(fillet_bank_rad, "rad", "bank assumed for the fillet lead distance"),
-      OCP_FC_D(fillet_max_leg_fraction, "-", "lead distance at most this fraction of a leg"),
-      OCP_FC_D(fillet_max_turn_rad, "rad", "turns sharper than this get this turn's lead"),
-      OCP_FC_D(loiter_radius_m, "m", "orbit radius at the end of a plan or at a target"),
-      OCP_FC_I(loiter_direction, "+1/-1", "loiter direction, +1 clockwise"),
-      OCP_FC_D(external_rebase_distance_m, "m", "a direct-to target moving less keeps its line"),
-      OCP_FC_D(passthrough_timeout_s, "s", "pass-through falls back after this silence"),
-      OCP_FC_D(max_dt_s, "s", "longest step integrated (longer ones are clamped)"),
-      OCP_FC_D(min_valid_airspeed_mps, "m/s", "nav states with a lower airspeed are rejected"),
-  };
-  return entries;
-}
-
-#undef OCP_FC_D
-#undef OCP_FC_I
 
 [[noreturn]] void bad_param(const char* key, double value, const char* expected) {
   std::ostringstream msg;
@@ -114,51 +45,14 @@ const std::vector<ParamEntry>& param_entries() {
 
 // ----- parameters ----------------------------------------------------------------------------
 
-std::vector<FlightComputerParamInfo> flight_computer_param_info() {
-  const FlightComputerParams defaults;
-  std::vector<FlightComputerParamInfo> out;
-  for (const ParamEntry& e : param_entries()) {
-    const double v = e.d ? defaults.*(e.d) : static_cast<double>(defaults.*(e.i));
-    out.push_back({e.key, e.unit, e.description, v, e.i != nullptr});
-  }
-  return out;
-}
-
-std::map<std::string, double> to_map(const FlightComputerParams& params) {
-  std::map<std::string, double> out;
-  for (const ParamEntry& e : param_entries()) {
-    out[e.key] = e.d ? params.*(e.d) : static_cast<double>(params.*(e.i));
-  }
-  return out;
-}
-
-FlightComputerParams flight_computer_params_from_map(const std::map<std::string, double>& values,
-                                                     const FlightComputerParams& base) {
-  FlightComputerParams p = base;
-  for (const auto& [key, value] : values) {
-    const auto& entries = param_entries();
-    const auto it = std::find_if(entries.begin(), entries.end(),
-                                 [&](const ParamEntry& e) { return key == e.key; });
-    if (it == entries.end()) {
-      throw std::invalid_argument("unknown flight computer parameter '" + key + "'");
-    }
-    if (it->d) {
-      p.*(it->d) = value;
-    } else {
-      if (!finite(value) || value != std::floor(value) || std::fabs(value) > 1e9) {
-        bad_param(it->key, value, "an integer");
-      }
-      p.*(it->i) = static_cast<int>(value);
-    }
-  }
-  validate_flight_computer_params(p);
-  return p;
-}
-
 void validate_flight_computer_params(const FlightComputerParams& p) {
-  for (const ParamEntry& e : param_entries()) {
-    if (e.d && !finite(p.*(e.d))) bad_param(e.key, p.*(e.d), "a finite value");
-  }
+  struct FiniteCheck {
+    void operator()(const std::string& key, const double& v, const FieldSpecStub& = {}) const {
+      if (!finite(v)) bad_param(key.c_str(), v, "a finite value");
+    }
+    void operator()(const std::string&, const int&, const FieldSpecStub& = {}) const {}
+  } finite_check;
+  const_cast<FlightComputerParams&>(p).visit(finite_check);
   auto positive = [](const char* key, double v) {
     if (!(v > 0.0)) bad_param(key, v, "> 0");
   };
@@ -236,7 +130,7 @@ void validate_flight_computer_params(const FlightComputerParams& p) {
   if (!(p.fillet_max_leg_fraction > 0.0 && p.fillet_max_leg_fraction <= 1.0)) {
     bad_param("fillet_max_leg_fraction", p.fillet_max_leg_fraction, "in (0, 1]");
   }
-  if (!(p.fillet_max_turn_rad > 0.0 && p.fillet_max_turn_rad < kPi)) {
+  if (!(p.fillet_max_turn_rad > 0.0 && p.fillet_max_turn_rad < std::numbers::pi)) {
     bad_param("fillet_max_turn_rad", p.fillet_max_turn_rad, "in (0, pi)");
   }
   OCP_FC_POS(loiter_radius_m);
@@ -283,9 +177,9 @@ SurfaceCommands SurfaceCommands::from_vector(const InputVector& u) {
 
 double wrap_pi(double a) {
   if (!finite(a)) return a;
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a < 0.0) a += 2.0 * kPi;
-  return a - kPi;
+  a = std::fmod(a + std::numbers::pi, 2.0 * std::numbers::pi);
+  if (a < 0.0) a += 2.0 * std::numbers::pi;
+  return a - std::numbers::pi;
 }
 
 std::vector<Waypoint> make_box_waypoints(const BoxCommand& b) {
@@ -328,7 +222,7 @@ GuidanceOutput follow_line(double north_m, double east_m, double origin_north_m,
   out.cross_track_error_m = -s * dn + c * de;
   out.along_track_m = c * dn + s * de;
   out.course_command_rad =
-      path_course_rad - approach_angle_rad * (2.0 / kPi) * std::atan(gain_per_m * out.cross_track_error_m);
+      path_course_rad - approach_angle_rad * (2.0 / std::numbers::pi) * std::atan(gain_per_m * out.cross_track_error_m);
   return out;
 }
 
@@ -868,6 +762,33 @@ StepResult FlightComputer::step(const NavState& nav, double t_s, double dt_s,
   last_good_ = out;
   have_last_good_ = true;
   return finish(out);
+}
+
+WaypointPlan FlightPlanConfig::plan() const {
+  WaypointPlan p;
+  p.loop = loop;
+  for (const WaypointRow& w : waypoints)
+    p.waypoints.push_back(Waypoint{w.north_m, w.east_m, w.altitude_m.value_or(altitude_m),
+                                   w.airspeed_mps.value_or(airspeed_mps)});
+  return p;
+}
+
+bool FlightPlanConfig::apply(FlightComputer& fc) const {
+  switch (mode) {
+    case Kind::kWaypoints: return fc.command_waypoints(plan());
+    case Kind::kOrbit:
+      return fc.command_orbit({center_north_m, center_east_m, radius_m, altitude_m, airspeed_mps, direction});
+    case Kind::kBox:
+      return fc.command_box({center_north_m, center_east_m, length_m, width_m, heading_rad, altitude_m,
+                             airspeed_mps, direction >= 0 ? 1 : -1});
+    case Kind::kBowTie:
+      return fc.command_bow_tie({center_north_m, center_east_m, length_m, width_m, heading_rad,
+                                 altitude_m, altitude_b_m, airspeed_mps});
+    case Kind::kHold:
+    case Kind::kExternal:
+    case Kind::kPassThrough: return true;
+  }
+  return true;
 }
 
 }  // namespace ocp::fc

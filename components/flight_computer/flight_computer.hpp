@@ -42,8 +42,10 @@
 #include <Eigen/Core>
 
 #include <cstdint>
-#include <map>
+#include <iterator>
+#include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -53,8 +55,8 @@ using NavState = ocp::aircraft::StateVector<double>;   // paper eq. (32)
 using InputVector = ocp::aircraft::InputVector<double>;  // paper eq. (33)
 
 // ---------------------------------------------------------------------------------------------
-// Parameters. Every field is a plain double or int with its unit in the name, so that a YAML
-// descriptor can set any of them by key (flight_computer_params_from_map). Defaults are tuned for
+// Parameters. Every field is a plain double or int with its unit in the name, listed with its
+// unit by visit() (a descriptor sets any of them by key). Defaults are tuned for
 // the project's SeaScan model (sim/aircraft) at its 25 m/s trim; README.md has the table.
 // ---------------------------------------------------------------------------------------------
 struct FlightComputerParams {
@@ -124,29 +126,65 @@ struct FlightComputerParams {
   double passthrough_timeout_s = 0.5;   // pass-through falls back after this without commands
   double max_dt_s = 0.2;                // longer steps are integrated as max_dt_s (and flagged)
   double min_valid_airspeed_mps = 3.0;  // nav states below are rejected as implausible
+
+  /// Every parameter by its field name (the component's `autopilot.<name>`).
+  template <class V>
+  void visit(V& v) {
+    v("thrust_min_n", thrust_min_n, {.unit = "N", .description = "thrust command lower limit"});
+    v("thrust_max_n", thrust_max_n, {.unit = "N", .description = "thrust command upper limit"});
+    v("elevator_limit_rad", elevator_limit_rad, {.unit = "rad", .description = "elevator command limit (symmetric)"});
+    v("aileron_limit_rad", aileron_limit_rad, {.unit = "rad", .description = "aileron command limit (symmetric)"});
+    v("rudder_limit_rad", rudder_limit_rad, {.unit = "rad", .description = "rudder command limit (symmetric)"});
+    v("flap_min_rad", flap_min_rad, {.unit = "rad", .description = "flap command lower limit"});
+    v("flap_max_rad", flap_max_rad, {.unit = "rad", .description = "flap command upper limit"});
+    v("flap_command_rad", flap_command_rad, {.unit = "rad", .description = "flap held in the autopilot modes"});
+    v("trim_airspeed_mps", trim_airspeed_mps, {.unit = "m/s", .description = "airspeed of the feed-forward trim"});
+    v("trim_thrust_n", trim_thrust_n, {.unit = "N", .description = "trim thrust (feed-forward)"});
+    v("trim_elevator_rad", trim_elevator_rad, {.unit = "rad", .description = "trim elevator (feed-forward)"});
+    v("trim_alpha_rad", trim_alpha_rad, {.unit = "rad", .description = "trim angle of attack (= trim pitch in level flight)"});
+    v("zero_lift_alpha_rad", zero_lift_alpha_rad, {.unit = "rad", .description = "zero-lift angle of attack, -C_L0/C_L_alpha"});
+    v("elevator_per_alpha", elevator_per_alpha, {.unit = "rad/rad", .description = "trim elevator slope, -C_m_alpha/C_m_delta_e"});
+    v("mass_kg", mass_kg, {.unit = "kg", .description = "mass for the climb thrust feed-forward"});
+    v("gravity_mps2", gravity_mps2, {.unit = "m/s^2", .description = "gravity"});
+    v("cruise_airspeed_mps", cruise_airspeed_mps, {.unit = "m/s", .description = "airspeed when a command gives none"});
+    v("airspeed_min_mps", airspeed_min_mps, {.unit = "m/s", .description = "airspeed command lower limit"});
+    v("airspeed_max_mps", airspeed_max_mps, {.unit = "m/s", .description = "airspeed command upper limit"});
+    v("airspeed_kp_n_per_mps", airspeed_kp_n_per_mps, {.unit = "N/(m/s)", .description = "thrust per airspeed error"});
+    v("airspeed_ki_n_per_m", airspeed_ki_n_per_m, {.unit = "N/m", .description = "thrust per integrated airspeed error"});
+    v("altitude_kp_per_s", altitude_kp_per_s, {.unit = "1/s", .description = "climb-rate command per altitude error"});
+    v("climb_rate_max_mps", climb_rate_max_mps, {.unit = "m/s", .description = "climb-rate command limit"});
+    v("descent_rate_max_mps", descent_rate_max_mps, {.unit = "m/s", .description = "descent-rate command limit"});
+    v("climb_kp_rad_per_mps", climb_kp_rad_per_mps, {.unit = "rad/(m/s)", .description = "pitch command per climb-rate error"});
+    v("climb_ki_rad_per_m", climb_ki_rad_per_m, {.unit = "rad/m", .description = "pitch command per integrated climb-rate error"});
+    v("pitch_min_rad", pitch_min_rad, {.unit = "rad", .description = "pitch command lower limit"});
+    v("pitch_max_rad", pitch_max_rad, {.unit = "rad", .description = "pitch command upper limit"});
+    v("pitch_kp", pitch_kp, {.unit = "rad/rad", .description = "elevator per pitch error"});
+    v("pitch_ki_per_s", pitch_ki_per_s, {.unit = "1/s", .description = "elevator per integrated pitch error"});
+    v("pitch_rate_kd_s", pitch_rate_kd_s, {.unit = "s", .description = "elevator per pitch rate (q damping)"});
+    v("bank_max_rad", bank_max_rad, {.unit = "rad", .description = "bank command limit"});
+    v("course_kp", course_kp, {.unit = "rad/rad", .description = "bank command per course error"});
+    v("roll_kp", roll_kp, {.unit = "rad/rad", .description = "aileron per bank error"});
+    v("roll_rate_kd_s", roll_rate_kd_s, {.unit = "s", .description = "aileron per roll rate (p damping)"});
+    v("aileron_rudder_gain", aileron_rudder_gain, {.unit = "rad/rad", .description = "rudder per aileron (adverse-yaw interconnect)"});
+    v("sideslip_kp", sideslip_kp, {.unit = "rad/rad", .description = "rudder per sideslip"});
+    v("yaw_rate_kd_s", yaw_rate_kd_s, {.unit = "s", .description = "rudder per washed-out yaw rate (yaw damper)"});
+    v("yaw_washout_tau_s", yaw_washout_tau_s, {.unit = "s", .description = "yaw-damper washout time constant"});
+    v("path_approach_angle_rad", path_approach_angle_rad, {.unit = "rad", .description = "line vector field chi_inf"});
+    v("path_gain_per_m", path_gain_per_m, {.unit = "1/m", .description = "line vector field k_path"});
+    v("orbit_gain", orbit_gain, {.unit = "-", .description = "circle vector field k_orbit"});
+    v("acceptance_radius_m", acceptance_radius_m, {.unit = "m", .description = "minimum way-point switching radius"});
+    v("turn_anticipation", turn_anticipation, {.unit = "0/1", .description = "switch early by the fillet lead distance"});
+    v("fillet_bank_rad", fillet_bank_rad, {.unit = "rad", .description = "bank assumed for the fillet lead distance"});
+    v("fillet_max_leg_fraction", fillet_max_leg_fraction, {.unit = "-", .description = "lead distance at most this fraction of a leg"});
+    v("fillet_max_turn_rad", fillet_max_turn_rad, {.unit = "rad", .description = "turns sharper than this get this turn's lead"});
+    v("loiter_radius_m", loiter_radius_m, {.unit = "m", .description = "orbit radius at the end of a plan or at a target"});
+    v("loiter_direction", loiter_direction, {.unit = "+1/-1", .description = "loiter direction, +1 clockwise"});
+    v("external_rebase_distance_m", external_rebase_distance_m, {.unit = "m", .description = "a direct-to target moving less keeps its line"});
+    v("passthrough_timeout_s", passthrough_timeout_s, {.unit = "s", .description = "pass-through falls back after this silence"});
+    v("max_dt_s", max_dt_s, {.unit = "s", .description = "longest step integrated (longer ones are clamped)"});
+    v("min_valid_airspeed_mps", min_valid_airspeed_mps, {.unit = "m/s", .description = "nav states with a lower airspeed are rejected"});
+  }
 };
-
-/// One row of the parameter table (key = the field name).
-struct FlightComputerParamInfo {
-  std::string key;
-  std::string unit;
-  std::string description;
-  double default_value;
-  bool is_integer;
-};
-
-/// The parameter table, in struct order, with the defaults.
-std::vector<FlightComputerParamInfo> flight_computer_param_info();
-
-/// Every parameter as key -> value.
-std::map<std::string, double> to_map(const FlightComputerParams& params);
-
-/// Starts from `base` and overrides every key present in `values`. Throws std::invalid_argument
-/// naming the key for an unknown key, a non-integral value for an integer key, or a result that
-/// fails validate_flight_computer_params().
-FlightComputerParams flight_computer_params_from_map(
-    const std::map<std::string, double>& values,
-    const FlightComputerParams& base = FlightComputerParams{});
 
 /// Throws std::invalid_argument naming the key, its value and what was expected when a value is
 /// not finite, has the wrong sign, or limits are inconsistent.
@@ -452,6 +490,68 @@ class FlightComputer {
   SurfaceCommands last_good_;
   bool have_last_good_ = false;
   FlightComputerStatus status_;
+};
+
+/// The initial mode and its pattern as a descriptor gives them (the component's mode,
+/// altitude_m, airspeed_mps, pattern.*, loop and waypoints).
+struct FlightPlanConfig {
+  enum class Kind { kHold, kWaypoints, kOrbit, kBox, kBowTie, kExternal, kPassThrough };
+  static constexpr const char* kModeNames[] = {"hold", "waypoints", "orbit", "box", "bow_tie", "external", "passthrough"};
+  /// A way point of the list; altitude and airspeed default to the plan's.
+  struct WaypointRow {
+    double north_m = 0.0;
+    double east_m = 0.0;
+    std::optional<double> altitude_m;
+    std::optional<double> airspeed_mps;
+    template <class V>
+    void visit(V& v) {
+      v("north_m", north_m, {.unit = "m", .required = true});
+      v("east_m", east_m, {.unit = "m", .required = true});
+      v("altitude_m", altitude_m, {.unit = "m", .description = "unset: the plan's altitude_m"});
+      v("airspeed_mps", airspeed_mps, {.unit = "m/s", .description = "unset: the plan's airspeed_mps"});
+    }
+  };
+  Kind mode = Kind::kHold;
+  double altitude_m = 100.0;       ///< orbit, box, bow-tie (first diagonal) and external altitude
+  double airspeed_mps = 0.0;       ///< <= 0: cruise
+  double center_north_m = 0.0;     ///< pattern geometry (box, bow-tie, orbit)
+  double center_east_m = 0.0;
+  double length_m = 800.0;
+  double width_m = 400.0;
+  double heading_rad = 0.0;
+  double altitude_b_m = 150.0;     ///< bow-tie: the second diagonal's altitude
+  double radius_m = 150.0;         ///< orbit
+  int direction = 1;               ///< +1 clockwise, -1 counter-clockwise
+  bool loop = false;               ///< way points: start again after the last
+  std::vector<WaypointRow> waypoints;
+
+  template <class V>
+  void visit(V& v) {
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    v("mode", mode, {.description = "initial mode", .choices = {std::begin(kModeNames), std::end(kModeNames)}});
+    v("altitude_m", altitude_m, {.unit = "m", .description = "orbit, box and external default altitude"});
+    v("airspeed_mps", airspeed_mps, {.unit = "m/s", .description = "commanded airspeed; <= 0: cruise"});
+    v("pattern.center_north_m", center_north_m, {.unit = "m"});
+    v("pattern.center_east_m", center_east_m, {.unit = "m"});
+    v("pattern.length_m", length_m, {.unit = "m", .min = 1.0});
+    v("pattern.width_m", width_m, {.unit = "m", .min = 1.0});
+    v("pattern.heading_deg", heading_rad, {.unit = "deg", .scale = kDeg});
+    v("pattern.altitude_b_m", altitude_b_m, {.unit = "m", .description = "bow_tie: second diagonal's altitude (first: altitude_m)"});
+    v("pattern.radius_m", radius_m, {.unit = "m", .min = 1.0, .description = "orbit radius"});
+    v("pattern.direction", direction, {.min = -1.0, .max = 1.0, .description = "+1 clockwise, -1 counter-clockwise"});
+    v("loop", loop, {.description = "waypoints: start again after the last"});
+    v("waypoints", waypoints, {.description = "way-point list: {north_m, east_m, altitude_m, airspeed_mps}"});
+  }
+  template <class E>
+  void check(E& error) const {
+    if (mode == Kind::kWaypoints && waypoints.empty())
+      error("waypoints", "a way-point list for mode waypoints", "nothing");
+  }
+
+  /// The way-point plan of the list (rows without altitude or airspeed get the plan's).
+  WaypointPlan plan() const;
+  /// Commands the plan's initial mode; false when the flight computer rejects it.
+  bool apply(FlightComputer& fc) const;
 };
 
 }  // namespace ocp::fc

@@ -1,24 +1,22 @@
-// ocp.fc.FlightComputer: the SE555 autopilot analog as a component. Core: flight_computer.hpp
+// ocp.flight_computer.FlightComputer: the SE555 autopilot analog as a component. Core: flight_computer.hpp
 // (inner loops, guidance, modes). The mode and its pattern come from the descriptor; at run
 // time the payload may stream way points (external mode) or surface commands (pass-through,
 // with fallback on timeout), and the ground station may send goto / loiter commands.
 #include "excitation.hpp"
 #include "flight_computer.hpp"
 
+#include "components/aircraft_io/aircraft_io.hpp"
+
 #include <ocp/component.hpp>
 #include <ocp/msg/ground_traits.hpp>
 #include <ocp/msg/planning_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
-#include <ocp/param_struct.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace ocp::fc {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::uint8_t ap_mode(Mode m) {
   switch (m) {
@@ -49,61 +47,19 @@ class FlightComputerComponent final : public Component {
         nav_invalid_(ctx.counter("nav_invalid_steps")),
         rejected_(ctx.counter("rejected_commands")),
         passthrough_timeouts_(ctx.counter("passthrough_timeouts")) {
-    std::map<std::string, double> gains;
-    for (const auto& info : flight_computer_param_info()) {
-      if (info.is_integer)
-        gains[info.key] = static_cast<double>(ctx.param<std::int64_t>(
-            "autopilot." + info.key, {.unit = info.unit, .default_value = static_cast<std::int64_t>(info.default_value), .description = info.description}));
-      else
-        gains[info.key] = ctx.param<double>("autopilot." + info.key, {.unit = info.unit, .default_value = info.default_value, .description = info.description});
-    }
-    const auto mode = ctx.param<std::string>("mode", {.default_value = "hold", .description = "initial mode",
-                                                      .choices = {"hold", "waypoints", "orbit", "box", "bow_tie", "external", "passthrough"}});
-    const double alt = ctx.param<double>("altitude_m", {.unit = "m", .default_value = 100.0, .description = "orbit, box and external default altitude"});
-    const double speed = ctx.param<double>("airspeed_mps", {.unit = "m/s", .default_value = 0.0, .description = "commanded airspeed; <= 0: cruise"});
-    // Pattern geometry (box, bow_tie, orbit).
-    const double cn = ctx.param<double>("pattern.center_north_m", {.unit = "m", .default_value = 0.0});
-    const double ce = ctx.param<double>("pattern.center_east_m", {.unit = "m", .default_value = 0.0});
-    const double len = ctx.param<double>("pattern.length_m", {.unit = "m", .default_value = 800.0, .min = 1.0});
-    const double wid = ctx.param<double>("pattern.width_m", {.unit = "m", .default_value = 400.0, .min = 1.0});
-    const double hdg = kDeg * ctx.param<double>("pattern.heading_deg", {.unit = "deg", .default_value = 0.0});
-    const double alt_b = ctx.param<double>("pattern.altitude_b_m", {.unit = "m", .default_value = 150.0, .description = "bow_tie: second diagonal's altitude (first: altitude_m)"});
-    const double radius = ctx.param<double>("pattern.radius_m", {.unit = "m", .default_value = 150.0, .min = 1.0, .description = "orbit radius"});
-    const auto dir = ctx.param<std::int64_t>("pattern.direction", {.default_value = 1, .min = -1.0, .max = 1.0, .description = "+1 clockwise, -1 counter-clockwise"});
-    const bool loop = ctx.param<bool>("loop", {.default_value = false, .description = "waypoints: start again after the last"});
-    WaypointPlan plan;
-    plan.loop = loop;
-    const ConfigNode* table = ctx.param_table("waypoints", "way-point list: {north_m, east_m, altitude_m, airspeed_mps}");
-    for (TableRow& row : table_rows(ctx, table, "waypoints")) {
-      Waypoint w;
-      w.north_m = row.get<double>("north_m", {.unit = "m"});
-      w.east_m = row.get<double>("east_m", {.unit = "m"});
-      w.altitude_m = row.get<double>("altitude_m", {.unit = "m", .default_value = alt});
-      w.airspeed_mps = row.get<double>("airspeed_mps", {.unit = "m/s", .default_value = speed});
-      if (row.finish()) plan.waypoints.push_back(w);
-    }
-    if (mode == "waypoints" && plan.waypoints.empty() && table == nullptr)
-      ctx.config_error("waypoints", "a way-point list for mode waypoints", "nothing");
-    external_altitude_m_ = alt;
+    ctx.params("autopilot", params_);
+    ctx.params("", plan_);
+    ctx.params("excitation", excitation_);
     try {
-      fc_ = std::make_unique<FlightComputer>(flight_computer_params_from_map(gains));
-      bool ok = true;
-      if (mode == "waypoints") ok = plan.waypoints.empty() || fc_->command_waypoints(plan);
-      if (mode == "orbit") ok = fc_->command_orbit({cn, ce, radius, alt, speed, static_cast<int>(dir)});
-      if (mode == "box") ok = fc_->command_box({cn, ce, len, wid, hdg, alt, speed, dir >= 0 ? 1 : -1});
-      if (mode == "bow_tie") ok = fc_->command_bow_tie({cn, ce, len, wid, hdg, alt, alt_b, speed});
-      if (!ok) ctx.config_error("mode", "a valid " + mode + " command", "parameters the flight computer rejected");
+      fc_ = std::make_unique<FlightComputer>(params_);
+      if (!plan_.apply(*fc_))
+        ctx.config_error("mode", std::string("a valid ") + FlightPlanConfig::kModeNames[static_cast<int>(plan_.mode)] + " command",
+                         "parameters the flight computer rejected");
       last_ = fc_->trim_command();
     } catch (const std::invalid_argument& e) {
       ctx.config_error("autopilot", "parameters the flight computer accepts", e.what());
     }
-    external_mode_ = mode == "external";
-    excitation_.start_s = ctx.param<double>("excitation.start_s", {.unit = "s", .default_value = 10.0, .min = 0.0, .description = "first doublet (system identification)"});
-    excitation_.spacing_s = ctx.param<double>("excitation.spacing_s", {.unit = "s", .default_value = 10.0, .min = 0.01, .description = "between doublets; channels take turns: elevator, aileron, rudder"});
-    excitation_.pulse_s = ctx.param<double>("excitation.pulse_s", {.unit = "s", .default_value = 0.5, .min = 0.001, .description = "half-width of a doublet"});
-    excitation_.elevator_rad = kDeg * ctx.param<double>("excitation.elevator_deg", {.unit = "deg", .default_value = 0.0, .description = "doublet amplitude; 0: none"});
-    excitation_.aileron_rad = kDeg * ctx.param<double>("excitation.aileron_deg", {.unit = "deg", .default_value = 0.0});
-    excitation_.rudder_rad = kDeg * ctx.param<double>("excitation.rudder_deg", {.unit = "deg", .default_value = 0.0});
+    external_mode_ = plan_.mode == FlightPlanConfig::Kind::kExternal;
     ctx.periodic("control", this, &FlightComputerComponent::control, {.default_rate_hz = 50.0, .description = "guidance and inner loops"});
   }
 
@@ -118,10 +74,7 @@ class FlightComputerComponent final : public Component {
         rejected_.increment();
     }
     NavState nav = NavState::Constant(std::numeric_limits<double>::quiet_NaN());
-    if (const auto* s = state_.latest(); s != nullptr && state_.fresh()) {
-      nav << s->airspeed_mps(), s->alpha_rad(), s->q_radps(), s->theta_rad(), s->p_radps(), s->phi_rad(),
-          s->r_radps(), s->psi_rad(), s->beta_rad(), s->x_m(), s->y_m(), s->h_m();
-    }
+    if (const auto* s = state_.latest(); s != nullptr && state_.fresh()) nav = aircraft_io::to_state(*s);
     std::optional<Eigen::Vector3d> vg;
     if (const auto* r = sensors_.latest(); r != nullptr && sensors_.fresh()) {
       const auto& v = r->gps_velocity_mps();
@@ -215,13 +168,14 @@ class FlightComputerComponent final : public Component {
   Counter nav_invalid_, rejected_, passthrough_timeouts_;
   std::unique_ptr<FlightComputer> fc_;
   SurfaceCommands last_;
-  double external_altitude_m_ = 100.0;
-  bool external_mode_ = false;
+  FlightComputerParams params_;
+  FlightPlanConfig plan_;
   ExcitationParams excitation_;
+  bool external_mode_ = false;
 };
 
 }  // namespace ocp::fc
 
-OCP_REGISTER_COMPONENT("ocp.fc.FlightComputer", ocp::fc::FlightComputerComponent,
+OCP_REGISTER_COMPONENT("ocp.flight_computer.FlightComputer", ocp::fc::FlightComputerComponent,
                        "SE555 autopilot analog: airspeed, altitude, course and attitude loops; "
                        "way points, orbit, box, bow-tie, external stream, pass-through");

@@ -1,10 +1,9 @@
-ocp_add_component(ocp_ground_station
-  CORE timeline.cpp
-  ADAPTER ground_station_component.cpp)
+# components/ground_station: the mission timeline (README.md): core timeline.hpp, adapter
+# ocp.ground_station.GroundStation.
+ocp_add_core(ocp_ground_station_core
+  SOURCES timeline.cpp
+  TESTS test/timeline_test.cpp)
 
-if(OCP_BUILD_TESTS)
-  add_executable(ground_station_test test/timeline_test.cpp)
-  target_link_libraries(ground_station_test PRIVATE ocp_ground_station_core GTest::gtest_main)
-  ocp_set_warnings(ground_station_test)
-  gtest_discover_tests(ground_station_test DISCOVERY_TIMEOUT 30)
-endif()
+ocp_add_component(ocp_ground_station
+  ADAPTER ground_station_component.cpp
+  LIBS ocp_ground_station_core)

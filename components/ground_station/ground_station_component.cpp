@@ -1,4 +1,4 @@
-// ocp.ground.Station: the mission timeline of a descriptor, published as ground commands, and
+// ocp.ground_station.GroundStation: the mission timeline of a descriptor, published as ground commands, and
 // the obstacle map those commands build, published as the obstacle set. Core: timeline.hpp.
 #include "timeline.hpp"
 
@@ -213,6 +213,6 @@ class GroundStationComponent final : public Component {
 
 }  // namespace ocp::gs
 
-OCP_REGISTER_COMPONENT("ocp.ground.Station", ocp::gs::GroundStationComponent,
+OCP_REGISTER_COMPONENT("ocp.ground_station.GroundStation", ocp::gs::GroundStationComponent,
                        "mission timeline: ground commands (obstacles, failures, start/stop, "
                        "target moves, end) and the obstacle set");

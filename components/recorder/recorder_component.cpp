@@ -1,4 +1,4 @@
-// ocp.io.Recorder: records topics of a deployment into an MCAP file (docs/recording.md).
+// ocp.recorder.Recorder: records topics of a deployment into an MCAP file (docs/recording.md).
 //
 // Inputs: every topic matching the `topics` globs (serialized_port.hpp), whatever its type and
 // whichever process writes it. Each sample is written with log time = publish time = its
@@ -154,5 +154,5 @@ class Recorder final : public Component {
 }  // namespace
 }  // namespace ocp::io
 
-OCP_REGISTER_COMPONENT("ocp.io.Recorder", ocp::io::Recorder,
+OCP_REGISTER_COMPONENT("ocp.recorder.Recorder", ocp::io::Recorder,
                        "records topics (globs) into an MCAP file: omgidl schemas, cdr messages, logical log time");

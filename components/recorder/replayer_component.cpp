@@ -1,4 +1,4 @@
-// ocp.io.Replayer: publishes the messages of an MCAP recording on their topics (or remapped
+// ocp.recorder.Replayer: publishes the messages of an MCAP recording on their topics (or remapped
 // ones), standing in for the components that wrote them (docs/recording.md).
 //
 // The file is opened when the component is constructed, so its topics and types are known to
@@ -156,5 +156,5 @@ class Replayer final : public Component {
 }  // namespace
 }  // namespace ocp::io
 
-OCP_REGISTER_COMPONENT("ocp.io.Replayer", ocp::io::Replayer,
+OCP_REGISTER_COMPONENT("ocp.recorder.Replayer", ocp::io::Replayer,
                        "publishes an MCAP recording's topics in logical (or scaled wall-clock) time");

@@ -13,7 +13,6 @@ namespace ocp::spp {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 
@@ -58,12 +57,12 @@ std::vector<LeadIn> default_lead_ins() {
   v.push_back({K::kNone, 0.0, 1.0, 0.0});
   v.push_back({K::kStraight, 0.0, 1.0, 60.0});
   for (double f : {1.0, 1.3, 1.7, 2.5, 4.0}) {
-    v.push_back({K::kTangent, 2.0 * kPi, f, 0.0});
-    v.push_back({K::kTangent, -2.0 * kPi, f, 0.0});
+    v.push_back({K::kTangent, 2.0 * std::numbers::pi, f, 0.0});
+    v.push_back({K::kTangent, -2.0 * std::numbers::pi, f, 0.0});
   }
   for (double f : {1.0, 1.5, 2.5, 4.0}) {
-    v.push_back({K::kTangent, 2.0 * kPi, f, 60.0});
-    v.push_back({K::kTangent, -2.0 * kPi, f, 60.0});
+    v.push_back({K::kTangent, 2.0 * std::numbers::pi, f, 60.0});
+    v.push_back({K::kTangent, -2.0 * std::numbers::pi, f, 60.0});
   }
   return v;
 }
@@ -82,7 +81,7 @@ double max_discrete_curvature(std::span<const Vec2> points, double initial_headi
     // The turn angle a satisfies s <= a <= s pi / 2 for s = |sin a| when cos a > 0: the atan2 is
     // only needed when the bound could beat the current maximum (the result is the same).
     const double sn = std::fabs(cross(prev, d)) / (prev_norm * l);
-    if (prev.dot(d) <= 0.0 || 0.5 * kPi * sn > kmax * lm) {
+    if (prev.dot(d) <= 0.0 || 0.5 * std::numbers::pi * sn > kmax * lm) {
       kmax = std::max(kmax, std::fabs(turn_angle(prev, d)) / lm);
     }
     prev = d;
@@ -132,7 +131,7 @@ void validate(const PlannerOptions& o) {
   if (!(std::isfinite(o.max_length_factor) && o.max_length_factor >= 1.0)) {
     bad("max_length_factor", o.max_length_factor, "a finite value >= 1");
   }
-  if (!(o.max_turn_rad > 0.0 && o.max_turn_rad < kPi)) bad("max_turn_rad", o.max_turn_rad, "in (0, pi)");
+  if (!(o.max_turn_rad > 0.0 && o.max_turn_rad < std::numbers::pi)) bad("max_turn_rad", o.max_turn_rad, "in (0, pi)");
   if (o.max_halvings < 0 || o.max_halvings > 20) bad("max_halvings", o.max_halvings, "0 .. 20");
   non_negative("curvature_weight", o.curvature_weight);
   non_negative("clearance_weight", o.clearance_weight);
@@ -469,7 +468,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
   StreamlineOptions so;
   so.step_m = H;
   so.capture_radius_m = std::max(o.capture_radius_m, h_out);
-  so.max_length_m = o.max_length_factor * (sink - start).norm() + 2.0 * kPi * rmin;
+  so.max_length_m = o.max_length_factor * (sink - start).norm() + 2.0 * std::numbers::pi * rmin;
   so.max_turn_rad = o.max_turn_rad;
   so.max_halvings = o.max_halvings;
   const double direct = std::max((sink - start).norm(), 1e-9);
@@ -527,7 +526,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
             return cross(d, t);  // sin g
           };
           const double range = std::fabs(lead.turn_rad);
-          const double dth = std::min(5.0 * kPi / 180.0, range);
+          const double dth = std::min(5.0 * std::numbers::pi / 180.0, range);
           bool okg = true;
           double c0 = 1.0;
           double th0 = 0.0;

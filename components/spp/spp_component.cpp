@@ -1,4 +1,4 @@
-// ocp.plan.Spp: the streamline path planner (planner.hpp) as a component (README.md).
+// ocp.spp.Spp: the streamline path planner (planner.hpp) as a component (README.md).
 //
 // Task `plan` (1 Hz in pursuit, up to 20 Hz when guiding the NMPC): one planning cycle from the
 // newest vehicle state, the goal (a fixed point) or the target estimate (pursuit, eq. 36), and
@@ -356,5 +356,5 @@ class SppComponent final : public Component {
 }  // namespace
 }  // namespace ocp::spp
 
-OCP_REGISTER_COMPONENT("ocp.plan.Spp", ocp::spp::SppComponent,
+OCP_REGISTER_COMPONENT("ocp.spp.Spp", ocp::spp::SppComponent,
                        "streamline path planner (eqs. 26-31, 36): reference trajectory and way points to a goal or a target");

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <numbers>
 
 namespace ocp::esmf {
 
@@ -19,12 +20,12 @@ struct Block {
   int rows;
 };
 constexpr std::array<Block, 7> kBlocks{{
-    {sim::kSensorGyro, spf::kRowGyroP, 3},
-    {sim::kSensorAccel, spf::kRowAccelX, 3},
-    {sim::kSensorAirData, spf::kRowAirspeed, 3},
-    {sim::kSensorBaro, spf::kRowBaro, 1},
-    {sim::kSensorGps, spf::kRowGpsNorth, 3},
-    {sim::kSensorGps, spf::kRowGpsVelNorth, 3},
+    {sim::kSensorGyro, sim::kRowGyroP, 3},
+    {sim::kSensorAccel, sim::kRowAccelX, 3},
+    {sim::kSensorAirData, sim::kRowAirspeed, 3},
+    {sim::kSensorBaro, sim::kRowBaro, 1},
+    {sim::kSensorGps, sim::kRowGpsNorth, 3},
+    {sim::kSensorGps, sim::kRowGpsVelNorth, 3},
     {sim::kSensorAttitude, kRowAttitudeRoll, 3},
 }};
 
@@ -151,15 +152,15 @@ AircraftMeasurement AircraftEsmfModel::measurement(const sim::SensorSample& samp
   AircraftMeasurement y;
   y.mask = mask & sample.valid_mask & usable_mask_;
   if (!gps_fix_at_report_time(sample)) y.mask &= ~sim::kSensorGps;
-  y.rows = spf::measurement_row_indices(y.mask);
-  const Eigen::VectorXd spf_rows = spf::select_measurement(sample, y.mask);
+  y.rows = sim::measurement_row_indices(y.mask);
+  const Eigen::VectorXd spf_rows = sim::select_measurement(sample, y.mask);
   if ((y.mask & sim::kSensorAttitude) == 0) {
     y.values = spf_rows;
     return y;
   }
   y.rows.insert(y.rows.end(), {kRowAttitudeRoll, kRowAttitudePitch, kRowAttitudeHeading});
   y.values.resize(spf_rows.size() + 3);
-  const double two_pi = 2.0 * sim::kPi;
+  const double two_pi = 2.0 * std::numbers::pi;
   const double heading = sample.attitude_rad(sim::kHeading);
   const double turns = std::isfinite(heading_reference_rad)
                            ? std::round((heading_reference_rad - heading) / two_pi)

@@ -2,15 +2,15 @@
 // project's state order aircraft::StateIndex: V alpha q theta p phi r psi beta x y h), inputs
 // thrust and surfaces (eq. 33, aircraft::InputIndex), a bounded process disturbance, and the
 // sensor report as the measurement (eq. 8), in the EsmfModel form (esmf_model.hpp).
-// Middleware-free: std, Eigen, sim/aircraft, sim/sensors, and the measurement-row layout that
-// the SR-SPF's estimation model defines (components/sr_spf/aero_model.hpp), shared so that both
-// estimators read a sensor report the same way.
+// Middleware-free: std, Eigen, sim/aircraft, sim/sensors (with the sensor suite's measurement-row
+// layout, sim/sensors/measurement_rows.hpp, which the SR-SPF's models use too: both estimators
+// read a sensor report the same way).
 //
 //   f       x_k+1 = RK4 of aircraft::dynamics() over dt (rk4_substeps steps), u held, in the
 //           configured steady wind                                               (eq. 7 / 34)
 //   w_k     in E(0, Q), Q^(1/2) = diag(rate_i dt): per-state disturbance rates (unmodelled
 //           accelerations, turbulence, unknown wind, the filter's integration error)  (eq. 9)
-//   h       the rows of the sensor report present in the measurement, in spf::MeasurementRow
+//   h       the rows of the sensor report present in the measurement, in sim::MeasurementRow
 //           order: gyro p q r | accel x y z | V alpha beta | baro h | GPS N E U, GPS vN vE vU,
 //           then this filter's own rows 16-18: the flight computer's attitude solution
 //           phi theta psi (sim::ideal_measurements(), the simulator's own models)  (eq. 8)
@@ -26,7 +26,7 @@
 
 #include "esmf_model.hpp"
 
-#include "components/sr_spf/aero_model.hpp"
+#include "sim/sensors/measurement_rows.hpp"
 #include "sim/aircraft/aircraft_model.hpp"
 #include "sim/aircraft/aircraft_params.hpp"
 #include "sim/sensors/sensor_suite.hpp"
@@ -58,19 +58,19 @@ struct AircraftInput {
   AircraftInput(const aircraft::InputVector<double>& held) : u(held) {}  // NOLINT
 };
 
-/// Rows after the SR-SPF's 16 (spf::MeasurementRow): the attitude solution (sim kSensorAttitude),
+/// Rows after the suite's 16 (sim::MeasurementRow): the attitude solution (sim kSensorAttitude),
 /// which the SR-SPF does not use.
 enum AttitudeRow : int {
-  kRowAttitudeRoll = spf::kNumMeasurementRows,  // 16: phi
+  kRowAttitudeRoll = sim::kNumMeasurementRows,  // 16: phi
   kRowAttitudePitch,                            // 17: theta
   kRowAttitudeHeading,                          // 18: psi (unwrapped near the set, see measurement())
 };
-inline constexpr int kNumAircraftMeasurementRows = spf::kNumMeasurementRows + 3;
+inline constexpr int kNumAircraftMeasurementRows = sim::kNumMeasurementRows + 3;
 
 /// The rows of one sensor report the filter uses.
 struct AircraftMeasurement {
   std::uint32_t mask = 0;  // sim::kSensor* bits of the sensors present
-  std::vector<int> rows;   // indices into the 16-row layout (spf::MeasurementRow), in order
+  std::vector<int> rows;   // indices into the 16-row layout (sim::MeasurementRow), in order
   Eigen::VectorXd values;  // y, in the order of rows
 };
 
@@ -161,12 +161,12 @@ class AircraftEsmfModel
                                               const AircraftMeasurement& y) const {
     const aircraft::InputVector<T> ut = u.u.template cast<T>();
     const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
-    const Eigen::Matrix<T, spf::kNumMeasurementRows, 1> all =
-        spf::stack_measurements(sim::ideal_measurements(x, ut, wind, config_.params));
+    const Eigen::Matrix<T, sim::kNumMeasurementRows, 1> all =
+        sim::stack_measurements(sim::ideal_measurements(x, ut, wind, config_.params));
     Eigen::Matrix<T, Eigen::Dynamic, 1> out(static_cast<Eigen::Index>(y.rows.size()));
     for (std::size_t i = 0; i < y.rows.size(); ++i) {
       const int r = y.rows[i];
-      out(static_cast<Eigen::Index>(i)) = r < spf::kNumMeasurementRows ? all(r)
+      out(static_cast<Eigen::Index>(i)) = r < sim::kNumMeasurementRows ? all(r)
                                           : r == kRowAttitudeRoll      ? x(aircraft::kPhi)
                                           : r == kRowAttitudePitch     ? x(aircraft::kTheta)
                                                                        : x(aircraft::kPsi);

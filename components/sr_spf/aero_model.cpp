@@ -6,12 +6,13 @@
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
+#include <numbers>
 
 namespace ocp::spf {
 
 namespace detail {
 
-// STYLE.md 8: a wrong size is a broken invariant of the caller, in a hot path.
+// A wrong size is a broken invariant of the caller, in a hot path (docs/style.md, errors).
 void demand_size(const Vec& v, Eigen::Index expected, const char* function, const char* what) {
   if (v.size() == expected) return;
   std::fprintf(stderr, "ocp::spf::%s: %s has %ld rows, expected %ld\n", function, what,
@@ -22,21 +23,6 @@ void demand_size(const Vec& v, Eigen::Index expected, const char* function, cons
 }  // namespace detail
 
 namespace {
-
-struct SensorBlock {
-  std::uint32_t bit;
-  int first_row;
-  int rows;
-};
-
-// Row blocks in h's order. The GPS bit selects position and velocity (one receiver, one fix).
-constexpr std::array<SensorBlock, 5> kBlocks{{
-    {sim::kSensorGyro, kRowGyroP, 3},
-    {sim::kSensorAccel, kRowAccelX, 3},
-    {sim::kSensorAirData, kRowAirspeed, 3},
-    {sim::kSensorBaro, kRowBaro, 1},
-    {sim::kSensorGps, kRowGpsNorth, 6},
-}};
 
 void check_finite_positive(double value, const char* field, std::ostringstream& errors) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -53,48 +39,6 @@ const std::vector<std::string>& table2_keys() {
       "C_l_delta_r", "C_l_delta_a", "C_m_alpha", "C_m_q",     "C_m_delta_e", "C_n_beta",
       "C_n_r",     "C_n_p",       "C_n_delta_r", "C_n_delta_a"};
   return keys;
-}
-
-int measurement_rows(std::uint32_t mask) {
-  int rows = 0;
-  for (const SensorBlock& b : kBlocks) {
-    if ((mask & b.bit) != 0) rows += b.rows;
-  }
-  return rows;
-}
-
-std::vector<int> measurement_row_indices(std::uint32_t mask) {
-  std::vector<int> out;
-  out.reserve(kNumMeasurementRows);
-  for (const SensorBlock& b : kBlocks) {
-    if ((mask & b.bit) == 0) continue;
-    for (int i = 0; i < b.rows; ++i) out.push_back(b.first_row + i);
-  }
-  return out;
-}
-
-Vec select_rows(const MeasurementVector& full, std::uint32_t mask) {
-  Vec out(measurement_rows(mask));
-  int row = 0;
-  for (const SensorBlock& b : kBlocks) {
-    if ((mask & b.bit) == 0) continue;
-    out.segment(row, b.rows) = full.segment(b.first_row, b.rows);
-    row += b.rows;
-  }
-  return out;
-}
-
-Vec select_measurement(const sim::SensorSample& s, std::uint32_t mask) {
-  MeasurementVector full;
-  full.segment<3>(kRowGyroP) = s.gyro_radps;
-  full.segment<3>(kRowAccelX) = s.accel_mps2;
-  full(kRowAirspeed) = s.airspeed_mps;
-  full(kRowAlpha) = s.alpha_rad;
-  full(kRowBeta) = s.beta_rad;
-  full(kRowBaro) = s.baro_altitude_m;
-  full.segment<3>(kRowGpsNorth) = s.gps_position_m;
-  full.segment<3>(kRowGpsVelNorth) = s.gps_velocity_mps;
-  return select_rows(full, mask);
 }
 
 Derivatives derivatives_of(const aircraft::AircraftParams& params) {
@@ -170,7 +114,7 @@ Derivatives derivative_sigma(const Derivatives& guess, double fraction, double f
 }
 
 AircraftStateSigma default_initial_state_sigma() {
-  constexpr double kDeg = sim::kPi / 180.0;
+  constexpr double kDeg = std::numbers::pi / 180.0;
   AircraftStateSigma s;
   s(aircraft::kV) = 1.0;             // m/s: a few pitot samples
   s(aircraft::kAlpha) = 2.0 * kDeg;  // vane, plus gusts

@@ -21,10 +21,8 @@
 //             moment derivatives become observable through f and the gyros) selected by the
 //             sensor valid_mask, plus the same rows of v (v always has all 16 components)
 //
-// Measurement rows (MeasurementRow), 16 in all, selected by valid_mask bit:
-//   0-2 gyro p q r (kSensorGyro) | 3-5 accel x y z (kSensorAccel) | 6-8 V alpha beta
-//   (kSensorAirData) | 9 baro h (kSensorBaro) | 10-12 GPS north east up, 13-15 GPS velocity
-//   north east up (kSensorGps)
+// Measurement rows: the sensor suite's 16 (sim/sensors/measurement_rows.hpp), selected by
+// valid_mask bit.
 //
 // The filter binds u and the mask per step, e.g.
 //   auto f = [&](const Vec& x, const Vec& w) { return aero_f(model, x, u_k, w); };
@@ -38,6 +36,7 @@
 
 #include "sim/aircraft/aircraft_model.hpp"
 #include "sim/aircraft/aircraft_params.hpp"
+#include "sim/sensors/measurement_rows.hpp"
 #include "sim/sensors/sensor_suite.hpp"
 
 #include <Eigen/Core>
@@ -62,7 +61,6 @@ inline constexpr int kNumAircraftStates = aircraft::kNumStates;  // 12, eq. (32)
 inline constexpr int kNumInputs = aircraft::kNumInputs;          // 5, eq. (33)
 inline constexpr int kNumDerivatives = 22;                       // Table 2
 inline constexpr int kAeroNumStates = kNumAircraftStates + kNumDerivatives;  // 34
-inline constexpr int kNumMeasurementRows = 16;  // = nv, the measurement noise dimension
 
 /// The Table 2 derivatives, in Table 2's order (the "two step" column; the printed C_{v_r},
 /// C_{l delta_nu}, C_{m delta_a} and C_{n delta} are C_Y_r, C_l_delta_r, C_m_delta_e and
@@ -99,61 +97,20 @@ constexpr int derivative_state(int i) { return kNumAircraftStates + i; }
 /// The 22 aircraft-parameter keys (aircraft_params.hpp spelling) in DerivativeIndex order.
 const std::vector<std::string>& table2_keys();
 
-/// Rows of the full 16-row measurement vector (and of v).
-enum MeasurementRow : int {
-  kRowGyroP = 0,
-  kRowGyroQ = 1,
-  kRowGyroR = 2,
-  kRowAccelX = 3,
-  kRowAccelY = 4,
-  kRowAccelZ = 5,
-  kRowAirspeed = 6,
-  kRowAlpha = 7,
-  kRowBeta = 8,
-  kRowBaro = 9,
-  kRowGpsNorth = 10,
-  kRowGpsEast = 11,
-  kRowGpsUp = 12,
-  kRowGpsVelNorth = 13,
-  kRowGpsVelEast = 14,
-  kRowGpsVelUp = 15,
-};
-
 using Derivatives = Eigen::Matrix<double, kNumDerivatives, 1>;
 using AircraftStateSigma = Eigen::Matrix<double, kNumAircraftStates, 1>;
-using MeasurementVector = Eigen::Matrix<double, kNumMeasurementRows, 1>;
 
-// --- Measurement layout (shared with the two-step model, two_step.hpp) -----------------------
+// --- Measurement layout: the sensor suite's rows (sim/sensors/measurement_rows.hpp) --------
 
-/// Number of rows h returns for a valid_mask (bits other than kSensorGyro..kSensorGps ignored).
-int measurement_rows(std::uint32_t mask);
-
-/// The rows of the full 16-row vector that a mask selects, in order (e.g. to cut a per-mask
-/// sqrt(R) out of the full one).
-std::vector<int> measurement_row_indices(std::uint32_t mask);
-
-/// The selected rows of a full 16-row vector.
-Vec select_rows(const MeasurementVector& full, std::uint32_t mask);
-
-/// The measurement y of a sensor report, in h's row order. Takes the fields of the sensors in
-/// `mask` as they are: pass mask = sample.valid_mask (or a subset), since a field whose bit is
-/// clear holds an old value (NaN before the first).
-Vec select_measurement(const sim::SensorSample& sample, std::uint32_t mask);
-
-/// The six measurement vectors stacked in row order (MeasurementRow).
-template <typename T>
-Eigen::Matrix<T, kNumMeasurementRows, 1> stack_measurements(const sim::IdealMeasurements<T>& m) {
-  Eigen::Matrix<T, kNumMeasurementRows, 1> y;
-  for (int i = 0; i < 3; ++i) {
-    y(kRowGyroP + i) = m.gyro_radps(i);
-    y(kRowAccelX + i) = m.accel_mps2(i);
-    y(kRowAirspeed + i) = m.air_data(i);
-    y(kRowGpsNorth + i) = m.gps_position_m(i);
-    y(kRowGpsVelNorth + i) = m.gps_velocity_mps(i);
-  }
-  y(kRowBaro) = m.baro_altitude_m;
-  return y;
-}
+using sim::kNumMeasurementRows;
+using sim::MeasurementRow;
+using enum sim::MeasurementRow;
+using sim::MeasurementVector;
+using sim::measurement_row_indices;
+using sim::measurement_rows;
+using sim::select_measurement;
+using sim::select_rows;
+using sim::stack_measurements;
 
 // --- Derivatives <-> parameters ------------------------------------------------------------
 

@@ -1,4 +1,4 @@
-# The adapter only: the core is sim/target (ocp_target).
+# components/target: ocp.target.Target, the adapter of the pursuit target (core: sim/target).
 ocp_add_component(ocp_target_component
-  ADAPTER target_component.cpp)
-target_link_libraries(ocp_target_component PUBLIC ocp_target)
+  ADAPTER target_component.cpp
+  LIBS ocp_target)

@@ -1,4 +1,4 @@
-// ocp.sim.Target: the pursuit target (constant velocity, moved by the descriptor's schedule or a
+// ocp.target.Target: the pursuit target (constant velocity, moved by the descriptor's schedule or a
 // ground command) and its pseudorange and bearing measurements from the UAV (the paper's
 // sigma_R = 1 m, sigma_theta = 1 deg). Core: sim/target.
 #include "sim/target/target.hpp"
@@ -143,5 +143,5 @@ class TargetComponent final : public Component {
 
 }  // namespace ocp::sim
 
-OCP_REGISTER_COMPONENT("ocp.sim.Target", ocp::sim::TargetComponent,
+OCP_REGISTER_COMPONENT("ocp.target.Target", ocp::sim::TargetComponent,
                        "pursuit target at constant velocity; pseudorange and bearing from the UAV");

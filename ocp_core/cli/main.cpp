@@ -302,7 +302,7 @@ int cmd_describe(const std::string& type) {
   return 0;
 }
 
-/// `ocp replay FILE`: a one-component deployment (ocp.io.Replayer) run in this process.
+/// `ocp replay FILE`: a one-component deployment (ocp.recorder.Replayer) run in this process.
 struct ReplayArgs {
   std::string file;
   std::vector<std::string> topics{"*"};
@@ -343,7 +343,7 @@ int cmd_replay(const ReplayArgs& r) {
   const double delay_logical = r.lockstep ? r.delay_s : r.delay_s * r.speed;
   const double run_s = r.lockstep ? until + delay_logical + 0.02 : (until - r.start_s) + delay_logical + 0.1;
   y += "stop: {after_s: " + std::to_string(std::max(run_s, 0.05)) + "}\n";
-  y += "components:\n  replay:\n    type: ocp.io.Replayer\n    tasks: {replay: {rate_hz: 100}}\n    params:\n";
+  y += "components:\n  replay:\n    type: ocp.recorder.Replayer\n    tasks: {replay: {rate_hz: 100}}\n    params:\n";
   y += "      file: " + yaml_quoted(std::filesystem::absolute(r.file).string()) + "\n";
   y += "      topics: [";
   for (std::size_t i = 0; i < r.topics.size(); ++i) y += (i ? ", " : "") + yaml_quoted(r.topics[i]);

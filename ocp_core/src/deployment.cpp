@@ -494,14 +494,14 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
     }
   }
 
-  // record: {topics, file, compression, ...}: an ocp.io.Recorder instance named "recorder",
+  // record: {topics, file, compression, ...}: an ocp.recorder.Recorder instance named "recorder",
   // in its own process ("recorder", or record.process) when the deployment has processes.
   if (const auto* n = tree.find("record"); n && expect_map(*n, "record", d)) {
     check_keys(*n, "record", {"topics", "exclude", "file", "compression", "zstd_level", "chunk_size_kib",
                               "chunk_span_s", "sync", "rate_hz", "process"}, d);
     ComponentConfig c;
     c.name = "recorder";
-    c.type = "ocp.io.Recorder";
+    c.type = "ocp.recorder.Recorder";
     c.loc = n->loc();
     c.type_loc = n->loc();
     c.params_loc = n->loc();
@@ -594,29 +594,6 @@ Instance describe_instance(const std::string& type, Diagnostics& diags) {
   inst.slot->params = ConfigNode::map(SourceLoc{});
   ComponentContext ctx(*inst.slot);
   inst.component = info->factory(ctx);
-  // A required choice (e.g. an estimator's `model`) may decide which other parameters exist:
-  // describe every variant, each parameter a variant adds marked with the choice that adds it.
-  const std::vector<ParamInfo> base = inst.slot->param_schema;
-  for (const ParamInfo& selector : base) {
-    if (!selector.required || selector.choices.empty() || selector.type != "string") continue;
-    for (const std::string& choice : selector.choices) {
-      detail::ComponentSlot variant;
-      Diagnostics ignored;  // the variant may lack other required values: only its schema counts
-      variant.name = "describe";
-      variant.type = type;
-      variant.logger = inst.slot->logger;
-      variant.diagnostics = &ignored;
-      variant.params = parse_yaml_text(selector.key + ": " + choice + "\n", "describe");
-      ComponentContext vctx(variant);
-      const auto component = info->factory(vctx);
-      for (ParamInfo p : variant.param_schema) {
-        const auto& schema = inst.slot->param_schema;
-        if (std::any_of(schema.begin(), schema.end(), [&](const ParamInfo& q) { return q.key == p.key; })) continue;
-        p.description += (p.description.empty() ? "" : " ") + std::string("(") + selector.key + ": " + choice + ")";
-        inst.slot->param_schema.push_back(std::move(p));
-      }
-    }
-  }
   return inst;
 }
 

@@ -203,6 +203,7 @@ ParamInfo describe_param(const std::string& key, const ParamSpec<T>& spec) {
   info.unit = spec.unit;
   info.required = !spec.default_value.has_value();
   if (spec.default_value) info.default_text = default_text(*spec.default_value);
+  if (!spec.default_text.empty()) info.default_text = spec.default_text;
   info.min = spec.min;
   info.max = spec.max;
   info.size = spec.size;

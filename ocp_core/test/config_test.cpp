@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <set>
 
 namespace ocp::test {
 namespace {
@@ -119,7 +120,7 @@ TEST(Params, DottedKeysReachIntoNestedMaps) {
             (std::vector<double>{0, 5, 0}));
   EXPECT_EQ(detail::find_param(n, "wind.gust"), nullptr);
   // A dotted key written whole inside a map (a flow map: {target.origin_states: false}) is the
-  // same parameter; it was accepted by the unknown-parameter check and then not read.
+  // same parameter as the nested form.
   const ConfigNode m = parse_yaml_text("{model: target, target.origin_states: false, a: {b.c: 4}}\n", "m.yaml");
   const ConfigNode* w = detail::find_param(m, "target.origin_states");
   ASSERT_NE(w, nullptr);
@@ -136,21 +137,30 @@ TEST(Params, DottedKeysReachIntoNestedMaps) {
   EXPECT_TRUE(detail::convert_param<bool>(*detail::find_param(x, "t.o"), "t.o", {}));
 }
 
-TEST(Describe, EveryVariantOfARequiredChoiceIsDescribed) {
-  // The SR-SPF's parameters depend on its required `model`: describe lists them all, each
-  // variant's own marked with the choice that adds it, once.
-  Diagnostics d;
-  const Instance inst = describe_instance("ocp.spf.SrSpf", d);
-  ASSERT_NE(inst.component, nullptr);
-  const auto& schema = inst.slot->param_schema;
-  const auto find = [&](const std::string& key) {
-    return std::find_if(schema.begin(), schema.end(), [&](const ParamInfo& p) { return p.key == key; });
+TEST(Describe, EachSrSpfTypeListsOnlyItsOwnParameters) {
+  const auto keys = [](const std::string& type) {
+    Diagnostics d;
+    const Instance inst = describe_instance(type, d);
+    EXPECT_NE(inst.component, nullptr) << type;
+    std::set<std::string> out;
+    for (const ParamInfo& p : inst.slot->param_schema) {
+      EXPECT_TRUE(out.insert(p.key).second) << type << " describes " << p.key << " twice";
+    }
+    return out;
   };
-  ASSERT_NE(find("target.sigma_range_m"), schema.end());
-  EXPECT_NE(find("target.sigma_range_m")->description.find("(model: target)"), std::string::npos);
-  ASSERT_NE(find("model"), schema.end());
-  EXPECT_EQ(find("model")->description.find("(model:"), std::string::npos);
-  EXPECT_EQ(std::count_if(schema.begin(), schema.end(), [](const ParamInfo& p) { return p.key == "sigma_f"; }), 1);
+  const auto aero = keys("ocp.sr_spf.AircraftAero"), two_step = keys("ocp.sr_spf.TwoStep"),
+             tracker = keys("ocp.sr_spf.TargetTracker");
+  for (const char* k : {"sigma_f", "known.C_L_q", "prior.C_L_q", "process.derivative_floor", "input_delay_s"})
+    EXPECT_EQ(aero.count(k), 1u) << k;
+  for (const char* k : {"process.coefficient_per_sqrt_s", "accel_sigma_mps2", "model"}) EXPECT_EQ(aero.count(k), 0u) << k;
+  for (const char* k : {"sigma_f", "known.C_L_q", "process.coefficient_per_sqrt_s", "input_delay_s"})
+    EXPECT_EQ(two_step.count(k), 1u) << k;
+  for (const char* k : {"prior.C_L_q", "prior_sigma_fraction", "process.derivative_floor", "origin"})
+    EXPECT_EQ(two_step.count(k), 0u) << k;
+  for (const char* k : {"sigma_f", "sigma_range_m", "sigma_bearing_deg", "origin", "target_id"})
+    EXPECT_EQ(tracker.count(k), 1u) << k;
+  for (const char* k : {"known.C_L_q", "prior.C_L_q", "input_delay_s", "rk4_substeps"})
+    EXPECT_EQ(tracker.count(k), 0u) << k;
 }
 
 TEST(Describe, EveryRegisteredTypeDeclaresPortsAndDescribesItsParameters) {

@@ -95,6 +95,11 @@ struct AircraftParamsT {
   /// directions are some of the aerodynamic derivatives).
   template <typename Q>
   AircraftParamsT<Q> cast() const;
+
+  /// Every parameter by its key (for_each_param), for a parameter reader such as a component's
+  /// (the descriptor's `aircraft.<key>`); P = double.
+  template <class V>
+  void visit(V& v);
 };
 
 using AeroCoefficients = AeroCoefficientsT<double>;
@@ -150,6 +155,14 @@ void for_each_param(Params& p, Fn&& fn) {
   fn("C_n_r", "1/rad", "Table 2", a.c_yaw_r);
   fn("C_n_delta_a", "1/rad", "Table 2", a.c_yaw_delta_a);
   fn("C_n_delta_r", "1/rad", "Table 2 (printed C_{n delta})", a.c_yaw_delta_r);
+}
+
+template <typename P>
+template <class V>
+void AircraftParamsT<P>::visit(V& v) {
+  for_each_param(*this, [&](const char* key, const char* unit, const char* source, P& member) {
+    v(key, member, {.unit = unit, .description = source});
+  });
 }
 
 template <typename P>

@@ -33,10 +33,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <numbers>
 
 namespace ocp::sim {
 
-inline constexpr double kPi = 3.14159265358979323846;
 
 /// Radius of the ball bounded-mode noise is drawn in (margin against rounding, see above).
 inline constexpr double kBoundedRadius = 1.0 - 1e-9;
@@ -88,7 +88,7 @@ class NoiseRng {
       return spare_;
     }
     const double radius = std::sqrt(-2.0 * std::log(uniform_positive()));
-    const double angle = 2.0 * kPi * uniform();
+    const double angle = 2.0 * std::numbers::pi * uniform();
     spare_ = radius * std::sin(angle);
     has_spare_ = true;
     return radius * std::cos(angle);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <numbers>
 
 namespace ocp::sim {
 
@@ -37,9 +38,9 @@ double sample_period_s(const SampleSchedule& s, double dt_s) {
 }  // namespace
 
 double wrap_heading(double psi_rad) {
-  const double two_pi = 2.0 * kPi;
+  const double two_pi = 2.0 * std::numbers::pi;
   double w = std::remainder(psi_rad, two_pi);  // [-pi, pi]
-  if (w <= -kPi) w += two_pi;
+  if (w <= -std::numbers::pi) w += two_pi;
   return w;
 }
 

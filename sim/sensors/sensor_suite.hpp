@@ -34,6 +34,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <numbers>
 
 namespace ocp::sim {
 
@@ -92,8 +93,8 @@ struct SensorSuiteParams {
   SensorParams<3> accel{true, 100.0, 0.0, white_noise<3>(Eigen::Vector3d::Constant(0.05))};
   // True airspeed [m/s], alpha and beta vanes [rad].
   SensorParams<3> air_data{true, 100.0, 0.0,
-                           white_noise<3>(Eigen::Vector3d(0.3, 0.5 * kPi / 180.0,
-                                                          0.5 * kPi / 180.0))};
+                           white_noise<3>(Eigen::Vector3d(0.3, 0.5 * std::numbers::pi / 180.0,
+                                                          0.5 * std::numbers::pi / 180.0))};
   // Barometric altitude [m], up.
   SensorParams<1> baro{true, 20.0, 0.0, white_noise<1>(Eigen::Matrix<double, 1, 1>(1.0))};
   // GPS position [m] and velocity [m/s], north, east, up.
@@ -101,8 +102,8 @@ struct SensorSuiteParams {
   // The flight computer's attitude solution (AHRS) as the payload receives it: roll, pitch,
   // heading [rad] (README.md).
   SensorParams<3> attitude{true, 20.0, 0.0,
-                           white_noise<3>(Eigen::Vector3d(0.5 * kPi / 180.0, 0.5 * kPi / 180.0,
-                                                          1.0 * kPi / 180.0))};
+                           white_noise<3>(Eigen::Vector3d(0.5 * std::numbers::pi / 180.0, 0.5 * std::numbers::pi / 180.0,
+                                                          1.0 * std::numbers::pi / 180.0))};
 };
 
 /// Throws std::invalid_argument naming the field ("SensorSuiteParams.gps.rate_hz = 3: expected

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <limits>
 #include <vector>
+#include <numbers>
 
 namespace ocp::sim {
 
@@ -93,7 +94,7 @@ struct RangeBearingSensorParams {
   double rate_hz = 10.0;   // the paper's tracking SR-SPF ran at 10 Hz; must divide 1/dt
   double latency_s = 0.0;  // quantised to the step
   // (range [m], bearing [rad]); paper: sigma_R = 1 m, sigma_theta = 1 deg.
-  NoiseParams<2> noise = white_noise<2>(Eigen::Vector2d(1.0, kPi / 180.0));
+  NoiseParams<2> noise = white_noise<2>(Eigen::Vector2d(1.0, std::numbers::pi / 180.0));
 
   SensorTiming timing() const { return SensorTiming{enabled, rate_hz, latency_s}; }
 };

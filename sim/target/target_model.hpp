@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <numbers>
 #include <type_traits>
 
 namespace ocp::sim {
@@ -53,9 +54,8 @@ using PositionNe = Eigen::Matrix<T, 2, 1>;
 /// The angle a + 2 pi k in (-pi, pi] (with pi the double nearest to it). NaN and infinities give
 /// NaN. Exact: std::remainder is computed without rounding.
 inline double wrap_angle(double a_rad) {
-  constexpr double kPiD = 3.14159265358979323846;
-  double r = std::remainder(a_rad, 2.0 * kPiD);  // in [-pi, pi]
-  if (r <= -kPiD) r += 2.0 * kPiD;
+  double r = std::remainder(a_rad, 2.0 * std::numbers::pi);  // in [-pi, pi]
+  if (r <= -std::numbers::pi) r += 2.0 * std::numbers::pi;
   return r;
 }
 

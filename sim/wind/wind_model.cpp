@@ -5,11 +5,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <numbers>
 
 namespace ocp::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kSqrt3 = 1.7320508075688772;
 constexpr double kDryden1000Ft = 1000.0;  // top of the MIL-F-8785C low-altitude model [ft]
 
@@ -89,7 +89,7 @@ void validate_wind_params(const WindParams& p) {
 
 Eigen::Vector3d steady_wind_ned(const WindParams& p) {
   // The wind blows FROM steady_from_deg, so it moves towards the opposite direction.
-  const double from_rad = p.steady_from_deg * (kPi / 180.0);
+  const double from_rad = p.steady_from_deg * (std::numbers::pi / 180.0);
   return Eigen::Vector3d(-p.steady_speed_mps * std::cos(from_rad),
                          -p.steady_speed_mps * std::sin(from_rad), 0.0) +
          p.steady_ned_mps;
@@ -99,7 +99,7 @@ double gust_shape(double fraction, bool hold_after_peak) {
   if (!(fraction > 0.0)) return 0.0;  // also NaN
   if (hold_after_peak && fraction >= 0.5) return 1.0;
   if (fraction >= 1.0) return 0.0;
-  return 0.5 * (1.0 - std::cos(2.0 * kPi * fraction));
+  return 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * fraction));
 }
 
 DrydenScales dryden_low_altitude_scales(double altitude_m, double w20, double min_altitude_m) {
@@ -162,7 +162,7 @@ double GaussianSource::next() {
   const double u1 = (static_cast<double>(engine_() >> 11) + 0.5) * kTwoPowMinus53;
   const double u2 = (static_cast<double>(engine_() >> 11) + 0.5) * kTwoPowMinus53;
   const double radius = std::sqrt(-2.0 * std::log(u1));
-  const double angle = 2.0 * kPi * u2;
+  const double angle = 2.0 * std::numbers::pi * u2;
   spare_ = radius * std::sin(angle);
   has_spare_ = true;
   return radius * std::cos(angle);

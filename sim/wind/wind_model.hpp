@@ -51,6 +51,21 @@ struct DiscreteGust {
                             // start_s at the airspeed given to step() / length_m), or 0
   Eigen::Vector3d amplitude_ned_mps = Eigen::Vector3d::Zero();  // peak added wind, NED [m/s]
   bool hold_after_peak = false;
+
+  /// A table row of a parameter reader (`wind.gusts` of the simulator component).
+  template <class V>
+  void visit(V& v) {
+    v("start_s", start_s, {.unit = "s", .min = 0.0, .required = true});
+    v("duration_s", duration_s, {.unit = "s", .min = 0.0});
+    v("length_m", length_m, {.unit = "m", .min = 0.0});
+    v("amplitude_ned_mps", amplitude_ned_mps, {.unit = "m/s", .required = true});
+    v("hold", hold_after_peak, {.description = "hold the peak after it"});
+  }
+  template <class E>
+  void check(E& error) const {
+    if ((duration_s > 0.0) == (length_m > 0.0))
+      error("duration_s", "exactly one of duration_s, length_m > 0", "both or neither");
+  }
 };
 
 /// Axes the Dryden components (u_g, v_g, w_g) are generated in before rotation to NED.

@@ -14,7 +14,7 @@ components:
   sim:
     ports: {ground: /ground/commands}
   ground:
-    type: ocp.ground.Station
+    type: ocp.ground_station.GroundStation
     tasks: {step: {rate_hz: 10}}
     params:
       timeline:
@@ -26,13 +26,12 @@ components:
         - {at_s: 45.05, command: end_mission}
     ports: {uav: /sim/state, commands: /ground/commands, obstacles: /ground/obstacles}
   target:
-    type: ocp.sim.Target
+    type: ocp.target.Target
     enabled: false                 # until the timeline starts it
     tasks: {step: {rate_hz: 10}}
     params: {initial: {north_m: 1500, east_m: 200, speed_mps: 15, course_deg: 180}}
     ports: {uav: /sim/state, ground: /ground/commands, measurement: /target/measurement, truth: /target/truth}
   tracker:
-    type: ocp.spf.SrSpf
+    type: ocp.sr_spf.TargetTracker
     tasks: {step: {rate_hz: 10}}
-    params: {model: target}
     ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}

@@ -9,12 +9,11 @@ clock: {mode: lockstep, tick_hz: 100, speed: max}
 stop: {after_s: 45.1}
 components:
   replay:
-    type: ocp.io.Replayer
+    type: ocp.recorder.Replayer
     tasks: {replay: {rate_hz: 100}}
     params: {file: recordings/tracker_run.mcap, topics: [/target/measurement, /sim/sensors]}
   tracker:                         # as in ground_and_target.yaml
-    type: ocp.spf.SrSpf
+    type: ocp.sr_spf.TargetTracker
     tasks: {step: {rate_hz: 10}}
-    params: {model: target}
     ports: {target_measurement: /target/measurement, sensors: /sim/sensors, target: /tracker/target}
 record: {topics: [/tracker/target], file: replay_tracker.mcap}

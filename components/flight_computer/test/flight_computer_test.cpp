@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -24,6 +26,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::fc {
 namespace {
@@ -33,8 +36,7 @@ using State = ac::StateVector<double>;
 using Input = ac::InputVector<double>;
 using Vec3 = Eigen::Vector3d;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 State trim_state(double altitude_m, double heading_rad = 0.0) {
@@ -111,42 +113,58 @@ double distance_to_segment(double pn, double pe, const Waypoint& a, const Waypoi
 
 // ----- parameters ----------------------------------------------------------------------------
 
-TEST(FlightComputerParams, DefaultsAreValidAndTheTableListsEveryField) {
-  EXPECT_NO_THROW(validate_flight_computer_params(FlightComputerParams{}));
-  const auto info = flight_computer_param_info();
-  const auto map = to_map(FlightComputerParams{});
-  EXPECT_EQ(info.size(), map.size());
-  EXPECT_EQ(info.size(), 53u);
-  for (const auto& row : info) {
-    ASSERT_EQ(map.count(row.key), 1u) << row.key;
-    EXPECT_EQ(map.at(row.key), row.default_value) << row.key;
-    EXPECT_FALSE(row.unit.empty()) << row.key;
-  }
-}
+// What a visit() passes: the parts of ocp::FieldSpec this test looks at.
+struct FieldSpecView {
+  std::string unit;
+  std::optional<double> min;
+  std::optional<double> max;
+  std::string description;
+};
 
-TEST(FlightComputerParams, MapOverridesKeysAndRoundTrips) {
-  const FlightComputerParams p = flight_computer_params_from_map(
-      {{"bank_max_rad", 0.6}, {"loiter_direction", -1}, {"thrust_max_n", 25.0}});
-  EXPECT_EQ(p.bank_max_rad, 0.6);
-  EXPECT_EQ(p.loiter_direction, -1);
-  EXPECT_EQ(p.thrust_max_n, 25.0);
-  const FlightComputerParams q = flight_computer_params_from_map(to_map(p));
-  EXPECT_EQ(to_map(q), to_map(p));
+// Lists every field visit() names, with its unit and default.
+struct FieldList {
+  std::map<std::string, double> defaults;
+  std::map<std::string, std::string> units;
+  template <class T>
+  void operator()(const std::string& key, T& member, const FieldSpecView& spec = {}) {
+    defaults[key] = static_cast<double>(member);
+    units[key] = spec.unit;
+  }
+};
+
+TEST(FlightComputerParams, DefaultsAreValidAndVisitListsEveryFieldWithAUnit) {
+  EXPECT_NO_THROW(validate_flight_computer_params(FlightComputerParams{}));
+  FlightComputerParams p;
+  FieldList list;
+  p.visit(list);
+  EXPECT_EQ(list.defaults.size(), 53u);
+  EXPECT_EQ(list.defaults.at("bank_max_rad"), p.bank_max_rad);
+  EXPECT_EQ(list.defaults.at("loiter_direction"), 1.0);
+  for (const auto& [key, unit] : list.units) EXPECT_FALSE(unit.empty()) << key;
 }
 
 TEST(FlightComputerParams, BadValuesThrowNamingTheKey) {
   auto message = [](const std::map<std::string, double>& m) {
+    FlightComputerParams p;
+    struct Set {
+      const std::map<std::string, double>& m;
+      void operator()(const std::string& key, double& member, const FieldSpecView& = {}) const {
+        if (m.count(key)) member = m.at(key);
+      }
+      void operator()(const std::string& key, int& member, const FieldSpecView& = {}) const {
+        if (m.count(key)) member = static_cast<int>(m.at(key));
+      }
+    } set{m};
+    p.visit(set);
     try {
-      flight_computer_params_from_map(m);
+      validate_flight_computer_params(p);
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
     return std::string("no throw");
   };
-  EXPECT_NE(message({{"bank_max_rad_typo", 1.0}}).find("bank_max_rad_typo"), std::string::npos);
   EXPECT_NE(message({{"pitch_kp", -1.0}}).find("pitch_kp"), std::string::npos);
   EXPECT_NE(message({{"pitch_kp", kNaN}}).find("finite"), std::string::npos);
-  EXPECT_NE(message({{"loiter_direction", 0.5}}).find("integer"), std::string::npos);
   EXPECT_NE(message({{"loiter_direction", 2}}).find("+1 or -1"), std::string::npos);
   EXPECT_NE(message({{"thrust_max_n", -1.0}}).find("thrust_max_n"), std::string::npos);
   FlightComputerParams p;
@@ -168,7 +186,7 @@ TEST(Guidance, LineVectorFieldPointsAlongTheLineOnItAndAtChiInfFarAway) {
   const double rn = -std::sin(course), re = std::cos(course);
   g = follow_line(50 * rn, 50 * re, 0, 0, course, chi_inf, k);
   EXPECT_NEAR(g.cross_track_error_m, 50.0, 1e-9);
-  EXPECT_NEAR(g.course_command_rad, course - chi_inf * (2 / kPi) * std::atan(k * 50), 1e-12);
+  EXPECT_NEAR(g.course_command_rad, course - chi_inf * (2 / std::numbers::pi) * std::atan(k * 50), 1e-12);
   // Far left: the command approaches chi_q + chi_inf.
   g = follow_line(-1e6 * rn, -1e6 * re, 0, 0, course, chi_inf, k);
   EXPECT_NEAR(g.course_command_rad, course + chi_inf, 1e-4);
@@ -191,9 +209,9 @@ TEST(Guidance, CircleVectorFieldIsTangentOnTheCircleAndPointsInwardFarAway) {
 }
 
 TEST(Guidance, WrapPiMapsIntoMinusPiToPi) {
-  EXPECT_NEAR(wrap_pi(3 * kPi / 2), -kPi / 2, 1e-12);
-  EXPECT_NEAR(wrap_pi(-3 * kPi / 2), kPi / 2, 1e-12);
-  EXPECT_NEAR(wrap_pi(0.3 + 20 * kPi), 0.3, 1e-9);
+  EXPECT_NEAR(wrap_pi(3 * std::numbers::pi / 2), -std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(wrap_pi(-3 * std::numbers::pi / 2), std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(wrap_pi(0.3 + 20 * std::numbers::pi), 0.3, 1e-9);
   EXPECT_TRUE(std::isnan(wrap_pi(kNaN)));
 }
 
@@ -293,7 +311,7 @@ TEST(LinearisedLoops, DefaultGainsStabiliseEveryModeAtTrim) {
   const Row thrust = p.mass_kg * p.gravity_mps2 * gamma_c -
                      p.airspeed_kp_n_per_mps * unit(ac::kV) + unit(kZv);
   // Lateral: line due north through the origin, e = east position.
-  const Row course_c = -p.path_approach_angle_rad * (2.0 / kPi) * p.path_gain_per_m * unit(ac::kY);
+  const Row course_c = -p.path_approach_angle_rad * (2.0 / std::numbers::pi) * p.path_gain_per_m * unit(ac::kY);
   const Row bank_c = p.course_kp * (course_c - course);
   const Row aileron = p.roll_kp * (bank_c - unit(ac::kPhi)) - p.roll_rate_kd_s * unit(ac::kP);
   const Row r_hp = unit(ac::kR) - unit(kXw);
@@ -734,7 +752,7 @@ TEST(ClosedLoop, ExternalSegmentStreamAt20HzIsFollowed) {
 // it back; without it (has_next = false, the stream before) it reaches W1's acceptance radius,
 // orbits W1 and banks away from the route until the payload catches up.
 TEST(ClosedLoop, ExternalRouteFliesByItsWayPointsDespiteALatePayload) {
-  const double w1n = 800, w1e = 0, w2n = 800 + 600 * std::cos(kPi / 4), w2e = 600 * std::sin(kPi / 4);
+  const double w1n = 800, w1e = 0, w2n = 800 + 600 * std::cos(std::numbers::pi / 4), w2e = 600 * std::sin(std::numbers::pi / 4);
   for (const bool with_next : {true, false}) {
     ClosedLoop sim(trim_state(100));
     double passed_w1_at = -1.0, next_send = 0.0, max_off_route = 0.0;

@@ -13,12 +13,12 @@
 #include <cstdio>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::spp {
 namespace {
 
 constexpr double kA = 50.0;
-constexpr double kPi = 3.14159265358979323846;
 
 enum class Arrangement { kSideBySide, kTandem, kOblique };
 
@@ -71,7 +71,7 @@ Leak measure(Arrangement arr, double gap, int levels, double circulation) {
   double vn = 0.0;
   for (const FieldCircle& fc : c) {
     for (int i = 0; i < 720; ++i) {
-      const double th = 2.0 * kPi * i / 720.0;
+      const double th = 2.0 * std::numbers::pi * i / 720.0;
       const Vec2 n(std::cos(th), std::sin(th));
       const Vec2 v = f.velocity(fc.center_ne_m + fc.radius_m * n);
       vmax = std::max(vmax, v.norm());

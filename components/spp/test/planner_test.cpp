@@ -13,11 +13,11 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::spp {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 UavState uav_at(const Vec2& p, double heading, double speed = 25.0) {
   UavState u;
@@ -324,8 +324,8 @@ PropertyStats run_property(Layout kind, int layouts, std::uint32_t seed) {
   // A reduced option set (4 lead-ins x 3 circulations) and a coarse output keep thousands of
   // plans within a second or two also without optimization; the guard is the same code.
   PlannerOptions o;
-  o.lead_ins = {LeadIn{}, LeadIn{LeadIn::Kind::kTangent, 2 * kPi, 1.0, 0.0},
-                LeadIn{LeadIn::Kind::kTangent, -2 * kPi, 1.0, 0.0},
+  o.lead_ins = {LeadIn{}, LeadIn{LeadIn::Kind::kTangent, 2 * std::numbers::pi, 1.0, 0.0},
+                LeadIn{LeadIn::Kind::kTangent, -2 * std::numbers::pi, 1.0, 0.0},
                 LeadIn{LeadIn::Kind::kArc, 0.5, 1.0, 0.0}};
   o.circulation_ratios = {0.0, -0.5, 0.5};
   o.output_dt_s = 0.4;
@@ -337,9 +337,9 @@ PropertyStats run_property(Layout kind, int layouts, std::uint32_t seed) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   PropertyStats st;
   for (int n = 0; n < layouts; ++n) {
-    const UavState uav = uav_at(Vec2(0, 0), 2.0 * kPi * u(rng), 20.0 + 10.0 * u(rng));
+    const UavState uav = uav_at(Vec2(0, 0), 2.0 * std::numbers::pi * u(rng), 20.0 + 10.0 * u(rng));
     const double range = 250.0 + 250.0 * u(rng);
-    const double bearing = 2.0 * kPi * u(rng);
+    const double bearing = 2.0 * std::numbers::pi * u(rng);
     const Vec2 goal = range * Vec2(std::cos(bearing), std::sin(bearing));
     std::vector<Obstacle> obs;
     const int count = kind == Layout::kSingle ? 1 : 2 + static_cast<int>(u(rng) * 5.0);
@@ -347,7 +347,7 @@ PropertyStats run_property(Layout kind, int layouts, std::uint32_t seed) {
       // Near the straight line, often close to each other (pairs that leak).
       Vec2 c;
       if (j > 0 && u(rng) < 0.4) {
-        const double th = 2.0 * kPi * u(rng);
+        const double th = 2.0 * std::numbers::pi * u(rng);
         c = obs.back().center_ne_m + (obs.back().radius_m + 25.0 + 15.0 * u(rng)) *
                                          Vec2(std::cos(th), std::sin(th));
       } else {
@@ -355,7 +355,7 @@ PropertyStats run_property(Layout kind, int layouts, std::uint32_t seed) {
       }
       Vec2 v = Vec2::Zero();
       if (kind == Layout::kMoving && u(rng) < 0.7) {
-        const double th = 2.0 * kPi * u(rng);
+        const double th = 2.0 * std::numbers::pi * u(rng);
         v = (2.0 + 13.0 * u(rng)) * Vec2(std::cos(th), std::sin(th));
         c -= v * (0.5 * range / uav.speed_mps);  // so that it crosses the region mid-flight
       }
@@ -419,7 +419,7 @@ TEST(Waypoints, LegsStayWithinToleranceAndClearOfObstacles) {
   // bend, 30 m from the arc (its centre 170 m from the arc's centre).
   std::vector<TrajectoryPoint> tr;
   for (int k = 0; k <= 126; ++k) {
-    const double th = std::min(k * 2.5 / 200.0, 0.5 * kPi);
+    const double th = std::min(k * 2.5 / 200.0, 0.5 * std::numbers::pi);
     tr.push_back({0.1 * k, Vec2(200.0 * std::sin(th), 200.0 * (1.0 - std::cos(th))), th, 25.0, 0.005});
   }
   const Vec2 c = Vec2(0, 200) + 170.0 * Vec2(std::sin(0.8), -std::cos(0.8));

@@ -10,11 +10,11 @@
 #include <cstdio>
 #include <random>
 #include <vector>
+#include <numbers>
 
 namespace ocp::spp {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 TEST(Intercept, HeadOnAndTailChaseHaveTheClosedFormTimes) {
   // Head on: closing speed V + v.
@@ -45,8 +45,8 @@ TEST(Eq36, TurnDirectionIsRightForHeadingIncreasing) {
   // Heading north (0): a sink to the east is a right turn.
   EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, 50)), 1);
   EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, -50)), -1);
-  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * kPi, Vec2(100, 50)), -1);   // heading east, sink north: left
-  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * kPi, Vec2(-100, 50)), 1);   // sink south: right
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * std::numbers::pi, Vec2(100, 50)), -1);   // heading east, sink north: left
+  EXPECT_EQ(turn_direction(Vec2(0, 0), 0.5 * std::numbers::pi, Vec2(-100, 50)), 1);   // sink south: right
   EXPECT_EQ(turn_direction(Vec2(0, 0), 0.0, Vec2(100, 0)), 0);
 }
 
@@ -75,7 +75,7 @@ TEST(Eq36, VirtualObstacleMakesTheStreamlineStartAlongTheHeading) {
   // nearly the heading and the path turns towards the sink with a radius of the order of R_min.
   const double r = 110.0;
   for (double bearing_deg : {30.0, 60.0, -45.0}) {
-    const double b = bearing_deg * kPi / 180.0;
+    const double b = bearing_deg * std::numbers::pi / 180.0;
     const Vec2 sink = 800.0 * Vec2(std::cos(b), std::sin(b));
     const FieldCircle c = turn_radius_obstacle(Vec2(0, 0), 0.0, sink, r, 0.1 * r);
     FlowField with;
@@ -88,7 +88,7 @@ TEST(Eq36, VirtualObstacleMakesTheStreamlineStartAlongTheHeading) {
     const double jump_with = std::fabs(std::atan2(dw(1), dw(0)));
     const double jump_without = std::fabs(std::atan2(dn(1), dn(0)));
     std::printf("sink at %+.0f deg: initial heading jump %.1f deg without eq. 36, %.1f deg with\n",
-                bearing_deg, jump_without * 180.0 / kPi, jump_with * 180.0 / kPi);
+                bearing_deg, jump_without * 180.0 / std::numbers::pi, jump_with * 180.0 / std::numbers::pi);
     EXPECT_NEAR(jump_without, std::fabs(b), 1e-9);
     EXPECT_LT(jump_with, 0.25 * jump_without);
   }
@@ -123,7 +123,7 @@ TEST(Pursuit, FirstTurnIsFlyableForTargetsAllAround) {
   int n = 0;
   double worst = 0.0;
   for (int deg = -180; deg < 180; deg += 15) {
-    const double b = deg * kPi / 180.0;
+    const double b = deg * std::numbers::pi / 180.0;
     UavState uav;
     uav.speed_mps = 25.0;
     const Vec2 tp = 800.0 * Vec2(std::cos(b), std::sin(b));
@@ -173,7 +173,7 @@ TEST(Eq36, TheSideAwayFromTheTurnIsGentlerForSinksUpTo45DegOff) {
   std::printf("eq. 36 first turn, max kappa R_min over 400 m (gap 0.1 R_min): bearing: none / "
               "toward / away\n");
   for (double deg : {15.0, 30.0, 45.0, 60.0, 75.0}) {
-    const double b = deg * kPi / 180.0;
+    const double b = deg * std::numbers::pi / 180.0;
     const double none = first_turn_kr(b, 0, r, 0.1 * r);
     const double toward = first_turn_kr(b, +1, r, 0.1 * r);
     const double away = first_turn_kr(b, -1, r, 0.1 * r);
@@ -209,7 +209,7 @@ PursuitRun pursue(std::uint32_t seed, double sigma_m) {
   uav.speed_mps = 25.0;
   // The paper's set-up: the UAV nearly opposite to the target's direction (target north-bound,
   // UAV south-bound), the target ahead and to the side.
-  uav.heading_rad = kPi + 0.2 * n(rng);
+  uav.heading_rad = std::numbers::pi + 0.2 * n(rng);
   const double th = 0.1 * n(rng);
   const Vec2 tv = 15.0 * Vec2(std::cos(th), std::sin(th));
   const Vec2 tp = Vec2(-300.0, 500.0) + 60.0 * Vec2(n(rng), n(rng));

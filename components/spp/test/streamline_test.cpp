@@ -10,11 +10,11 @@
 #include <cstdio>
 #include <random>
 #include <vector>
+#include <numbers>
 
 namespace ocp::spp {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 /// Eq. (27) as printed, with the sink moved from the origin to g: omega(z) = -C ln(z - g)
 /// - C ln(a^2 / (z - b) + conj(b - g)), principal branches.
@@ -84,7 +84,7 @@ TEST(FlowField, SingularityFormEqualsThePapersEq27UpToConstants) {
     const Complex d = f.potential(z) - paper_potential(z, g, b, a, c);
     EXPECT_NEAR(d.real(), d0.real(), 1e-9);  // ln|.| has no branch
     // Im: equal modulo 2 pi C (the principal branches of the lns differ by whole turns).
-    EXPECT_NEAR(std::remainder(d.imag() - d0.imag(), 2.0 * kPi * c), 0.0, 1e-9);
+    EXPECT_NEAR(std::remainder(d.imag() - d0.imag(), 2.0 * std::numbers::pi * c), 0.0, 1e-9);
     ++n;
   }
 }
@@ -107,8 +107,8 @@ TEST(FlowField, VelocityIsEq29TheDerivativesOfThePapersStreamFunction) {
     const double y = u(rng);
     if (std::abs(Complex(x, y) - b) < 1.05 * a || std::abs(Complex(x, y) - g) < 5.0) continue;
     // Differences wrapped by 2 pi C: a branch cut may lie between the two points.
-    const double dy = std::remainder(psi(x, y + e) - psi(x, y - e), 2.0 * kPi) / (2.0 * e);
-    const double dx = std::remainder(psi(x + e, y) - psi(x - e, y), 2.0 * kPi) / (2.0 * e);
+    const double dy = std::remainder(psi(x, y + e) - psi(x, y - e), 2.0 * std::numbers::pi) / (2.0 * e);
+    const double dx = std::remainder(psi(x + e, y) - psi(x - e, y), 2.0 * std::numbers::pi) / (2.0 * e);
     const Vec2 v = f.velocity(Vec2(x, y));
     const double scale = v.norm();
     EXPECT_NEAR(v(0), dy, 1e-6 * scale + 1e-12);
@@ -131,7 +131,7 @@ TEST(FlowField, NormalVelocityOnASingleCircleIsZero) {
         double vn = 0.0;
         double vmax = 0.0;
         for (int i = 0; i < 3600; ++i) {
-          const double th = 2.0 * kPi * i / 3600.0;
+          const double th = 2.0 * std::numbers::pi * i / 3600.0;
           const Vec2 n(std::cos(th), std::sin(th));
           const Vec2 v = f.velocity(c.center_ne_m + c.radius_m * n);
           vn = std::max(vn, std::fabs(v.dot(n)));
@@ -145,7 +145,7 @@ TEST(FlowField, NormalVelocityOnASingleCircleIsZero) {
           sink_only.build(g, 1.0, 0.0, {});
           double vn0 = 0.0;
           for (int i = 0; i < 360; ++i) {
-            const double th = 2.0 * kPi * i / 360.0;
+            const double th = 2.0 * std::numbers::pi * i / 360.0;
             const Vec2 n(std::cos(th), std::sin(th));
             vn0 = std::max(vn0, std::fabs(sink_only.velocity(c.center_ne_m + c.radius_m * n).dot(n)));
           }
@@ -295,7 +295,7 @@ TEST(Streamline, EveryStreamlineFromOutsideReachesTheSinkSingleCircle) {
       so.max_length_m = 20000.0;
       Streamline line;
       for (int i = 0; i < 60; ++i) {
-        const double th = 2.0 * kPi * u(rng);
+        const double th = 2.0 * std::numbers::pi * u(rng);
         const double r = 1.05 * a + 700.0 * u(rng);
         const Vec2 start = b + r * Vec2(std::cos(th), std::sin(th));
         if ((start - goal).norm() < 10.0) continue;
@@ -337,7 +337,7 @@ TEST(Streamline, EveryStreamlineFromOutsideReachesTheSinkSeparatedCircles) {
     so.max_length_m = 20000.0;
     Streamline line;
     for (int i = 0; i < 40; ++i) {
-      const double th = 2.0 * kPi * u(rng);
+      const double th = 2.0 * std::numbers::pi * u(rng);
       const Vec2 start = 900.0 * Vec2(std::cos(th), std::sin(th));
       bool outside = true;
       for (const FieldCircle& c : circles) outside = outside && (start - c.center_ne_m).norm() > c.radius_m * 1.05;
@@ -404,7 +404,7 @@ TEST(FlowField, PrunedLevelsReflectWholeGroupsAndKeepTheFluxFromGrowing) {
         double vmax = 0.0;
         std::vector<std::pair<double, double>> vn;
         for (int i = 0; i < 360; ++i) {
-          const double th = 2.0 * kPi * i / 360.0;
+          const double th = 2.0 * std::numbers::pi * i / 360.0;
           const Vec2 n(std::cos(th), std::sin(th));
           const Vec2 v = f.velocity(c.center_ne_m + c.radius_m * n);
           vmax = std::max(vmax, v.norm());

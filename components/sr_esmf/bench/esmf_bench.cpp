@@ -111,7 +111,7 @@ void BM_AircraftStepWithGps(benchmark::State& state) {
 }
 BENCHMARK(BM_AircraftStepWithGps)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
-// The component's step (ocp.est.SrEsmf on the way-point flight): five RK4 substeps with the
+// The component's step (ocp.sr_esmf.SrEsmf on the way-point flight): five RK4 substeps with the
 // applied surfaces, five blocks (gyro, accel, air data, baro, attitude).
 void BM_ComponentStep(benchmark::State& state) {
   run_step(state, RemainderMethod::kDirectional, ParameterChoice::kTrace, false, 5);

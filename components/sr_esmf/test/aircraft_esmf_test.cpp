@@ -24,6 +24,7 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <numbers>
 
 namespace ocp::esmf {
 namespace {
@@ -89,8 +90,8 @@ TEST(AircraftEsmfModel, MeasurementTakesTheSensorsThatSampledAndHaveABound) {
   s.valid_mask = sim::kSensorGyro | sim::kSensorBaro | sim::kSensorGps;
   const AircraftMeasurement y = model.measurement(s);
   EXPECT_EQ(y.mask, s.valid_mask);
-  EXPECT_EQ(y.rows, spf::measurement_row_indices(s.valid_mask));
-  EXPECT_EQ(y.values, spf::select_measurement(s, s.valid_mask));
+  EXPECT_EQ(y.rows, sim::measurement_row_indices(s.valid_mask));
+  EXPECT_EQ(y.values, sim::select_measurement(s, s.valid_mask));
   ASSERT_EQ(y.values.size(), 10);
   EXPECT_EQ(y.values(3), 100.0);  // baro after the three gyro rows
   // A sensor without a bound (Gaussian mode) is not used.
@@ -120,10 +121,10 @@ TEST(AircraftEsmfModel, AttitudeRowsFollowTheSpfRowsWithTheHeadingUnwrappedNearT
   // The set's centre has turned past +pi (psi = 3.4): a reported -2.9 is 2 pi - 2.9 away from
   // -2.9 + 2 pi = 3.38, the nearest.
   s.attitude_rad(2) = -2.9;
-  EXPECT_NEAR(model.measurement(s, 0xffffffffu, 3.4).values(18), -2.9 + 2.0 * sim::kPi, 1e-15);
+  EXPECT_NEAR(model.measurement(s, 0xffffffffu, 3.4).values(18), -2.9 + 2.0 * std::numbers::pi, 1e-15);
   // Several turns: psi = -13 (two turns left) and a reading of 0.1 rad.
   s.attitude_rad(2) = 0.1;
-  EXPECT_NEAR(model.measurement(s, 0xffffffffu, -12.5).values(18), 0.1 - 4.0 * sim::kPi, 1e-12);
+  EXPECT_NEAR(model.measurement(s, 0xffffffffu, -12.5).values(18), 0.1 - 4.0 * std::numbers::pi, 1e-12);
   // h: the state's phi, theta, psi (not wrapped).
   StateVector<double> x = trim(AircraftParams{}, TrimRequest{}).state;
   x(kPsi) = 7.0;
@@ -141,9 +142,9 @@ TEST(AircraftEsmfModel, MeasurementIsTheSimulatorsIdealMeasurement) {
   const auto m = sim::ideal_measurements(t.state, t.input, Eigen::Vector3d::Zero().eval(),
                                          AircraftParams{});
   ASSERT_EQ(h.size(), kNumAircraftMeasurementRows);
-  EXPECT_EQ(h.segment<3>(spf::kRowAccelX), m.accel_mps2);
-  EXPECT_EQ(h.segment<3>(spf::kRowGpsVelNorth), m.gps_velocity_mps);
-  EXPECT_EQ(h(spf::kRowBaro), m.baro_altitude_m);
+  EXPECT_EQ(h.segment<3>(sim::kRowAccelX), m.accel_mps2);
+  EXPECT_EQ(h.segment<3>(sim::kRowGpsVelNorth), m.gps_velocity_mps);
+  EXPECT_EQ(h(sim::kRowBaro), m.baro_altitude_m);
 }
 
 TEST(AircraftEsmfModel, PerSubstepInputsIntegrateExactlyWhatThePlantApplied) {

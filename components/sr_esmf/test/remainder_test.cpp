@@ -139,8 +139,8 @@ TEST(Remainder, AircraftMeasurementRemainderEnclosesSampledTrueRemainders) {
   AircraftMeasurement all;
   all.mask = sim::kSensorGyro | sim::kSensorAccel | sim::kSensorAirData | sim::kSensorBaro |
              sim::kSensorGps;
-  for (int i = 0; i < spf::kNumMeasurementRows; ++i) all.rows.push_back(i);
-  all.values = Eigen::VectorXd::Zero(spf::kNumMeasurementRows);
+  for (int i = 0; i < sim::kNumMeasurementRows; ++i) all.rows.push_back(i);
+  all.values = Eigen::VectorXd::Zero(sim::kNumMeasurementRows);
   for (const RemainderMethod method : {RemainderMethod::kDirectional, RemainderMethod::kFullHessian}) {
     AircraftEsmfModel model;
     model.set_remainder_method(method);
@@ -150,9 +150,9 @@ TEST(Remainder, AircraftMeasurementRemainderEnclosesSampledTrueRemainders) {
         const Matrix12 s = correlated_sqrt(flight_half_widths(scale), rng);
         const RemainderBox box = model.remainder_h(fl.x, s.rowwise().norm(), fl.u, all);
         ASSERT_TRUE(box.finite());
-        ASSERT_EQ(box.lower.size(), spf::kNumMeasurementRows);
+        ASSERT_EQ(box.lower.size(), sim::kNumMeasurementRows);
         // Rows that are states (gyro, air data, baro, GPS position) are linear: zero remainder.
-        for (const int row : {spf::kRowGyroP, spf::kRowAirspeed, spf::kRowBaro, spf::kRowGpsEast}) {
+        for (const int row : {sim::kRowGyroP, sim::kRowAirspeed, sim::kRowBaro, sim::kRowGpsEast}) {
           EXPECT_LT(box.magnitude()(row), 1e-300);
         }
         const Coverage cov = check_cover(

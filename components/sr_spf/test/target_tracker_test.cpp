@@ -19,12 +19,13 @@
 #include <optional>
 #include <stdexcept>
 #include <vector>
+#include <numbers>
 
 namespace ocp::spf {
 namespace {
 
 constexpr double kDt = 0.1;  // 10 Hz, the paper's rate
-constexpr double kDeg = sim::kPi / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::optional<TargetMeasurement> to_measurement(const sim::RangeBearingMeasurement& z,
                                                 const Eigen::Vector2d& uav) {

@@ -26,8 +26,10 @@
 //
 // Field types: bool, integers, floating point, std::string (with choices), enums (choices name
 // the values 0, 1, ...), std::vector<double>, std::vector<std::string>, std::array<double, N>,
-// fixed-size Eigen column vectors of double (without including Eigen here), nested structs with
-// a visit() (keys "outer.inner"), and std::vector<Row> of structs with a visit() (a table; rows
+// fixed-size Eigen column vectors of double (without including Eigen here), std::optional of a
+// scalar (unset unless the descriptor sets it; a preset's override, say), nested structs with
+// a visit() (keys "outer.inner"; with the name "" its fields sit at the outer level), and
+// std::vector<Row> of structs with a visit() (a table; rows
 // may not nest further). Every field is validated like ctx.param (type, range, size, choices,
 // file:line:column in the error), keys nobody asked for are reported as unknown, and
 // `ocp describe` lists every field (a table's row fields as "table[].field").
@@ -48,6 +50,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -146,14 +149,22 @@ namespace detail {
 /// Stand-ins that say what a visit() / check() must accept.
 struct VisitProbe {
   template <class T>
-  void operator()(const char*, T&, const FieldSpec& = {}) {}
+  void operator()(const std::string&, T&, const FieldSpec& = {}) {}
 };
 struct CheckProbe {
   void operator()(const std::string&, const std::string&, const std::string&) {}
 };
 
+/// Eigen's matrices have a visit() of their own (coefficient visitors): not parameter structs.
+template <class T>
+concept EigenLike = requires {
+  typename T::Scalar;
+  T::RowsAtCompileTime;
+};
+
 template <class S>
-concept VisitableParams = std::is_class_v<S> && requires(S& s, VisitProbe& v) { s.visit(v); };
+concept VisitableParams =
+    std::is_class_v<S> && !EigenLike<S> && requires(S& s, VisitProbe& v) { s.visit(v); };
 template <class S>
 concept CheckedParams = requires(const S& s, CheckProbe& e) { s.check(e); };
 
@@ -170,6 +181,11 @@ concept FixedDoubleVector = requires {
   T::ColsAtCompileTime;
 } && std::is_same_v<typename T::Scalar, double> && (T::ColsAtCompileTime == 1) &&
                             (T::RowsAtCompileTime > 0);
+
+template <class T>
+struct IsOptional : std::false_type {};
+template <class U>
+struct IsOptional<std::optional<U>> : std::true_type {};
 
 template <class T>
 struct IsTable : std::false_type {};
@@ -190,7 +206,13 @@ class FieldReader {
   FieldReader(Source& source, std::string prefix) : src_(source), prefix_(std::move(prefix)) {}
 
   template <class T>
-  void operator()(const char* name, T& member, const FieldSpec& spec = {}) {
+  void operator()(const std::string& name, T& member, const FieldSpec& spec = {}) {
+    if constexpr (VisitableParams<T>) {
+      if (name.empty()) {  // a struct whose fields sit at this level (no key of its own)
+        member.visit(*this);
+        return;
+      }
+    }
     const std::string key = prefix_ + name;
     if constexpr (std::is_same_v<T, bool>) {
       member = src_.template get<bool>(key, make_spec<bool>(spec, member));
@@ -229,6 +251,23 @@ class FieldReader {
       std::vector<double> v(member.data(), member.data() + n);
       read_doubles(key, v, spec, n);
       if (v.size() == n) std::copy(v.begin(), v.end(), member.data());
+    } else if constexpr (IsOptional<T>::value) {
+      // Unset unless the descriptor sets it.
+      using U = typename T::value_type;
+      static_assert(std::is_arithmetic_v<U> || std::is_same_v<U, std::string>,
+                    "optional parameter fields hold a scalar");
+      using P = std::conditional_t<std::is_same_v<U, bool>, bool,
+                                   std::conditional_t<std::is_integral_v<U>, std::int64_t,
+                                                      std::conditional_t<std::is_floating_point_v<U>, double, std::string>>>;
+      FieldSpec f = spec;
+      f.required = false;
+      ParamSpec<P> s = make_spec<P>(f, P{});
+      s.default_text = "unset";
+      const P v = src_.template get<P>(key, s);
+      if (src_.has(key)) {
+        if constexpr (std::is_floating_point_v<U>) member = static_cast<U>(spec.scale * v);
+        else member = static_cast<U>(v);
+      }
     } else if constexpr (IsTable<T>::value) {
       src_.table(key, member, spec);
     } else if constexpr (VisitableParams<T>) {
@@ -334,7 +373,11 @@ class ContextSource {
     if constexpr (CheckedParams<S>) {
       auto report = [&](const std::string& field, const std::string& expected,
                         const std::string& found) {
-        ctx_.config_error(prefix + field, expected, found, ctx_.param_loc(prefix + field));
+        // An empty field names the struct itself.
+        const std::string key = field.empty() && !prefix.empty()
+                                    ? prefix.substr(0, prefix.size() - 1)
+                                    : prefix + field;
+        ctx_.config_error(key, expected, found, ctx_.param_loc(key));
       };
       s.check(report);
     }

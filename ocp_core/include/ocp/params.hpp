@@ -26,6 +26,7 @@ struct ParamSpec {
   std::string description;
   std::optional<std::size_t> size;         ///< lists: required number of elements
   std::vector<std::string> choices;        ///< strings: the allowed values
+  std::string default_text;                ///< what `ocp describe` shows instead of the default
 };
 
 /// What a parameter struct's visit() says about one field (ComponentContext::params): the same

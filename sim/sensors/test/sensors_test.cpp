@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::sim {
 namespace {
@@ -116,16 +117,16 @@ TEST(SensorSuite, ZeroNoiseReproducesTheTruthExactly) {
 
 TEST(SensorSuite, AttitudeHeadingIsWrappedToPlusMinusPi) {
   EXPECT_EQ(wrap_heading(0.25), 0.25);
-  EXPECT_EQ(wrap_heading(kPi), kPi);
-  EXPECT_NEAR(wrap_heading(-kPi), kPi, 1e-15);
-  EXPECT_NEAR(wrap_heading(3.0 * kPi + 0.5), -kPi + 0.5, 1e-12);
-  EXPECT_NEAR(wrap_heading(-2.0 * kPi - 0.5), -0.5, 1e-12);
+  EXPECT_EQ(wrap_heading(std::numbers::pi), std::numbers::pi);
+  EXPECT_NEAR(wrap_heading(-std::numbers::pi), std::numbers::pi, 1e-15);
+  EXPECT_NEAR(wrap_heading(3.0 * std::numbers::pi + 0.5), -std::numbers::pi + 0.5, 1e-12);
+  EXPECT_NEAR(wrap_heading(-2.0 * std::numbers::pi - 0.5), -0.5, 1e-12);
   SensorSuite suite(quiet_params(), kDt, 1);
   State x = cruise_state();
   x(aircraft::kPsi) = 7.0;  // more than a turn: the state's heading is not wrapped
   const SensorSample s = run(suite, 1, x).front();
   ASSERT_TRUE(s.has(kSensorAttitude));
-  EXPECT_NEAR(s.attitude_rad(kHeading), 7.0 - 2.0 * kPi, 1e-12);
+  EXPECT_NEAR(s.attitude_rad(kHeading), 7.0 - 2.0 * std::numbers::pi, 1e-12);
 }
 
 TEST(SensorSuite, GpsVelocityIncludesTheWind) {
@@ -483,7 +484,7 @@ TEST(Noise, SensorErrorBoundsMatchTheSuiteAndAreZeroInGaussianMode) {
   EXPECT_TRUE(b.gps_position.isZero(0.0));
   EXPECT_TRUE(b.attitude.isZero(0.0));
   p.attitude.noise.bounded = true;
-  const double roll = 0.5 * kPi / 180.0;
+  const double roll = 0.5 * std::numbers::pi / 180.0;
   EXPECT_NEAR(sensor_error_bounds(p).attitude(0, 0), 5.0 * roll * roll, 1e-18);
 }
 

@@ -16,12 +16,13 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::sim {
 namespace {
 
 constexpr double kDt = 0.01;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 TargetState<double> state(double n, double e, double vn, double ve) {
   TargetState<double> x;
@@ -134,37 +135,37 @@ TEST(RangeBearing, MatchesHandComputedGeometry) {
   const double r101 = std::sqrt(100.0 * 100.0 + 1.0);
   const std::vector<Case> cases = {
       {100.0, 0.0, 0.0, 0.0, 100.0, 0.0},                  // due north
-      {0.0, 100.0, 0.0, 0.0, 100.0, kPi / 2},              // due east
-      {0.0, -100.0, 0.0, 0.0, 100.0, -kPi / 2},            // due west
-      {-100.0, 0.0, 0.0, 0.0, 100.0, kPi},                 // due south: +pi, not -pi
-      {-100.0, -0.0, 0.0, 0.0, 100.0, kPi},                // a -0 east offset too
+      {0.0, 100.0, 0.0, 0.0, 100.0, std::numbers::pi / 2},              // due east
+      {0.0, -100.0, 0.0, 0.0, 100.0, -std::numbers::pi / 2},            // due west
+      {-100.0, 0.0, 0.0, 0.0, 100.0, std::numbers::pi},                 // due south: +pi, not -pi
+      {-100.0, -0.0, 0.0, 0.0, 100.0, std::numbers::pi},                // a -0 east offset too
       {3.0, 4.0, 0.0, 0.0, 5.0, std::atan2(4.0, 3.0)},     // 3-4-5, 53.13 deg
       {13.0, 24.0, 10.0, 20.0, 5.0, std::atan2(4.0, 3.0)},  // the same, UAV offset
-      {-90.0, 21.0, 10.0, 20.0, r101, kPi - std::atan(0.01)},   // just east of south
-      {-90.0, 19.0, 10.0, 20.0, r101, -kPi + std::atan(0.01)},  // just west of south
-      {-1.0, -1.0, 0.0, 0.0, std::sqrt(2.0), -3.0 * kPi / 4},   // south-west
+      {-90.0, 21.0, 10.0, 20.0, r101, std::numbers::pi - std::atan(0.01)},   // just east of south
+      {-90.0, 19.0, 10.0, 20.0, r101, -std::numbers::pi + std::atan(0.01)},  // just west of south
+      {-1.0, -1.0, 0.0, 0.0, std::sqrt(2.0), -3.0 * std::numbers::pi / 4},   // south-west
   };
   for (const Case& c : cases) {
     const RangeBearing<double> z =
         range_bearing(state(c.tn, c.te, 7.0, -3.0), Eigen::Vector2d(c.un, c.ue));
     EXPECT_NEAR(z(kRange), c.range, 1e-12) << c.tn << " " << c.te;
     EXPECT_NEAR(z(kBearing), c.bearing, 1e-12) << c.tn << " " << c.te;
-    EXPECT_GT(z(kBearing), -kPi);
-    EXPECT_LE(z(kBearing), kPi);
+    EXPECT_GT(z(kBearing), -std::numbers::pi);
+    EXPECT_LE(z(kBearing), std::numbers::pi);
   }
 }
 
 TEST(RangeBearing, WrapAngleMapsIntoMinusPiExclusivePiInclusive) {
   EXPECT_EQ(wrap_angle(0.0), 0.0);
-  EXPECT_EQ(wrap_angle(kPi), kPi);
-  EXPECT_EQ(wrap_angle(-kPi), kPi);
-  EXPECT_NEAR(wrap_angle(3.0 * kPi), kPi, 1e-15);
-  EXPECT_GT(wrap_angle(3.0 * kPi), -kPi);
-  EXPECT_NEAR(wrap_angle(2.0 * kPi), 0.0, 1e-15);
-  EXPECT_NEAR(wrap_angle(-1.5 * kPi), 0.5 * kPi, 1e-15);
-  EXPECT_NEAR(wrap_angle(1.5 * kPi), -0.5 * kPi, 1e-15);
-  EXPECT_NEAR(wrap_angle(kPi + 1e-3), -kPi + 1e-3, 1e-12);
-  EXPECT_NEAR(wrap_angle(100.0), 100.0 - 32.0 * kPi, 1e-12);
+  EXPECT_EQ(wrap_angle(std::numbers::pi), std::numbers::pi);
+  EXPECT_EQ(wrap_angle(-std::numbers::pi), std::numbers::pi);
+  EXPECT_NEAR(wrap_angle(3.0 * std::numbers::pi), std::numbers::pi, 1e-15);
+  EXPECT_GT(wrap_angle(3.0 * std::numbers::pi), -std::numbers::pi);
+  EXPECT_NEAR(wrap_angle(2.0 * std::numbers::pi), 0.0, 1e-15);
+  EXPECT_NEAR(wrap_angle(-1.5 * std::numbers::pi), 0.5 * std::numbers::pi, 1e-15);
+  EXPECT_NEAR(wrap_angle(1.5 * std::numbers::pi), -0.5 * std::numbers::pi, 1e-15);
+  EXPECT_NEAR(wrap_angle(std::numbers::pi + 1e-3), -std::numbers::pi + 1e-3, 1e-12);
+  EXPECT_NEAR(wrap_angle(100.0), 100.0 - 32.0 * std::numbers::pi, 1e-12);
   EXPECT_TRUE(std::isnan(wrap_angle(std::nan(""))));
   EXPECT_TRUE(std::isnan(wrap_angle(INFINITY)));
   std::mt19937 rng(1);
@@ -172,9 +173,9 @@ TEST(RangeBearing, WrapAngleMapsIntoMinusPiExclusivePiInclusive) {
   for (int i = 0; i < 100000; ++i) {
     const double a = uni(rng);
     const double w = wrap_angle(a);
-    ASSERT_GT(w, -kPi);
-    ASSERT_LE(w, kPi);
-    ASSERT_NEAR(std::remainder(a - w, 2.0 * kPi), 0.0, 1e-11);
+    ASSERT_GT(w, -std::numbers::pi);
+    ASSERT_LE(w, std::numbers::pi);
+    ASSERT_NEAR(std::remainder(a - w, 2.0 * std::numbers::pi), 0.0, 1e-11);
   }
 }
 
@@ -247,11 +248,11 @@ TEST(RangeBearingSensor, NoiseHasThePapersSigmaAndBearingsStayWrapped) {
   for (int k = 0; k < kN; ++k) {
     const RangeBearingMeasurement m = sensor.step(k * kDt, x, uav);
     ASSERT_TRUE(m.valid);
-    ASSERT_GT(m.bearing_rad, -kPi);
-    ASSERT_LE(m.bearing_rad, kPi);
+    ASSERT_GT(m.bearing_rad, -std::numbers::pi);
+    ASSERT_LE(m.bearing_rad, std::numbers::pi);
     negative += m.bearing_rad < 0.0;
     const double er = m.range_m - 200.0;
-    const double eb = wrap_angle(m.bearing_rad - kPi);
+    const double eb = wrap_angle(m.bearing_rad - std::numbers::pi);
     sr += er;
     sr2 += er * er;
     sb += eb;
@@ -277,7 +278,7 @@ TEST(RangeBearingSensor, BoundedNoiseStaysInsideTheStatedEllipsoid) {
   double max_norm = 0.0;
   for (int k = 0; k < 100000; ++k) {
     const RangeBearingMeasurement m = sensor.step(k * kDt, x, Eigen::Vector2d::Zero());
-    const Eigen::Vector2d err(m.range_m - 200.0, wrap_angle(m.bearing_rad - kPi));
+    const Eigen::Vector2d err(m.range_m - 200.0, wrap_angle(m.bearing_rad - std::numbers::pi));
     const double n = std::sqrt(err.dot(llt.solve(err)));
     ASSERT_LE(n, 1.0) << k;
     max_norm = std::max(max_norm, n);

@@ -19,11 +19,11 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <numbers>
 
 namespace ocp::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 WindParams turbulence_only(double w20) {
   WindParams p;
@@ -121,7 +121,7 @@ TEST(DiscreteGust, OneMinusCosinePeaksAtMidDurationIsZeroOutsideAndContinuous) {
   WindModel model(p, 1);
   const double dt = 1e-3;
   // Largest slope of A (1 - cos(2 pi t / T)) / 2 is |A| pi / T.
-  const double max_step = g.amplitude_ned_mps.norm() * kPi / g.duration_s * dt;
+  const double max_step = g.amplitude_ned_mps.norm() * std::numbers::pi / g.duration_s * dt;
   Eigen::Vector3d previous = Eigen::Vector3d::Zero();
   double peak = 0.0;
   for (int k = 0; k <= 8000; ++k) {
@@ -276,8 +276,8 @@ TEST(DrydenDiscretisation, FormingFiltersHaveTheMilF8785CSpectra) {
     const double x2 = (length * omega / speed) * (length * omega / speed);
     // Longitudinal: ds/dt = -s/T + sqrt(2/T) n.
     const std::complex<double> hu = std::sqrt(2.0 / tc) / (j * omega + 1.0 / tc);
-    const double phi_u = (2.0 * length / (kPi * speed)) / (1.0 + x2);
-    EXPECT_NEAR(std::norm(hu), kPi * phi_u, 1e-12 * kPi * phi_u);
+    const double phi_u = (2.0 * length / (std::numbers::pi * speed)) / (1.0 + x2);
+    EXPECT_NEAR(std::norm(hu), std::numbers::pi * phi_u, 1e-12 * std::numbers::pi * phi_u);
     // Lateral / vertical: C (j omega I - A)^-1 B with the matrices of dryden_second_order_step.
     Eigen::Matrix2cd a;
     a << 0.0, 1.0 / tc, -1.0 / tc, -2.0 / tc;
@@ -285,8 +285,8 @@ TEST(DrydenDiscretisation, FormingFiltersHaveTheMilF8785CSpectra) {
     const Eigen::RowVector2cd c(1.0, std::sqrt(3.0));
     const std::complex<double> hv =
         (c * (j * omega * Eigen::Matrix2cd::Identity() - a).inverse() * b)(0);
-    const double phi_v = (length / (kPi * speed)) * (1.0 + 3.0 * x2) / ((1.0 + x2) * (1.0 + x2));
-    EXPECT_NEAR(std::norm(hv), kPi * phi_v, 1e-12 * kPi * phi_v) << omega;
+    const double phi_v = (length / (std::numbers::pi * speed)) * (1.0 + 3.0 * x2) / ((1.0 + x2) * (1.0 + x2));
+    EXPECT_NEAR(std::norm(hv), std::numbers::pi * phi_v, 1e-12 * std::numbers::pi * phi_v) << omega;
   }
 }
 
@@ -396,7 +396,7 @@ TEST(DrydenTurbulence, AxesFollowTheHeadingOrTheMeanWind) {
   WindModel along_wind(mean_wind, 5);
   for (int k = 0; k < 200; ++k) {
     const Eigen::Vector3d n = north.step(k * dt, dt, 25.0, 80.0, 0.0).turbulence_ned_mps;
-    const Eigen::Vector3d e = east.step(k * dt, dt, 25.0, 80.0, kPi / 2).turbulence_ned_mps;
+    const Eigen::Vector3d e = east.step(k * dt, dt, 25.0, 80.0, std::numbers::pi / 2).turbulence_ned_mps;
     const WindSample m = along_wind.step(k * dt, dt, 25.0, 80.0, 1.234);
     // Heading east: u_g (north before) now points east, v_g (east before) points south.
     EXPECT_NEAR(e(1), n(0), 1e-12);

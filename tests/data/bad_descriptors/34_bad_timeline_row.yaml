@@ -1,7 +1,7 @@
 deployment: broken
 components:
   ground:
-    type: ocp.ground.Station
+    type: ocp.ground_station.GroundStation
     ports: {commands: /ground/commands}
     params:
       timeline:

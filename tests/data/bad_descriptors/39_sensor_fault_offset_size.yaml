@@ -1,7 +1,7 @@
 deployment: broken
 components:
   sim:
-    type: ocp.sim.Aircraft
+    type: ocp.aircraft_sim.Aircraft
     tasks: {step: {rate_hz: 100}}
     params:
       sensor_faults:

@@ -1,7 +1,7 @@
 deployment: broken
 components:
   esmf:
-    type: ocp.est.SrEsmf
+    type: ocp.sr_esmf.SrEsmf
     tasks: {step: {rate_hz: 20}}
     params: {parameter_choice: determinant}
     ports: {sensors: /sim/sensors, surfaces: /sim/surfaces, set: /esmf/set}

@@ -1,0 +1,230 @@
+#include "aircraft_set_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace ocp::esmf {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+/// Half-widths of an ellipsoid's projections on its axes: sqrt(E_ii).
+Eigen::Vector3d axis_bounds(const Eigen::Matrix3d& e) { return e.diagonal().cwiseSqrt(); }
+
+double seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+
+}  // namespace
+
+std::uint32_t AircraftSetEstimatorConfig::use_mask() const {
+  const std::uint32_t bits[] = {sim::kSensorGyro, sim::kSensorAccel, sim::kSensorAirData,
+                                sim::kSensorBaro, sim::kSensorGps, sim::kSensorAttitude};
+  std::uint32_t mask = 0;
+  for (std::size_t i = 0; i < use.size(); ++i)
+    if (use[i]) mask |= bits[i];
+  return mask;
+}
+
+SrEsmfOptions AircraftSetEstimatorConfig::filter_options() const {
+  SrEsmfOptions o = options;
+  if (std::any_of(trace_state_weights.begin(), trace_state_weights.end(), [](double w) { return w != 1.0; }))
+    o.state_weights = Eigen::Map<const Eigen::VectorXd>(trace_state_weights.data(), kAircraftStateDim);
+  return o;
+}
+
+AircraftEsmfConfig AircraftSetEstimatorConfig::model_config() const {
+  AircraftEsmfConfig c;
+  c.params = known;
+  c.rk4_substeps = rk4_substeps;
+  c.wind_ned_mps = wind_ned_mps;
+  c.disturbance = disturbance;
+  c.sensor_bounds = sim::sensor_error_bounds(sensors);
+  return c;
+}
+
+AircraftSetEstimator::AircraftSetEstimator(const AircraftSetEstimatorConfig& config)
+    : filter_(AircraftEsmfModel(config.model_config()), config.filter_options()),
+      bounds_(config.model_config().sensor_bounds),
+      use_mask_(config.use_mask()),
+      initial_margin_(config.initial_margin),
+      suspect_for_ns_(static_cast<std::int64_t>(1e9 * config.suspect_for_s)) {}
+
+void AircraftSetEstimator::add_applied_input(std::int64_t stamp_ns,
+                                             const aircraft::InputVector<double>& u) {
+  if (u.allFinite()) applied_.emplace_back(stamp_ns, u);
+}
+
+void AircraftSetEstimator::end_batch() {
+  if (!filter_.initialized() || restart_pending_) {
+    while (applied_.size() > 1) applied_.pop_front();
+  }
+}
+
+std::uint32_t AircraftSetEstimator::finite_sensors(const sim::SensorSample& s) {
+  std::uint32_t m = 0;
+  if (s.gyro_radps.allFinite()) m |= sim::kSensorGyro;
+  if (s.accel_mps2.allFinite()) m |= sim::kSensorAccel;
+  if (std::isfinite(s.airspeed_mps) && std::isfinite(s.alpha_rad) && std::isfinite(s.beta_rad))
+    m |= sim::kSensorAirData;
+  if (std::isfinite(s.baro_altitude_m)) m |= sim::kSensorBaro;
+  if (s.gps_position_m.allFinite() && s.gps_velocity_mps.allFinite()) m |= sim::kSensorGps;
+  if (s.attitude_rad.allFinite()) m |= sim::kSensorAttitude;
+  return m;
+}
+
+std::optional<Ellipsoid<kAircraftStateDim>> AircraftSetEstimator::start_set(
+    const sim::SensorSample& s, const sim::SensorErrorBounds& bounds, double margin,
+    std::optional<double> heading_reference_rad) {
+  if ((s.valid_mask & kDirectSensors) != kDirectSensors || !gps_fix_at_report_time(s))
+    return std::nullopt;
+  using namespace ocp::aircraft;
+  Eigen::Matrix<double, kAircraftStateDim, 1> x, c;
+  const Eigen::Vector3d gyro = axis_bounds(bounds.gyro), air = axis_bounds(bounds.air_data),
+                        att = axis_bounds(bounds.attitude), gps = axis_bounds(bounds.gps_position);
+  x(kP) = s.gyro_radps(0), x(kQ) = s.gyro_radps(1), x(kR) = s.gyro_radps(2);
+  c(kP) = gyro(0), c(kQ) = gyro(1), c(kR) = gyro(2);
+  x(kV) = s.airspeed_mps, x(kAlpha) = s.alpha_rad, x(kBeta) = s.beta_rad;
+  c(kV) = air(0), c(kAlpha) = air(1), c(kBeta) = air(2);
+  x(kPhi) = s.attitude_rad(sim::kRoll), x(kTheta) = s.attitude_rad(sim::kPitch);
+  x(kPsi) = s.attitude_rad(sim::kHeading);
+  if (heading_reference_rad) {
+    x(kPsi) += 2.0 * kPi * std::round((*heading_reference_rad - x(kPsi)) / (2.0 * kPi));
+  }
+  c(kPhi) = att(sim::kRoll), c(kTheta) = att(sim::kPitch), c(kPsi) = att(sim::kHeading);
+  x(kX) = s.gps_position_m(0), x(kY) = s.gps_position_m(1);
+  c(kX) = gps(0), c(kY) = gps(1);
+  x(kH) = s.baro_altitude_m;
+  c(kH) = std::sqrt(bounds.baro(0, 0));
+  if (!x.allFinite()) return std::nullopt;
+  const double n = static_cast<double>(kAircraftStateDim);
+  const Eigen::Matrix<double, kAircraftStateDim, 1> semi = margin * std::sqrt(n) * c;
+  return Ellipsoid<kAircraftStateDim>{x, semi.asDiagonal().toDenseMatrix()};
+}
+
+std::optional<AircraftInput> AircraftSetEstimator::input_over(std::int64_t t0, std::int64_t t1,
+                                                              bool* inexact) {
+  std::vector<aircraft::InputVector<double>> in;
+  bool at_end = false;
+  while (!applied_.empty() && applied_.front().first <= t1) {
+    if (applied_.front().first > t0) in.push_back(applied_.front().second);
+    at_end = applied_.front().first == t1;
+    last_input_ = applied_.front().second;
+    applied_.pop_front();
+  }
+  if (!last_input_) return std::nullopt;
+  AircraftInput u(*last_input_);
+  if (!in.empty() && at_end) {
+    u.substeps = std::move(in);  // one RK4 step per plant step
+    return u;
+  }
+  *inexact = true;  // u held over the step: substeps stay empty
+  if (!in.empty()) {
+    aircraft::InputVector<double> mean = aircraft::InputVector<double>::Zero();
+    for (const auto& v : in) mean += v / static_cast<double>(in.size());
+    u = AircraftInput(mean);
+  }
+  return u;
+}
+
+void AircraftSetEstimator::fail(std::int64_t stamp, const std::string& what, SetStep& out) {
+  ++counts_.failed_steps;
+  restart_pending_ = true;
+  out.anomalies.push_back("SR-ESMF at t = " + std::to_string(seconds(stamp)) + " s: " + what +
+                          "; restarting from the sensors");
+  out.published = true;
+  out.state_time_ns = stamp;
+  out.invalid = true;
+}
+
+SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& s) {
+  SetStep out;
+  // Every reading is taken as the state at the report's stamp: the model leaves out a GPS fix
+  // of another time (latency); counted here.
+  if (!gps_fix_at_report_time(s)) ++counts_.misaligned_gps_fixes;
+  if (!filter_.initialized() || restart_pending_) {
+    const std::optional<double> reference =
+        restart_pending_ ? std::optional<double>(filter_.center()(aircraft::kPsi)) : std::nullopt;
+    const auto first = start_set(s, bounds_, initial_margin_, reference);
+    if (first) {
+      filter_.initialize(first->center, first->shape_sqrt);
+      if (restart_pending_) ++counts_.restarts;
+      restart_pending_ = false;
+      last_stamp_ = stamp;
+      out.published = true;
+      out.state_time_ns = stamp;
+    }
+    return out;
+  }
+  if (stamp <= last_stamp_) return out;  // a report older than the set: nothing to do
+  bool inexact = false;
+  const std::optional<AircraftInput> u = input_over(last_stamp_, stamp, &inexact);
+  if (inexact) ++counts_.inexact_inputs;
+  const double dt = seconds(stamp - last_stamp_);
+  last_stamp_ = stamp;
+  if (!u) {
+    // Nothing applied is known yet: the set cannot be carried to this report's time.
+    ++counts_.steps_without_input;
+    fail(stamp, "no applied input received yet", out);
+    return out;
+  }
+  out.inexact_input = u->substeps.empty();
+  const PredictStatus p = filter_.predict(*u, dt);
+  if (!p.ok()) {
+    fail(stamp, std::string("prediction failed: ") + to_string(p.code), out);
+    return out;
+  }
+  // A sensor whose reading is not finite is left out of this update (the predicted set still
+  // holds the state: leaving out a measurement never breaks the guarantee).
+  std::uint32_t finite = finite_sensors(s);
+  // The heading row is unwrapped to the turn nearest the centre: right only while the set's
+  // psi half-width plus the sensor's bound stays below pi.
+  if (filter_.level_set().half_widths()(aircraft::kPsi) + std::sqrt(bounds_.attitude(2, 2)) >= kPi) {
+    finite &= ~sim::kSensorAttitude;
+  }
+  if ((s.valid_mask & use_mask_ & ~finite) != 0) {
+    ++counts_.nonfinite_readings;
+    out.block_skipped = true;
+  }
+  const AircraftMeasurement y =
+      filter_.model().measurement(s, use_mask_ & finite, filter_.center()(aircraft::kPsi));
+  const Status st = filter_.update(y, AircraftInput(u->u));
+  ++counts_.steps;
+  if (st.code == StatusCode::kOk) ++counts_.updates;
+  if (st.sets_disjoint) {
+    last_disjoint_ = stamp;
+    ++counts_.disjoint_updates;
+    counts_.inflation_steps += st.inflation_steps;
+    out.disjoint = true;
+    // An anomaly on the first, then at most one every 5 s with the count in between.
+    ++disjoint_since_report_;
+    if (last_disjoint_report_ < 0 || stamp - last_disjoint_report_ >= 5'000'000'000) {
+      out.anomalies.push_back(
+          "SR-ESMF at t = " + std::to_string(s.time_s) +
+          " s: the measurement set and the predicted set do not intersect (max delta " +
+          std::to_string(st.delta_max) + "), measurement bound inflated " +
+          std::to_string(st.inflation_factor) + "x; " + std::to_string(disjoint_since_report_) +
+          " such update(s) since the last report");
+      last_disjoint_report_ = stamp;
+      disjoint_since_report_ = 0;
+    }
+  }
+  if (st.blocks_skipped > 0) {
+    counts_.skipped_blocks += st.blocks_skipped;
+    out.block_skipped = true;
+  }
+  if (!st.ok() && st.code != StatusCode::kDisjointInflated && st.code != StatusCode::kDisjointSkipped) {
+    // The update was skipped and the predicted set kept: still a valid set, one measurement
+    // short.
+    ++counts_.skipped_updates;
+    out.block_skipped = true;
+    out.anomalies.push_back("SR-ESMF at t = " + std::to_string(s.time_s) + " s: update skipped (" +
+                            to_string(st.code) + "), the predicted set kept");
+  }
+  out.suspect = last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_;
+  out.published = true;
+  out.state_time_ns = stamp;
+  return out;
+}
+
+}  // namespace ocp::esmf

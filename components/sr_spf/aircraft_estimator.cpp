@@ -1,0 +1,174 @@
+#include "aircraft_estimator.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace ocp::spf {
+
+aircraft::StateVector<double> initial_aircraft_state(const sim::SensorSample& s, double heading_rad) {
+  using namespace ocp::aircraft;
+  StateVector<double> x = StateVector<double>::Zero();
+  x(kV) = std::isfinite(s.airspeed_mps) ? s.airspeed_mps : 25.0;
+  x(kAlpha) = std::isfinite(s.alpha_rad) ? s.alpha_rad : 0.0;
+  x(kBeta) = std::isfinite(s.beta_rad) ? s.beta_rad : 0.0;
+  x(kTheta) = x(kAlpha);  // level flight: theta = alpha
+  x(kP) = std::isfinite(s.gyro_radps(0)) ? s.gyro_radps(0) : 0.0;
+  x(kQ) = std::isfinite(s.gyro_radps(1)) ? s.gyro_radps(1) : 0.0;
+  x(kR) = std::isfinite(s.gyro_radps(2)) ? s.gyro_radps(2) : 0.0;
+  x(kPsi) = heading_rad;
+  if (s.gps_position_m.allFinite()) {
+    x(kX) = s.gps_position_m(0);
+    x(kY) = s.gps_position_m(1);
+    x(kH) = s.gps_position_m(2);
+  } else if (std::isfinite(s.baro_altitude_m)) {
+    x(kH) = s.baro_altitude_m;
+  }
+  return x;
+}
+
+double initial_heading(const sim::SensorSample& s) {
+  const Vec gv = s.gps_velocity_mps;
+  return gv.allFinite() && std::hypot(gv(0), gv(1)) > 1.0 ? std::atan2(gv(1), gv(0)) : 0.0;
+}
+
+AircraftEstimator::AircraftEstimator(Model model, const AircraftFilterParams& p, double dt_s)
+    : model_(model),
+      filter_(model == Model::kAero ? kAeroNumStates : kCoeffNumStates,
+              model == Model::kAero ? kAeroNumStates : kCoeffNumStates, kNumMeasurementRows,
+              SrSpfOptions{.sigma_f = p.sigma_f, .additive_process_noise = true}),
+      input_(p.input) {
+  aircraft::validate_aircraft_params(p.known);
+  cfg_.known = p.known;
+  cfg_.dt_s = dt_s;
+  cfg_.rk4_substeps = p.rk4_substeps;
+  sqrt_R_ = measurement_noise_sqrt(with_wind_allowance(default_measurement_noise_sigma(), p.gps_wind_allowance_mps));
+}
+
+AircraftEstimator::AircraftEstimator(const AeroEstimatorParams& p, double dt_s)
+    : AircraftEstimator(Model::kAero, p, dt_s) {
+  prior_ = p.prior;
+  aero_.emplace(cfg_);
+  const auto q = aero_process_noise_sigma(p.process, prior_, cfg_.dt_s);
+  sqrt_Q_ = q.asDiagonal();
+  derivative_sigma_ = derivative_sigma(prior_, p.prior_sigma_fraction, p.prior_sigma_floor);
+}
+
+AircraftEstimator::AircraftEstimator(const TwoStepEstimatorParams& p, double dt_s)
+    : AircraftEstimator(Model::kTwoStep, p, dt_s) {
+  coeffs_.emplace(cfg_);
+  Eigen::Matrix<double, kCoeffNumStates, 1> q;
+  const auto qa = aero_process_noise_sigma(p.process, table2_defaults(), cfg_.dt_s);
+  q.head<kNumAircraftStates>() = qa.head<kNumAircraftStates>();
+  q.tail<kNumCoefficients>().setConstant(p.coefficient_per_sqrt_s * std::sqrt(cfg_.dt_s));
+  sqrt_Q_ = q.asDiagonal();
+}
+
+void AircraftEstimator::start(const sim::SensorSample& s) {
+  const aircraft::StateVector<double> xa = initial_aircraft_state(s, initial_heading(s));
+  const AircraftStateSigma sa = default_initial_state_sigma();
+  if (aero_) {
+    Vec x0(kAeroNumStates);
+    x0.head<kNumAircraftStates>() = xa;
+    x0.tail<kNumDerivatives>() = prior_;
+    filter_.reset(x0, aero_initial_sqrt_covariance(sa, derivative_sigma_));
+  } else {
+    Vec x0(kCoeffNumStates);
+    x0.head<kNumAircraftStates>() = xa;
+    const auto c = coefficients_at(cfg_.known, xa, aircraft::InputVector<double>::Zero());
+    for (int i = 0; i < kNumCoefficients; ++i) x0(kNumAircraftStates + i) = c[static_cast<std::size_t>(i)];
+    Mat S0 = Mat::Zero(kCoeffNumStates, kCoeffNumStates);
+    S0.topLeftCorner<kNumAircraftStates, kNumAircraftStates>() = sa.asDiagonal();
+    for (int i = 0; i < kNumCoefficients; ++i) S0(kNumAircraftStates + i, kNumAircraftStates + i) = 0.05;
+    filter_.reset(x0, S0);
+  }
+  started_ = true;
+}
+
+std::optional<AircraftStepResult> AircraftEstimator::step(std::int64_t stamp, const sim::SensorSample& s) {
+  if (!started_) {
+    start(s);
+    last_stamp_ = stamp;
+    return std::nullopt;
+  }
+  AircraftStepResult r;
+  r.time_s = s.time_s;
+  r.u = input_.held_input(last_stamp_, stamp);
+  last_stamp_ = stamp;
+  const std::uint32_t mask = s.valid_mask;
+  const Vec y = select_measurement(s, mask);
+  const Vec uu = r.u;
+  ProcessFn f;
+  MeasurementFn h;
+  if (aero_) {
+    f = [&](const Vec& x, const Vec& w) { return aero_->f(x, uu, w); };
+    h = [&](const Vec& x, const Vec& v) { return aero_->h(x, uu, v, mask); };
+  } else {
+    f = [&](const Vec& x, const Vec& w) { return coeffs_->f(x, uu, w); };
+    h = [&](const Vec& x, const Vec& v) { return coeffs_->h(x, uu, v, mask); };
+  }
+  const bool measure = y.size() > 0 && y.allFinite();
+  Vec x_previous;
+  if (coeffs_) x_previous = filter_.x();  // the two-step sample's moment alignment
+  r.report = filter_.step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &y : nullptr, sqrt_R_);
+  last_nis_ = r.report.nis;
+  last_innovation_dim_ = r.report.innovation_dim;
+  last_recovered_ = r.report.recovered;
+  // Forces paired with the state after the update, moments with the step's midpoint (AERO.md).
+  if (coeffs_ && !r.report.recovered) samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
+  return r;
+}
+
+std::string AircraftEstimator::history_header() const {
+  std::ostringstream h;
+  h << "t_s";
+  if (aero_)
+    for (const auto& k : table2_keys()) h << "," << k << "," << k << "_sigma";
+  else
+    for (const auto& k : coefficient_names()) h << "," << k << "," << k << "_sigma";
+  h << ",nis,u_thrust_n,u_elevator_rad,u_aileron_rad,u_rudder_rad,u_flap_rad,p_radps,q_radps,r_radps\n";
+  return h.str();
+}
+
+std::string AircraftEstimator::history_row(const AircraftStepResult& r) const {
+  std::ostringstream row;
+  const Vec& x = filter_.x();
+  const Mat& S = filter_.S();
+  row << r.time_s;
+  for (Eigen::Index k = kNumAircraftStates; k < x.size(); ++k) row << "," << x(k) << "," << S.row(k).norm();
+  row << "," << last_nis_;
+  for (Eigen::Index c = 0; c < r.u.size(); ++c) row << "," << r.u(c);
+  row << "," << x(aircraft::kP) << "," << x(aircraft::kQ) << "," << x(aircraft::kR);
+  row << "\n";
+  return row.str();
+}
+
+std::string AircraftEstimator::report() const {
+  char line[200];
+  std::string out;
+  if (aero_) {
+    out += "| derivative | SR-SPF | 2 sigma |\n|---|---|---|\n";
+    const Mat P = filter_.covariance();
+    for (int i = 0; i < kNumDerivatives; ++i) {
+      const int k = derivative_state(i);
+      std::snprintf(line, sizeof line, "| %s | %.4f | %.4f |\n", table2_keys()[static_cast<std::size_t>(i)].c_str(),
+                    filter_.x()(k), 2.0 * std::sqrt(P(k, k)));
+      out += line;
+    }
+  } else {
+    const TwoStepFit fit = fit_derivatives(samples_, cfg_.known);
+    out += "| derivative | two-step | 2 SE |\n|---|---|---|\n";
+    for (const auto& key : table2_keys()) {
+      const auto v = fit.value.find(key);
+      const auto se = fit.std_error.find(key);
+      std::snprintf(line, sizeof line, "| %s | %.4f | %.4f |\n", key.c_str(),
+                    v != fit.value.end() ? v->second : std::nan(""),
+                    se != fit.std_error.end() ? 2.0 * se->second : std::nan(""));
+      out += line;
+    }
+    out += "\n" + fit.message + " (" + std::to_string(fit.samples) + " samples)\n";
+  }
+  return out;
+}
+
+}  // namespace ocp::spf

@@ -1,0 +1,176 @@
+// The SR-SPF on the SeaScan with the sensor report as its clock: what the components
+// ocp.sr_spf.AircraftAero and ocp.sr_spf.TwoStep run, middleware-free.
+//
+//   AircraftAero   the paper's primary approach (section "Aerodynamic Model Estimation Using the
+//                  SR-SPF"): the 12 states of eq. (32) and the 22 derivatives of Table 2 as
+//                  random walks (aero_model.hpp, 34 states)
+//   TwoStep        the two-step method's online part: the 12 states and the six raw
+//                  coefficients C_D .. C_n (two_step.hpp, 18 states); the least-squares fit to
+//                  the derivatives (step 2) runs on the collected samples at the end (report())
+//
+// One filter step per sensor report: u is the plant's applied input over the step, reconstructed
+// from the commanded surfaces (plant_input.hpp); y the report's rows (sim/sensors'
+// measurement-row layout) of the sensors it carries. The filter starts from the first report
+// (initial_aircraft_state()) with the derivatives' priors.
+#pragma once
+
+#include "aero_model.hpp"
+#include "plant_input.hpp"
+#include "sr_spf.hpp"
+#include "two_step.hpp"
+
+#include "sim/aircraft/aircraft_model.hpp"
+#include "sim/aircraft/aircraft_params.hpp"
+#include "sim/sensors/sensor_suite.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ocp::spf {
+
+/// What both aircraft models are configured with (the parameters both components share).
+struct AircraftFilterParams {
+  double sigma_f = 1.7320508075688772;  ///< sqrt(3), eq. (5)
+  aircraft::AircraftParams known;       ///< the filter's model, not the simulator's truth
+  AeroProcessNoise process;
+  PlantInputParams input;
+  int rk4_substeps = 1;
+  double gps_wind_allowance_mps = 1.0;
+
+  template <class V>
+  void visit_common(V& v);
+  template <class V>
+  void visit_tail(V& v);
+};
+
+/// ocp.sr_spf.AircraftAero's parameters.
+struct AeroEstimatorParams : AircraftFilterParams {
+  Derivatives prior = table2_defaults();   ///< initial guess of the 22 derivatives
+  double prior_sigma_fraction = 0.3;       ///< 1-sigma of each guess, fraction of |guess|
+  double prior_sigma_floor = 0.01;         ///< ... at least this [1/rad]
+
+  template <class V>
+  void visit(V& v);
+};
+
+/// ocp.sr_spf.TwoStep's parameters.
+struct TwoStepEstimatorParams : AircraftFilterParams {
+  double coefficient_per_sqrt_s = 0.02;    ///< random walk of C_D .. C_n
+
+  template <class V>
+  void visit(V& v);
+};
+
+/// The 12 aircraft states a filter started cold can claim from one sensor report: air data,
+/// body rates, theta = alpha (level flight), the heading given, the GPS position (or the baro
+/// altitude); defaults for what the report lacks.
+aircraft::StateVector<double> initial_aircraft_state(const sim::SensorSample& s, double heading_rad);
+
+/// The heading a filter started from one report takes: the GPS ground course above 1 m/s, else 0.
+double initial_heading(const sim::SensorSample& s);
+
+/// One filter step's outcome.
+struct AircraftStepResult {
+  StepReport report;
+  double time_s = 0.0;                       ///< the sensor report's time
+  aircraft::InputVector<double> u;           ///< the input the step used (after the input fault)
+};
+
+class AircraftEstimator {
+ public:
+  enum class Model { kAero, kTwoStep };
+
+  /// Throws std::invalid_argument for a configuration the model rejects. `dt_s`: the filter
+  /// step (the component's task period).
+  AircraftEstimator(const AeroEstimatorParams& params, double dt_s);
+  AircraftEstimator(const TwoStepEstimatorParams& params, double dt_s);
+
+  Model model() const { return model_; }
+  /// A commanded-surfaces sample (the plant's input, reconstructed by PlantInputModel).
+  void add_command(std::int64_t stamp_ns, const aircraft::InputVector<double>& u) {
+    input_.add_command(stamp_ns, u);
+  }
+  /// One sensor report. The first starts the filter (nullopt); each later one is a step.
+  std::optional<AircraftStepResult> step(std::int64_t stamp_ns, const sim::SensorSample& s);
+
+  bool started() const { return started_; }
+  const SrSpf& filter() const { return filter_; }
+  double last_nis() const { return last_nis_; }
+  int last_innovation_dim() const { return last_innovation_dim_; }
+  bool last_recovered() const { return last_recovered_; }
+  /// Two-step: the samples collected for step 2.
+  const std::vector<TwoStepSample>& samples() const { return samples_; }
+
+  /// The history CSV (one line per step): time, each estimated parameter and its 1-sigma, the
+  /// NIS, the input the step used and the estimated body rates.
+  std::string history_header() const;
+  std::string history_row(const AircraftStepResult& r) const;
+  /// The derivative table at the end of the run (Markdown): the estimates with 2 sigma, or the
+  /// two-step fit with 2 standard errors.
+  std::string report() const;
+
+ private:
+  AircraftEstimator(Model model, const AircraftFilterParams& common, double dt_s);
+  void start(const sim::SensorSample& s);
+
+  Model model_;
+  AeroModelConfig cfg_;
+  std::optional<AeroModel> aero_;
+  std::optional<CoeffModel> coeffs_;
+  SrSpf filter_;
+  PlantInputModel input_;
+  Derivatives prior_ = Derivatives::Zero();
+  Derivatives derivative_sigma_ = Derivatives::Zero();
+  Mat sqrt_Q_, sqrt_R_;
+  bool started_ = false;
+  std::int64_t last_stamp_ = 0;
+  double last_nis_ = std::nan("");
+  int last_innovation_dim_ = 0;
+  bool last_recovered_ = false;
+  std::vector<TwoStepSample> samples_;
+};
+
+template <class V>
+void AircraftFilterParams::visit_common(V& v) {
+  v("sigma_f", sigma_f, {.min = 1e-3, .description = "sigma-point scaling of eq. (5)"});
+  v("known", known);
+}
+
+template <class V>
+void AircraftFilterParams::visit_tail(V& v) {
+  v("process.airspeed_mps2", process.airspeed_mps2, {.unit = "m/s^2", .min = 0.0});
+  v("process.flow_angle_radps", process.flow_angle_radps, {.unit = "rad/s", .min = 0.0});
+  v("process.body_rate_radps2", process.body_rate_radps2, {.unit = "rad/s^2", .min = 0.0});
+  v("process.attitude_radps", process.attitude_radps, {.unit = "rad/s", .min = 0.0});
+  v("process.position_mps", process.position_mps, {.unit = "m/s", .min = 0.0});
+}
+
+template <class V>
+void AeroEstimatorParams::visit(V& v) {
+  visit_common(v);
+  for (int i = 0; i < kNumDerivatives; ++i)
+    v("prior." + table2_keys()[static_cast<std::size_t>(i)], prior(i), {.unit = "1/rad", .description = "initial guess"});
+  v("prior_sigma_fraction", prior_sigma_fraction, {.min = 0.0, .description = "1-sigma of each initial guess, as a fraction of |guess|"});
+  v("prior_sigma_floor", prior_sigma_floor, {.unit = "1/rad", .min = 1e-9});
+  v("process.derivative_fraction_per_sqrt_s", process.derivative_fraction_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "random-walk intensity of the derivatives, fraction of |prior|"});
+  v("process.derivative_floor", process.derivative_floor, {.unit = "1/rad", .min = 0.0});
+  visit_tail(v);
+  v("", input);
+  v("rk4_substeps", rk4_substeps, {.min = 1.0, .max = 20.0});
+  v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});
+}
+
+template <class V>
+void TwoStepEstimatorParams::visit(V& v) {
+  visit_common(v);
+  visit_tail(v);
+  v("process.coefficient_per_sqrt_s", coefficient_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "random walk of C_D .. C_n"});
+  v("", input);
+  v("rk4_substeps", rk4_substeps, {.min = 1.0, .max = 20.0});
+  v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});
+}
+
+}  // namespace ocp::spf
