@@ -20,37 +20,52 @@
 namespace ocp::io {
 namespace {
 
+struct RecorderParams {
+  std::vector<std::string> topics{"*"};
+  std::vector<std::string> exclude;
+  std::string file;
+  McapCompression compression = McapCompression::kNone;
+  std::int64_t zstd_level = 1;
+  std::int64_t chunk_size_kib = 256;
+  double chunk_span_s = 1.0;
+  McapSync sync = McapSync::kNone;
+  double flush_period_s = 1.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("topics", topics, {.description = "topic globs (fnmatch; '*' matches every topic)"});
+    v("exclude", exclude, {.description = "topic globs left out (e.g. /ocp/health, whose timings differ from run to run)"});
+    v("file", file, {.description = "the MCAP file; relative paths are under the run's --out directory (or the working directory); "
+                                    "\"\": <out>/<instance>.mcap"});
+    v("compression", compression, {.choices = {"none", "zstd"}});
+    v("zstd_level", zstd_level, {.min = 1.0, .max = 19.0});
+    v("chunk_size_kib", chunk_size_kib, {.unit = "KiB", .min = 1.0, .max = 65536.0,
+                                         .description = "a chunk closes at this uncompressed size: at most this much is lost if the recorder is killed"});
+    v("chunk_span_s", chunk_span_s, {.unit = "s", .min = 0.0, .description = "... or when it would span more log time than this (0: no bound)"});
+    v("sync", sync, {.description = "chunk: fdatasync after every chunk (survives power loss, not only a killed process)",
+                     .choices = {"none", "chunk"}});
+    v("flush_period_s", flush_period_s, {.unit = "s", .min = 0.0,
+                                         .description = "closes the open chunk at least this often (run time: logical in lockstep, wall clock in real time); 0: only by size and span"});
+  }
+};
+
 class Recorder final : public Component {
  public:
   explicit Recorder(ComponentContext& ctx)
       : ctx_(ctx),
-        in_(ctx.serialized_inputs(
-            ctx.param<std::vector<std::string>>("topics", {.default_value = std::vector<std::string>{"*"},
-                .description = "topic globs (fnmatch; '*' matches every topic)"}),
-            {.exclude = ctx.param<std::vector<std::string>>("exclude", {.default_value = std::vector<std::string>{},
-                .description = "topic globs left out (e.g. /ocp/health, whose timings differ from run to run)"})})),
+        params_(ctx.params<RecorderParams>()),
+        in_(ctx.serialized_inputs(params_.topics, {.exclude = params_.exclude})),
         messages_(ctx.counter("messages")),
         bytes_(ctx.counter("bytes")),
         chunks_(ctx.counter("chunks")),
         dropped_(ctx.counter("dropped")) {
-    file_ = ctx.param<std::string>("file", {.default_value = std::string(),
-        .description = "the MCAP file; relative paths are under the run's --out directory (or the working directory); "
-                       "\"\": <out>/<instance>.mcap"});
-    const auto compression = ctx.param<std::string>("compression", {.default_value = "none", .choices = {"none", "zstd"}});
-    options_.compression = compression == "zstd" ? McapCompression::kZstd : McapCompression::kNone;
-    options_.zstd_level = static_cast<int>(ctx.param<std::int64_t>("zstd_level", {.default_value = 1, .min = 1.0, .max = 19.0}));
-    options_.chunk_size_bytes = static_cast<std::size_t>(1024 * ctx.param<std::int64_t>("chunk_size_kib",
-        {.unit = "KiB", .default_value = 256, .min = 1.0, .max = 65536.0,
-         .description = "a chunk closes at this uncompressed size: at most this much is lost if the recorder is killed"}));
-    const double span = ctx.param<double>("chunk_span_s", {.unit = "s", .default_value = 1.0, .min = 0.0,
-        .description = "... or when it would span more log time than this (0: no bound)"});
-    options_.chunk_span_ns = static_cast<std::uint64_t>(span * 1e9);
-    const auto sync = ctx.param<std::string>("sync", {.default_value = "none",
-        .description = "chunk: fdatasync after every chunk (survives power loss, not only a killed process)",
-        .choices = {"none", "chunk"}});
-    options_.sync = sync == "chunk" ? McapSync::kChunk : McapSync::kNone;
-    flush_period_ns_ = static_cast<TimeNs>(1e9 * ctx.param<double>("flush_period_s", {.unit = "s", .default_value = 1.0, .min = 0.0,
-        .description = "closes the open chunk at least this often (run time: logical in lockstep, wall clock in real time); 0: only by size and span"}));
+    file_ = params_.file;
+    options_.compression = params_.compression;
+    options_.zstd_level = static_cast<int>(params_.zstd_level);
+    options_.chunk_size_bytes = static_cast<std::size_t>(1024 * params_.chunk_size_kib);
+    options_.chunk_span_ns = static_cast<std::uint64_t>(params_.chunk_span_s * 1e9);
+    options_.sync = params_.sync;
+    flush_period_ns_ = static_cast<TimeNs>(1e9 * params_.flush_period_s);
     options_.profile = "ocp";
     options_.library = std::string("ocp ") + ComponentContext::framework_version();
     ctx.periodic("record", this, &Recorder::record,
@@ -141,6 +156,7 @@ class Recorder final : public Component {
   }
 
   ComponentContext ctx_;
+  RecorderParams params_;
   SerializedInputs in_;
   Counter messages_, bytes_, chunks_, dropped_;
   std::string file_;

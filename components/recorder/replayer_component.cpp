@@ -16,7 +16,6 @@
 // In realtime mode the run time advances with the wall clock (times clock.speed).
 #include <ocp/component.hpp>
 #include <ocp/mcap.hpp>
-#include <ocp/param_struct.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <fnmatch.h>
@@ -33,25 +32,47 @@
 namespace ocp::io {
 namespace {
 
+struct RemapRow {
+  std::string from;
+  std::string to;
+  template <class V>
+  void visit(V& v) {
+    v("from", from, {.required = true});
+    v("to", to, {.required = true});
+  }
+};
+
+struct ReplayerParams {
+  enum class Align { kLogTime, kFirstMessage };
+  std::vector<std::string> topics{"*"};
+  double start_s = 0.0;
+  double end_s = std::numeric_limits<double>::infinity();
+  double time_shift_s = 0.0;
+  Align align = Align::kLogTime;
+  std::vector<RemapRow> remap;
+
+  template <class V>
+  void visit(V& v) {
+    v("topics", topics, {.description = "recorded topics to publish (globs)"});
+    v("start_s", start_s, {.unit = "s", .min = 0.0, .description = "window: messages with log time >= this"});
+    v("end_s", end_s, {.unit = "s", .description = "window: messages with log time <= this"});
+    v("time_shift_s", time_shift_s, {.unit = "s"});
+    v("align", align, {.choices = {"log_time", "first_message"}});
+    v("remap", remap, {.description = "topic remapping: {from: /sim/sensors, to: /replay/sensors}"});
+  }
+};
+
 class Replayer final : public Component {
  public:
   explicit Replayer(ComponentContext& ctx) : ctx_(ctx), published_(ctx.counter("published")) {
     file_ = ctx.path_param("file", {.description = "the MCAP recording; relative to the descriptor that names it"});
-    const auto globs = ctx.param<std::vector<std::string>>(
-        "topics", {.default_value = std::vector<std::string>{"*"}, .description = "recorded topics to publish (globs)"});
-    const double start_s = ctx.param<double>("start_s", {.unit = "s", .default_value = 0.0, .min = 0.0,
-        .description = "window: messages with log time >= this"});
-    const double end_s = ctx.param<double>("end_s", {.unit = "s", .default_value = std::numeric_limits<double>::infinity(),
-        .description = "window: messages with log time <= this"});
-    shift_ns_ = static_cast<std::int64_t>(std::llround(1e9 * ctx.param<double>("time_shift_s", {.unit = "s", .default_value = 0.0})));
-    const auto align = ctx.param<std::string>("align", {.default_value = "log_time", .choices = {"log_time", "first_message"}});
-    align_first_ = align == "first_message";
+    const auto p = ctx.params<ReplayerParams>();
+    const std::vector<std::string>& globs = p.topics;
+    const double start_s = p.start_s, end_s = p.end_s;
+    shift_ns_ = static_cast<std::int64_t>(std::llround(1e9 * p.time_shift_s));
+    align_first_ = p.align == ReplayerParams::Align::kFirstMessage;
     std::map<std::string, std::string> remap;
-    for (TableRow& row : table_rows(ctx, ctx.param_table("remap", "topic remapping: {from: /sim/sensors, to: /replay/sensors}"), "remap")) {
-      const auto from = row.get<std::string>("from");
-      const auto to = row.get<std::string>("to");
-      if (row.finish()) remap[from] = to;
-    }
+    for (const RemapRow& r : p.remap) remap[r.from] = r.to;
     window_start_ = static_cast<std::uint64_t>(std::llround(start_s * 1e9));
     window_end_ = std::isfinite(end_s) ? static_cast<std::uint64_t>(std::llround(end_s * 1e9)) : UINT64_MAX;
     ctx.dynamic_outputs("one per recorded topic of `file` that `topics` selects (remapped by `remap`), of its recorded type");

@@ -7,7 +7,6 @@
 #include <ocp/msg/ground_traits.hpp>
 #include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
-#include <ocp/param_struct.hpp>
 
 #include <cmath>
 #include <limits>
@@ -26,48 +25,13 @@ class TargetComponent final : public Component {
         truth_(ctx.output<msg::TargetState>("truth", {.required = false, .description = "the target's true state"})),
         no_uav_(ctx.counter("steps_without_uav")),
         rejected_(ctx.counter("rejected_commands")) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    TargetParams p;
-    id_ = static_cast<std::uint32_t>(ctx.param<std::int64_t>("id", {.default_value = 1, .min = 0.0, .max = 4.0e9}));
-    p.initial_position_ne_m = {ctx.param<double>("initial.north_m", {.unit = "m", .default_value = 0.0}),
-                               ctx.param<double>("initial.east_m", {.unit = "m", .default_value = 0.0})};
-    const double speed = ctx.param<double>("initial.speed_mps", {.unit = "m/s", .default_value = 15.0, .min = 0.0, .description = "the paper: 15 m/s"});
-    const double course = ctx.param<double>("initial.course_deg", {.unit = "deg", .default_value = 0.0, .description = "from north, positive east"}) * std::numbers::pi / 180.0;
-    p.initial_velocity_ne_mps = {speed * std::cos(course), speed * std::sin(course)};
-    p.altitude_m = ctx.param<double>("altitude_m", {.unit = "m", .default_value = 0.0});
-    const ConfigNode* moves = ctx.param_table("moves", "{at_s, north_m, east_m, v_north_mps, v_east_mps}: a new position and/or velocity");
-    for (TableRow& row : table_rows(ctx, moves, "moves")) {
-      TargetCommand c;
-      c.time_s = row.get<double>("at_s", {.unit = "s", .min = 0.0});
-      const double n = row.get<double>("north_m", {.unit = "m", .default_value = nan});
-      const double e = row.get<double>("east_m", {.unit = "m", .default_value = nan});
-      const double vn = row.get<double>("v_north_mps", {.unit = "m/s", .default_value = nan});
-      const double ve = row.get<double>("v_east_mps", {.unit = "m/s", .default_value = nan});
-      if (!row.finish()) continue;
-      c.set_position = !std::isnan(n) || !std::isnan(e);
-      c.set_velocity = !std::isnan(vn) || !std::isnan(ve);
-      if (c.set_position && (std::isnan(n) || std::isnan(e))) {
-        row.error("north_m", "north_m and east_m together", "only one of them");
-        continue;
-      }
-      if (c.set_velocity && (std::isnan(vn) || std::isnan(ve))) {
-        row.error("v_north_mps", "v_north_mps and v_east_mps together", "only one of them");
-        continue;
-      }
-      c.position_ne_m = {n, e};
-      c.velocity_ne_mps = {vn, ve};
-      p.commands.push_back(c);
-    }
-    RangeBearingSensorParams s;
+    const auto config = ctx.params<TargetConfig>();
+    id_ = config.id;
     const double rate = ctx.task_rate_hz("step", 10.0);
-    s.rate_hz = rate;  // one measurement per step
-    s.latency_s = ctx.param<double>("latency_s", {.unit = "s", .default_value = 0.0, .min = 0.0, .max = 10.0});
-    s.noise.sigma = {ctx.param<double>("sigma_range_m", {.unit = "m", .default_value = 1.0, .min = 0.0}),
-                     ctx.param<double>("sigma_bearing_deg", {.unit = "deg", .default_value = 1.0, .min = 0.0}) * std::numbers::pi / 180.0};
-    s.noise.bounded = ctx.param<bool>("bounded", {.default_value = false, .description = "noise uniform in the ellipsoid 4 diag(sigma^2)"});
+    const RangeBearingSensorParams s = config.sensor(rate);
     sigma_ = s.noise.sigma;
     try {
-      trajectory_ = std::make_unique<TargetTrajectory>(p);
+      trajectory_ = std::make_unique<TargetTrajectory>(config.trajectory());
       sensor_ = std::make_unique<RangeBearingSensor>(s, 1.0 / rate, ctx.seed());
     } catch (const std::invalid_argument& e) {
       ctx.config_error("", "parameters the target model accepts", e.what());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -160,6 +161,35 @@ RangeBearingMeasurement RangeBearingSensor::step(double t_s, const TargetState<d
   last_.range_m = z(kRange);
   last_.bearing_rad = wrap_angle(z(kBearing));
   return last_;
+}
+
+TargetCommand TargetMoveRow::command() const {
+  TargetCommand c;
+  c.time_s = at_s;
+  c.set_position = !std::isnan(north_m) || !std::isnan(east_m);
+  c.set_velocity = !std::isnan(v_north_mps) || !std::isnan(v_east_mps);
+  c.position_ne_m = {north_m, east_m};
+  c.velocity_ne_mps = {v_north_mps, v_east_mps};
+  return c;
+}
+
+TargetParams TargetConfig::trajectory() const {
+  TargetParams p;
+  p.initial_position_ne_m = {north_m, east_m};
+  const double course = course_deg * std::numbers::pi / 180.0;
+  p.initial_velocity_ne_mps = {speed_mps * std::cos(course), speed_mps * std::sin(course)};
+  p.altitude_m = altitude_m;
+  for (const TargetMoveRow& m : moves) p.commands.push_back(m.command());
+  return p;
+}
+
+RangeBearingSensorParams TargetConfig::sensor(double rate_hz) const {
+  RangeBearingSensorParams s;
+  s.rate_hz = rate_hz;
+  s.latency_s = latency_s;
+  s.noise.sigma = {sigma_range_m, sigma_bearing_deg * std::numbers::pi / 180.0};
+  s.noise.bounded = bounded;
+  return s;
 }
 
 }  // namespace ocp::sim

@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -136,6 +137,64 @@ class RangeBearingSensor {
   NoiseGenerator<2> noise_;
   RangeBearingMeasurement last_;
   std::int64_t tick_ = 0;
+};
+
+/// A move of the target as a descriptor writes it: a new position and/or velocity at at_s.
+struct TargetMoveRow {
+  static constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
+  double at_s = 0.0;
+  double north_m = kUnset, east_m = kUnset, v_north_mps = kUnset, v_east_mps = kUnset;
+
+  template <class V>
+  void visit(V& v) {
+    v("at_s", at_s, {.unit = "s", .min = 0.0, .required = true});
+    v("north_m", north_m, {.unit = "m"});
+    v("east_m", east_m, {.unit = "m"});
+    v("v_north_mps", v_north_mps, {.unit = "m/s"});
+    v("v_east_mps", v_east_mps, {.unit = "m/s"});
+  }
+  template <class E>
+  void check(E& error) const {
+    if ((std::isnan(north_m) || std::isnan(east_m)) && !(std::isnan(north_m) && std::isnan(east_m)))
+      error("north_m", "north_m and east_m together", "only one of them");
+    else if ((std::isnan(v_north_mps) || std::isnan(v_east_mps)) && !(std::isnan(v_north_mps) && std::isnan(v_east_mps)))
+      error("v_north_mps", "v_north_mps and v_east_mps together", "only one of them");
+  }
+  TargetCommand command() const;
+};
+
+/// The target and its sensor as a descriptor configures them (the component ocp.target.Target).
+struct TargetConfig {
+  std::uint32_t id = 1;
+  double north_m = 0.0;
+  double east_m = 0.0;
+  double speed_mps = 15.0;          ///< the paper: 15 m/s
+  double course_deg = 0.0;          ///< from north, positive east
+  double altitude_m = 0.0;
+  std::vector<TargetMoveRow> moves;
+  double latency_s = 0.0;
+  double sigma_range_m = 1.0;
+  double sigma_bearing_deg = 1.0;
+  bool bounded = false;
+
+  template <class V>
+  void visit(V& v) {
+    v("id", id, {.max = 4.0e9});
+    v("initial.north_m", north_m, {.unit = "m"});
+    v("initial.east_m", east_m, {.unit = "m"});
+    v("initial.speed_mps", speed_mps, {.unit = "m/s", .min = 0.0, .description = "the paper: 15 m/s"});
+    v("initial.course_deg", course_deg, {.unit = "deg", .description = "from north, positive east"});
+    v("altitude_m", altitude_m, {.unit = "m"});
+    v("moves", moves, {.description = "{at_s, north_m, east_m, v_north_mps, v_east_mps}: a new position and/or velocity"});
+    v("latency_s", latency_s, {.unit = "s", .min = 0.0, .max = 10.0});
+    v("sigma_range_m", sigma_range_m, {.unit = "m", .min = 0.0});
+    v("sigma_bearing_deg", sigma_bearing_deg, {.unit = "deg", .min = 0.0});
+    v("bounded", bounded, {.description = "noise uniform in the ellipsoid 4 diag(sigma^2)"});
+  }
+
+  TargetParams trajectory() const;
+  /// The sensor, one measurement per step of `rate_hz`.
+  RangeBearingSensorParams sensor(double rate_hz) const;
 };
 
 }  // namespace ocp::sim
