@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Shows that a change preserves behaviour: every mission's outputs (derivative tables, history
-# CSVs, every recorded topic but health) are byte-identical between two builds.
+# CSVs, every recorded topic but health) are byte-identical between two builds, and the golden
+# recordings of tests/data/recordings are what the build records again.
 #
 #   scripts/same_outputs.sh digest BUILD_DIR OUT_DIR   run the missions with BUILD_DIR's `ocp`;
 #                                                      writes OUT_DIR/digest.txt
@@ -51,9 +52,27 @@ digest() {
   echo "same_outputs: $(wc -l < "$out/digest.txt") artefacts and topics digested in $out/digest.txt" >&2
 }
 
+# The golden recordings of tests/data/recordings, made again from their descriptors by BUILD_DIR's
+# `ocp` (as scripts/make_test_recordings.sh does), must hold the same messages bit for bit.
+golden() {
+  local build="$1" out="$2"
+  rm -rf "${out:?}/golden"
+  "$build/ocp_core/cli/ocp" launch "$here/tests/data/record_tracker.yaml" --single-process -q --domain 79 \
+    --out "$out/golden" > "$out/golden.log" 2>&1 || { echo "same_outputs: record_tracker failed" >&2; return 1; }
+  node "$here/tests/mcap_js/digest.mjs" "$out/golden/tracker_run.mcap" > "$out/golden/made.txt"
+  node "$here/tests/mcap_js/digest.mjs" "$here/tests/data/recordings/tracker_run.mcap" > "$out/golden/stored.txt"
+  if diff "$out/golden/stored.txt" "$out/golden/made.txt" >&2; then
+    echo "same_outputs: tests/data/recordings/tracker_run.mcap made again: the same messages" >&2
+  else
+    echo "same_outputs: tests/data/recordings/tracker_run.mcap differs from a new recording (< stored, > new)" >&2
+    return 1
+  fi
+}
+
 bash "$here/scripts/mcap_js_setup.sh"
 if [ "${1:-}" = digest ]; then
   digest "$2" "$3" "$here"
+  golden "$2" "$3"
   exit 0
 fi
 
@@ -69,6 +88,7 @@ OCP_BUILD_DIR="$work/build" bash "$work/src/scripts/build.sh" --target ocp >/dev
 bash "$here/scripts/build.sh" --target ocp >/dev/null
 digest "$work/build" "$work/before" "$work/src"
 digest "${OCP_BUILD_DIR:-$here/build}" "$work/after" "$here"
+golden "${OCP_BUILD_DIR:-$here/build}" "$work/after"
 if diff "$work/before/digest.txt" "$work/after/digest.txt"; then
   echo "same_outputs: identical to $ref ($(wc -l < "$work/after/digest.txt") artefacts and topics)"
 else

@@ -7,4 +7,5 @@ ocp_add_core(ocp_aircraft_sim_core
 
 ocp_add_component(ocp_aircraft_sim
   ADAPTER aircraft_sim_component.cpp
-  LIBS ocp_aircraft_sim_core ocp_aircraft_io)
+  LIBS ocp_aircraft_sim_core ocp_aircraft_io
+  TESTS test/aircraft_sim_component_test.cpp)

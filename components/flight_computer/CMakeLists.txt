@@ -7,4 +7,5 @@ ocp_add_core(ocp_flight_computer_core
 
 ocp_add_component(ocp_flight_computer
   ADAPTER flight_computer_component.cpp
-  LIBS ocp_flight_computer_core ocp_aircraft_io)
+  LIBS ocp_flight_computer_core ocp_aircraft_io
+  TESTS test/flight_computer_component_test.cpp)

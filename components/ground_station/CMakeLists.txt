@@ -6,4 +6,5 @@ ocp_add_core(ocp_ground_station_core
 
 ocp_add_component(ocp_ground_station
   ADAPTER ground_station_component.cpp
-  LIBS ocp_ground_station_core)
+  LIBS ocp_ground_station_core
+  TESTS test/ground_station_component_test.cpp)
