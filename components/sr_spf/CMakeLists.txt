@@ -7,7 +7,8 @@ ocp_add_core(ocp_sr_spf_core
           aircraft_estimator.cpp
   LIBS ocp_target ocp_sensors ocp_aircraft
   TESTS test/sr_spf_test.cpp test/target_tracker_test.cpp test/actuator_input_test.cpp
-        test/aero_model_test.cpp test/two_step_test.cpp
+        test/aero_model_test.cpp test/two_step_test.cpp test/plant_input_test.cpp
+        test/target_track_test.cpp
   BENCH bench/spf_bench.cpp
   BENCH_NAME spf_bench)
 if(OCP_BUILD_BENCH)
@@ -19,4 +20,5 @@ endif()
 
 ocp_add_component(ocp_sr_spf
   ADAPTER sr_spf_component.cpp
-  LIBS ocp_sr_spf_core ocp_aircraft_io)
+  LIBS ocp_sr_spf_core ocp_aircraft_io
+  TESTS test/sr_spf_component_test.cpp)

@@ -308,13 +308,16 @@ class Input {
     return e ? &e->value : nullptr;
   }
   /// True if a sample stamped before now exists and is no older than the port's max age.
-  /// A false answer inside a task counts as a stale input in the task's health.
-  bool fresh() const {
-    const auto* e = port_->latest();
-    const bool ok = e != nullptr &&
-                    to_seconds(port_->now_ns() - e->key.stamp_ns) <= port_->info().max_age_s;
+  /// A false answer inside a task counts as a stale input in the task's health (hence not
+  /// const: asking is a read); is_fresh() asks without counting.
+  bool fresh() {
+    const bool ok = is_fresh();
     if (!ok) port_->count_stale();
     return ok;
+  }
+  bool is_fresh() const {
+    const auto* e = port_->latest();
+    return e != nullptr && to_seconds(port_->now_ns() - e->key.stamp_ns) <= port_->info().max_age_s;
   }
   /// Age of the newest visible sample in seconds; infinity if none.
   double age_s() const {
