@@ -62,12 +62,34 @@ struct ReplayerParams {
   }
 };
 
+/// The log time of the first message of `topics` in [start, end] (for align: first_message):
+/// read from the earliest chunks that hold one of them until one is found; `start` when there
+/// is none.
+std::uint64_t first_message_time(const McapReader& reader, const std::vector<std::string>& topics,
+                                 std::uint64_t start, std::uint64_t end) {
+  std::vector<std::uint16_t> ids;
+  for (const auto& [id, ch] : reader.channels())
+    if (std::find(topics.begin(), topics.end(), ch.topic) != topics.end()) ids.push_back(id);
+  std::vector<const McapChunkIndex*> chunks;
+  for (const McapChunkIndex& c : reader.chunk_indexes()) {
+    const bool holds = std::any_of(ids.begin(), ids.end(), [&](std::uint16_t id) { return c.message_index_offsets.count(id) > 0; });
+    if (holds && c.message_end_time >= start && c.message_start_time <= end) chunks.push_back(&c);
+  }
+  std::sort(chunks.begin(), chunks.end(), [](const auto* x, const auto* y) { return x->message_start_time < y->message_start_time; });
+  std::uint64_t first = UINT64_MAX;
+  for (const McapChunkIndex* c : chunks) {
+    if (c->message_start_time > first) break;
+    const McapReadFilter f{topics, std::max(c->message_start_time, start), std::min(c->message_end_time, end)};
+    reader.read(f, [&](const McapMessageView& m) { first = std::min(first, m.log_time_ns); });
+  }
+  return first == UINT64_MAX ? start : first;
+}
+
 class Replayer final : public Component {
  public:
   explicit Replayer(ComponentContext& ctx) : ctx_(ctx), published_(ctx.counter("published")) {
     file_ = ctx.path_param("file", {.description = "the MCAP recording; relative to the descriptor that names it"});
     const auto p = ctx.params<ReplayerParams>();
-    const std::vector<std::string>& globs = p.topics;
     const double start_s = p.start_s, end_s = p.end_s;
     shift_ns_ = static_cast<std::int64_t>(std::llround(1e9 * p.time_shift_s));
     align_first_ = p.align == ReplayerParams::Align::kFirstMessage;
@@ -85,6 +107,20 @@ class Replayer final : public Component {
       ctx.config_error("file", "a readable MCAP file", e.what());
       return;
     }
+    declare_outputs(ctx, p.topics, remap);
+    first_log_ns_ = first_message_time(*reader_, topics_, window_start_, window_end_);
+  }
+
+  void start() override {
+    ctx_.log().info("replaying {} topics of {} (log time {} .. {} s)", topics_.size(), file_,
+                    static_cast<double>(window_start_) * 1e-9,
+                    window_end_ == UINT64_MAX ? std::numeric_limits<double>::infinity() : static_cast<double>(window_end_) * 1e-9);
+  }
+
+ private:
+  /// One serialized output per recorded topic `globs` select (remapped), of its recorded type.
+  void declare_outputs(ComponentContext& ctx, const std::vector<std::string>& globs,
+                       const std::map<std::string, std::string>& remap) {
     for (const auto& [id, ch] : reader_->channels()) {
       const bool wanted = std::any_of(globs.begin(), globs.end(), [&](const std::string& g) {
         return fnmatch(g.c_str(), ch.topic.c_str(), 0) == 0;
@@ -106,33 +142,8 @@ class Replayer final : public Component {
       if (outputs_.find(from) == outputs_.end())
         ctx.config_error("remap", "a recorded topic that `topics` selects", "'" + from + "'");
     if (topics_.empty()) ctx.config_error("topics", "at least one recorded topic", "none matched in " + file_);
-    // The first selected message of the window (for align: first_message): from the earliest
-    // chunks that hold a selected channel, read until one is found.
-    std::vector<std::uint16_t> ids;
-    for (const auto& [id, ch] : reader_->channels())
-      if (outputs_.count(ch.topic)) ids.push_back(id);
-    std::vector<const McapChunkIndex*> chunks;
-    for (const McapChunkIndex& c : reader_->chunk_indexes()) {
-      const bool holds = std::any_of(ids.begin(), ids.end(), [&](std::uint16_t id) { return c.message_index_offsets.count(id) > 0; });
-      if (holds && c.message_end_time >= window_start_ && c.message_start_time <= window_end_) chunks.push_back(&c);
-    }
-    std::sort(chunks.begin(), chunks.end(), [](const auto* x, const auto* y) { return x->message_start_time < y->message_start_time; });
-    first_log_ns_ = UINT64_MAX;
-    for (const McapChunkIndex* c : chunks) {
-      if (c->message_start_time > first_log_ns_) break;
-      const McapReadFilter f{topics_, std::max(c->message_start_time, window_start_), std::min(c->message_end_time, window_end_)};
-      reader_->read(f, [&](const McapMessageView& m) { first_log_ns_ = std::min(first_log_ns_, m.log_time_ns); });
-    }
-    if (first_log_ns_ == UINT64_MAX) first_log_ns_ = window_start_;  // nothing in the window
   }
 
-  void start() override {
-    ctx_.log().info("replaying {} topics of {} (log time {} .. {} s)", topics_.size(), file_,
-                    static_cast<double>(window_start_) * 1e-9,
-                    window_end_ == UINT64_MAX ? std::numeric_limits<double>::infinity() : static_cast<double>(window_end_) * 1e-9);
-  }
-
- private:
   void replay(const Tick& tick) {
     if (!reader_ || topics_.empty() || done_) return;
     if (!run_start_) run_start_ = tick.time_ns;
