@@ -147,7 +147,7 @@ void CrossProcessLatency(benchmark::State& state) {
       if (ports) {
         // Logical time moves forward as in a lockstep run: the ping is stamped k, the echo's
         // reply too, and it is visible at k + 1. (A constant time would leave every sample
-        // invisible and the port's buffer growing: an earlier version of this benchmark did.)
+        // invisible and the port's buffer growing.)
         clock.now_ns = static_cast<ocp::TimeNs>(seq++);
         out.publish(s);
         clock.now_ns += 1;

@@ -1,5 +1,5 @@
 // The SeaScan simulator alone (components/aircraft_sim core: model + wind + actuators + sensors),
-// one core, at 100 Hz: simulated seconds per wall-clock second. Target (issue 4): >= 2000x.
+// one core, at 100 Hz: simulated seconds per wall-clock second. Target: >= 2000x.
 #include "components/aircraft_sim/aircraft_sim.hpp"
 
 #include <benchmark/benchmark.h>

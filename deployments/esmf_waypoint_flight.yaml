@@ -1,4 +1,4 @@
-# The SR-ESMF on the way-point flight (issue 7's guarantee, docs/results.md): the SeaScan flies
+# The SR-ESMF on the way-point flight (its guarantee, docs/results.md experiment 4): the SeaScan flies
 # the bow-tie of waypoint_flight.yaml for 3 minutes with every sensor in bounded-noise mode
 # (the simulator's default sigmas; the error bound is (N + 2) diag(sigma^2)) and the filter at
 # 20 Hz, told those bounds. Calm air: the guarantee needs the disturbance inside its stated bound,

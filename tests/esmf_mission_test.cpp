@@ -1,5 +1,5 @@
 // The SR-ESMF component on the way-point flight (deployments/esmf_waypoint_flight.yaml), in this
-// process (lockstep, real Fast DDS): the guarantee of issue 7 through the component, with the
+// process (lockstep, real Fast DDS): the SR-ESMF's guarantee through the component, with the
 // simulator's bounded-noise sensors at their default sigmas.
 //
 // Seeds: OCP_ESMF_MISSION_SEEDS (default 6; the issue's 50: OCP_ESMF_MISSION_SEEDS=50).

@@ -277,7 +277,7 @@ TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry)
 }  // namespace ocp::test
 
 // ---------------------------------------------------------------------------------------------
-// The SR-SPF missions (issue 5): experiment 1 (aero estimation) and experiment 2 (failure).
+// The SR-SPF missions: experiment 1 (aero estimation) and experiment 2 (failure).
 #include <fstream>
 #include <sstream>
 
@@ -620,7 +620,7 @@ TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
   EXPECT_EQ(misses.size(), 40u);              // two passes in each of the 20 seeds
   EXPECT_LT(pct(misses, 0.5), 0.8);           // median
   EXPECT_LT(pct(misses, 1.0), 2.0);           // every pass
-  EXPECT_GE(good_rms, 19);                    // issue 6 with the paper's sigma: the run's error
+  EXPECT_GE(good_rms, 19);                    // with the paper's sigma: the run's error
   EXPECT_GE(good_sigma, 10);                  // the track's own 1-sigma at the pass (see above)
   // Honest covariance: the mean NEES of the 2-D position (correlated samples: no chi-square
   // bound applies). Measured 1.63; the fix's error taken as white gave 2.68, the GPS origin

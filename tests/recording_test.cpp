@@ -1,4 +1,4 @@
-// Recording and replay through the `ocp` executable, in real processes (issue 8): the
+// Recording and replay through the `ocp` executable, in real processes: the
 // descriptor's record: section, `ocp record` attached to a running deployment, the replayer
 // standing in for the simulator, `ocp replay`, and regression tests by `ocp compare` against a
 // golden recording in tests/data/recordings. Each test uses its own DDS domain.

@@ -1,4 +1,4 @@
-// The Streamline Path Planner (SPP) of the paper (reference/000_baf06f2f0ccbe795.txt, section
+// The Streamline Path Planner (SPP) of the paper (DOI 10.2514/1.29719, section
 // "Streamline Path Planning", eqs. (26)-(31), and eq. (36) for pursuit): the middleware-free core
 // a component calls once per planning cycle,
 //

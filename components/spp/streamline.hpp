@@ -1,5 +1,5 @@
 // The streamline flow field of the Streamline Path Planner (SPP) and its integration into paths:
-// the paper's section "Streamline Path Planning" (reference/000_baf06f2f0ccbe795.txt), eqs.
+// the paper's section "Streamline Path Planning" (DOI 10.2514/1.29719), eqs.
 // (26)-(30). Middleware-free: std and Eigen only.
 //
 // Plane and complex coordinate: z = z_x + i z_y with z_x = north, z_y = east [m] (the planner

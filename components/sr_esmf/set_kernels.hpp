@@ -1,7 +1,7 @@
 // The numerical kernels of the SR-ESMF (paper, section "Square Root Extended Set-Membership
 // Filter", eqs. 13-16, and Appendix B), as pure functions on dense matrices: no model, no state.
 // SrEsmf (sr_esmf.hpp) is these kernels around a model; the tests call them directly (the
-// "for tests" surface of STYLE.md 12: every function here is also what the filter runs).
+// "for tests" surface (docs/style.md, testing): every function here is also what the filter runs).
 //
 //   minkowski_sum_sqrt()     B5, B6, B10: square root of S1 S1^T / (1 - b) + S2 S2^T / b, the
 //                            outer bound of the sum of E(0, S1 S1^T) and E(0, S2 S2^T), by a QR

@@ -25,7 +25,7 @@
 // inflates the measurement bound (and, if configured, the predicted set) until the sets clearly
 // intersect, updates, and says so in the Status (and counters()); if no inflation helps it skips
 // the update and keeps the predicted set. It never throws in predict/update: anomalies are
-// statuses (STYLE.md 8).
+// statuses (docs/style.md, errors).
 //
 // Usage:
 //   SrEsmf filter(model, options);

@@ -1,4 +1,4 @@
-// The square root sigma point filter (SR-SPF) of the paper (reference/000_baf06f2f0ccbe795.txt,
+// The square root sigma point filter (SR-SPF) of the paper (DOI 10.2514/1.29719,
 // section "Square Root Sigma Point Filter (SR-SPF)", eqs. (1)-(6), and "Appendix A: Summary of
 // the SR-SPF Algorithm", eqs. (A1)-(A10)). Middleware-free: std and Eigen only.
 //

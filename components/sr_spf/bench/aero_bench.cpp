@@ -1,4 +1,4 @@
-// One SR-SPF step of the 34-state aircraft filter (issue 5's target: <= 150 us): the real
+// One SR-SPF step of the 34-state aircraft filter (target: <= 150 us): the real
 // estimation model (aero_model.hpp: RK4 of the SeaScan model with the derivatives from the
 // state) and a full 16-row sensor update, at a trimmed flight condition.
 #include "aero_model.hpp"

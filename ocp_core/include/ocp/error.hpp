@@ -1,4 +1,4 @@
-// The three tiers of errors (STYLE.md 8):
+// The three tiers of errors (docs/style.md):
 //  1. configuration errors: ConfigError, thrown at load time, with where the value came from;
 //  2. broken invariants in hot paths: OCP_DEMAND, always on, aborts with file:line;
 //  3. run-time anomalies: never thrown; components count them and report them in health.
