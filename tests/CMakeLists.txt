@@ -38,3 +38,10 @@ ocp_link_components(esmf_mission_test)
 target_compile_definitions(esmf_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(esmf_mission_test)
 gtest_discover_tests(esmf_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+
+# The configure-time layering check fails on a core that links the middleware and on a hidden
+# cross-folder include (and passes otherwise).
+add_test(NAME Layering.CheckFailsOnMiddlewareInACoreAndOnAHiddenInclude
+         COMMAND ${CMAKE_COMMAND} -DFIXTURE=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layering_work -DOCP_CMAKE_DIR=${PROJECT_SOURCE_DIR}/cmake
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check.cmake)
