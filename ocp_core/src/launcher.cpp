@@ -259,7 +259,7 @@ struct Master {
     dds::SubscriberQos sq = dds::SUBSCRIBER_QOS_DEFAULT;
     pq.partition().push_back(partition.c_str());
     sq.partition().push_back(partition.c_str());
-    // Best effort, repaired by the protocol (container.cpp explains why).
+    // Best effort, repaired by the protocol (dds_binding.cpp, bind_clock, explains why).
     tick_writer = participant->create_publisher(pq)->create_datawriter(ttopic, writer_qos(64, false));
     ack_reader = participant->create_subscriber(sq)->create_datareader(atopic, reader_qos(256, false));
     if (tick_writer == nullptr || ack_reader == nullptr)
