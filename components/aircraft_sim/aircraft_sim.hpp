@@ -267,7 +267,7 @@ void AircraftSimConfig::visit(V& v) {
     v(k + "lag_s", ch.lag_time_constant_s, {.unit = "s", .min = 0.0});
   }
   v("failures", failures, {.description = "actuator failures: {at_s, channel, kind: effectiveness|stuck|floating|clear, value, time_constant_s}"});
-  v("sensor_faults", sensor_faults, {.description = "sensor faults for fault-detection tests: {sensor, at_s, until_s, offset: [..]} added to the reported value"});
+  v("sensor_faults", sensor_faults, {.description = "sensor faults for fault-detection tests: {sensor, at_s, until_s, kind: offset|nan, offset: [..]}: the reported value offset, or NaN"});
   v("report_rate_hz", report_rate_hz, {.unit = "Hz", .min = 1e-3, .description = "sensor report publication rate; divides the step rate"});
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -29,9 +30,12 @@ double clamp_flag(double v, double lo, double hi, bool* flag) {
   return v;
 }
 
-// What a visit() passes besides the name and the member; this file's own visitor needs no more.
+// What a visit() passes besides the name and the member, in ocp::FieldSpec's order (the fields
+// FlightComputerParams::visit uses); this file's own visitor reads none of them.
 struct FieldSpecStub {
   std::string unit;
+  std::optional<double> min;
+  std::optional<double> max;
   std::string description;
 };
 

@@ -127,62 +127,63 @@ struct FlightComputerParams {
   double max_dt_s = 0.2;                // longer steps are integrated as max_dt_s (and flagged)
   double min_valid_airspeed_mps = 3.0;  // nav states below are rejected as implausible
 
-  /// Every parameter by its field name (the component's `autopilot.<name>`).
+  /// Every parameter by its field name (the component's `autopilot.<name>`). The ranges give
+  /// each sign error its location; validate_flight_computer_params() checks the rest.
   template <class V>
   void visit(V& v) {
     v("thrust_min_n", thrust_min_n, {.unit = "N", .description = "thrust command lower limit"});
     v("thrust_max_n", thrust_max_n, {.unit = "N", .description = "thrust command upper limit"});
-    v("elevator_limit_rad", elevator_limit_rad, {.unit = "rad", .description = "elevator command limit (symmetric)"});
-    v("aileron_limit_rad", aileron_limit_rad, {.unit = "rad", .description = "aileron command limit (symmetric)"});
-    v("rudder_limit_rad", rudder_limit_rad, {.unit = "rad", .description = "rudder command limit (symmetric)"});
+    v("elevator_limit_rad", elevator_limit_rad, {.unit = "rad", .min = 0.0, .description = "elevator command limit (symmetric)"});
+    v("aileron_limit_rad", aileron_limit_rad, {.unit = "rad", .min = 0.0, .description = "aileron command limit (symmetric)"});
+    v("rudder_limit_rad", rudder_limit_rad, {.unit = "rad", .min = 0.0, .description = "rudder command limit (symmetric)"});
     v("flap_min_rad", flap_min_rad, {.unit = "rad", .description = "flap command lower limit"});
     v("flap_max_rad", flap_max_rad, {.unit = "rad", .description = "flap command upper limit"});
     v("flap_command_rad", flap_command_rad, {.unit = "rad", .description = "flap held in the autopilot modes"});
-    v("trim_airspeed_mps", trim_airspeed_mps, {.unit = "m/s", .description = "airspeed of the feed-forward trim"});
+    v("trim_airspeed_mps", trim_airspeed_mps, {.unit = "m/s", .min = 0.0, .description = "airspeed of the feed-forward trim"});
     v("trim_thrust_n", trim_thrust_n, {.unit = "N", .description = "trim thrust (feed-forward)"});
     v("trim_elevator_rad", trim_elevator_rad, {.unit = "rad", .description = "trim elevator (feed-forward)"});
     v("trim_alpha_rad", trim_alpha_rad, {.unit = "rad", .description = "trim angle of attack (= trim pitch in level flight)"});
     v("zero_lift_alpha_rad", zero_lift_alpha_rad, {.unit = "rad", .description = "zero-lift angle of attack, -C_L0/C_L_alpha"});
-    v("elevator_per_alpha", elevator_per_alpha, {.unit = "rad/rad", .description = "trim elevator slope, -C_m_alpha/C_m_delta_e"});
-    v("mass_kg", mass_kg, {.unit = "kg", .description = "mass for the climb thrust feed-forward"});
-    v("gravity_mps2", gravity_mps2, {.unit = "m/s^2", .description = "gravity"});
+    v("elevator_per_alpha", elevator_per_alpha, {.unit = "rad/rad", .min = 0.0, .description = "trim elevator slope, -C_m_alpha/C_m_delta_e"});
+    v("mass_kg", mass_kg, {.unit = "kg", .min = 0.0, .description = "mass for the climb thrust feed-forward"});
+    v("gravity_mps2", gravity_mps2, {.unit = "m/s^2", .min = 0.0, .description = "gravity"});
     v("cruise_airspeed_mps", cruise_airspeed_mps, {.unit = "m/s", .description = "airspeed when a command gives none"});
-    v("airspeed_min_mps", airspeed_min_mps, {.unit = "m/s", .description = "airspeed command lower limit"});
+    v("airspeed_min_mps", airspeed_min_mps, {.unit = "m/s", .min = 0.0, .description = "airspeed command lower limit"});
     v("airspeed_max_mps", airspeed_max_mps, {.unit = "m/s", .description = "airspeed command upper limit"});
-    v("airspeed_kp_n_per_mps", airspeed_kp_n_per_mps, {.unit = "N/(m/s)", .description = "thrust per airspeed error"});
-    v("airspeed_ki_n_per_m", airspeed_ki_n_per_m, {.unit = "N/m", .description = "thrust per integrated airspeed error"});
-    v("altitude_kp_per_s", altitude_kp_per_s, {.unit = "1/s", .description = "climb-rate command per altitude error"});
-    v("climb_rate_max_mps", climb_rate_max_mps, {.unit = "m/s", .description = "climb-rate command limit"});
-    v("descent_rate_max_mps", descent_rate_max_mps, {.unit = "m/s", .description = "descent-rate command limit"});
-    v("climb_kp_rad_per_mps", climb_kp_rad_per_mps, {.unit = "rad/(m/s)", .description = "pitch command per climb-rate error"});
-    v("climb_ki_rad_per_m", climb_ki_rad_per_m, {.unit = "rad/m", .description = "pitch command per integrated climb-rate error"});
+    v("airspeed_kp_n_per_mps", airspeed_kp_n_per_mps, {.unit = "N/(m/s)", .min = 0.0, .description = "thrust per airspeed error"});
+    v("airspeed_ki_n_per_m", airspeed_ki_n_per_m, {.unit = "N/m", .min = 0.0, .description = "thrust per integrated airspeed error"});
+    v("altitude_kp_per_s", altitude_kp_per_s, {.unit = "1/s", .min = 0.0, .description = "climb-rate command per altitude error"});
+    v("climb_rate_max_mps", climb_rate_max_mps, {.unit = "m/s", .min = 0.0, .description = "climb-rate command limit"});
+    v("descent_rate_max_mps", descent_rate_max_mps, {.unit = "m/s", .min = 0.0, .description = "descent-rate command limit"});
+    v("climb_kp_rad_per_mps", climb_kp_rad_per_mps, {.unit = "rad/(m/s)", .min = 0.0, .description = "pitch command per climb-rate error"});
+    v("climb_ki_rad_per_m", climb_ki_rad_per_m, {.unit = "rad/m", .min = 0.0, .description = "pitch command per integrated climb-rate error"});
     v("pitch_min_rad", pitch_min_rad, {.unit = "rad", .description = "pitch command lower limit"});
     v("pitch_max_rad", pitch_max_rad, {.unit = "rad", .description = "pitch command upper limit"});
-    v("pitch_kp", pitch_kp, {.unit = "rad/rad", .description = "elevator per pitch error"});
-    v("pitch_ki_per_s", pitch_ki_per_s, {.unit = "1/s", .description = "elevator per integrated pitch error"});
-    v("pitch_rate_kd_s", pitch_rate_kd_s, {.unit = "s", .description = "elevator per pitch rate (q damping)"});
+    v("pitch_kp", pitch_kp, {.unit = "rad/rad", .min = 0.0, .description = "elevator per pitch error"});
+    v("pitch_ki_per_s", pitch_ki_per_s, {.unit = "1/s", .min = 0.0, .description = "elevator per integrated pitch error"});
+    v("pitch_rate_kd_s", pitch_rate_kd_s, {.unit = "s", .min = 0.0, .description = "elevator per pitch rate (q damping)"});
     v("bank_max_rad", bank_max_rad, {.unit = "rad", .description = "bank command limit"});
-    v("course_kp", course_kp, {.unit = "rad/rad", .description = "bank command per course error"});
-    v("roll_kp", roll_kp, {.unit = "rad/rad", .description = "aileron per bank error"});
-    v("roll_rate_kd_s", roll_rate_kd_s, {.unit = "s", .description = "aileron per roll rate (p damping)"});
-    v("aileron_rudder_gain", aileron_rudder_gain, {.unit = "rad/rad", .description = "rudder per aileron (adverse-yaw interconnect)"});
-    v("sideslip_kp", sideslip_kp, {.unit = "rad/rad", .description = "rudder per sideslip"});
-    v("yaw_rate_kd_s", yaw_rate_kd_s, {.unit = "s", .description = "rudder per washed-out yaw rate (yaw damper)"});
-    v("yaw_washout_tau_s", yaw_washout_tau_s, {.unit = "s", .description = "yaw-damper washout time constant"});
+    v("course_kp", course_kp, {.unit = "rad/rad", .min = 0.0, .description = "bank command per course error"});
+    v("roll_kp", roll_kp, {.unit = "rad/rad", .min = 0.0, .description = "aileron per bank error"});
+    v("roll_rate_kd_s", roll_rate_kd_s, {.unit = "s", .min = 0.0, .description = "aileron per roll rate (p damping)"});
+    v("aileron_rudder_gain", aileron_rudder_gain, {.unit = "rad/rad", .min = 0.0, .description = "rudder per aileron (adverse-yaw interconnect)"});
+    v("sideslip_kp", sideslip_kp, {.unit = "rad/rad", .min = 0.0, .description = "rudder per sideslip"});
+    v("yaw_rate_kd_s", yaw_rate_kd_s, {.unit = "s", .min = 0.0, .description = "rudder per washed-out yaw rate (yaw damper)"});
+    v("yaw_washout_tau_s", yaw_washout_tau_s, {.unit = "s", .min = 0.0, .description = "yaw-damper washout time constant"});
     v("path_approach_angle_rad", path_approach_angle_rad, {.unit = "rad", .description = "line vector field chi_inf"});
-    v("path_gain_per_m", path_gain_per_m, {.unit = "1/m", .description = "line vector field k_path"});
-    v("orbit_gain", orbit_gain, {.unit = "-", .description = "circle vector field k_orbit"});
-    v("acceptance_radius_m", acceptance_radius_m, {.unit = "m", .description = "minimum way-point switching radius"});
+    v("path_gain_per_m", path_gain_per_m, {.unit = "1/m", .min = 0.0, .description = "line vector field k_path"});
+    v("orbit_gain", orbit_gain, {.unit = "-", .min = 0.0, .description = "circle vector field k_orbit"});
+    v("acceptance_radius_m", acceptance_radius_m, {.unit = "m", .min = 0.0, .description = "minimum way-point switching radius"});
     v("turn_anticipation", turn_anticipation, {.unit = "0/1", .description = "switch early by the fillet lead distance"});
     v("fillet_bank_rad", fillet_bank_rad, {.unit = "rad", .description = "bank assumed for the fillet lead distance"});
     v("fillet_max_leg_fraction", fillet_max_leg_fraction, {.unit = "-", .description = "lead distance at most this fraction of a leg"});
     v("fillet_max_turn_rad", fillet_max_turn_rad, {.unit = "rad", .description = "turns sharper than this get this turn's lead"});
-    v("loiter_radius_m", loiter_radius_m, {.unit = "m", .description = "orbit radius at the end of a plan or at a target"});
+    v("loiter_radius_m", loiter_radius_m, {.unit = "m", .min = 0.0, .description = "orbit radius at the end of a plan or at a target"});
     v("loiter_direction", loiter_direction, {.unit = "+1/-1", .description = "loiter direction, +1 clockwise"});
-    v("external_rebase_distance_m", external_rebase_distance_m, {.unit = "m", .description = "a direct-to target moving less keeps its line"});
-    v("passthrough_timeout_s", passthrough_timeout_s, {.unit = "s", .description = "pass-through falls back after this silence"});
-    v("max_dt_s", max_dt_s, {.unit = "s", .description = "longest step integrated (longer ones are clamped)"});
-    v("min_valid_airspeed_mps", min_valid_airspeed_mps, {.unit = "m/s", .description = "nav states with a lower airspeed are rejected"});
+    v("external_rebase_distance_m", external_rebase_distance_m, {.unit = "m", .min = 0.0, .description = "a direct-to target moving less keeps its line"});
+    v("passthrough_timeout_s", passthrough_timeout_s, {.unit = "s", .min = 0.0, .description = "pass-through falls back after this silence"});
+    v("max_dt_s", max_dt_s, {.unit = "s", .min = 0.0, .description = "longest step integrated (longer ones are clamped)"});
+    v("min_valid_airspeed_mps", min_valid_airspeed_mps, {.unit = "m/s", .min = 0.0, .description = "nav states with a lower airspeed are rejected"});
   }
 };
 
@@ -529,7 +530,7 @@ struct FlightPlanConfig {
   void visit(V& v) {
     constexpr double kDeg = std::numbers::pi / 180.0;
     v("mode", mode, {.description = "initial mode", .choices = {std::begin(kModeNames), std::end(kModeNames)}});
-    v("altitude_m", altitude_m, {.unit = "m", .description = "orbit, box and external default altitude"});
+    v("altitude_m", altitude_m, {.unit = "m", .description = "orbit, box, bow-tie (first diagonal) and external altitude"});
     v("airspeed_mps", airspeed_mps, {.unit = "m/s", .description = "commanded airspeed; <= 0: cruise"});
     v("pattern.center_north_m", center_north_m, {.unit = "m"});
     v("pattern.center_east_m", center_east_m, {.unit = "m"});

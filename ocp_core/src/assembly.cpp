@@ -232,7 +232,6 @@ bool AssemblyBuilder::construct(const ComponentConfig& c, Instance& inst) {
   slot.diagnostics = &d;
   for (const TaskConfig& t : c.tasks)
     if (t.rate_hz > 0.0) slot.configured_rates[t.name] = t.rate_hz;
-  const std::size_t errors_before = d.size();
   try {
     ComponentContext ctx(slot);
     inst.component = info->factory(ctx);
@@ -244,7 +243,6 @@ bool AssemblyBuilder::construct(const ComponentConfig& c, Instance& inst) {
           std::string("an error from its constructor: ") + e.what());
     return false;
   }
-  (void)errors_before;
 
   // Parameters nobody asked for.
   std::set<std::string> used(slot.params_used.begin(), slot.params_used.end());

@@ -17,7 +17,9 @@ namespace fs = std::filesystem;
 
 ConfigNode load_tree(const fs::path& path, const std::string& shown, std::vector<std::string>& chain,
                      Diagnostics& d) {
-  const std::string canon = fs::weakly_canonical(path).string();
+  std::error_code ec;  // a path it cannot resolve (a pipe, a missing file) is compared as given
+  const fs::path resolved = fs::weakly_canonical(path, ec);
+  const std::string canon = ec ? path.string() : resolved.string();
   if (std::find(chain.begin(), chain.end(), canon) != chain.end()) {
     d.add(SourceLoc{std::make_shared<const std::string>(shown), 0, 0}, "extends",
           "a chain of descriptors without cycles", "a cycle through " + shown);

@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 #include <numbers>
 
@@ -190,6 +191,15 @@ struct TargetConfig {
     v("sigma_range_m", sigma_range_m, {.unit = "m", .min = 0.0});
     v("sigma_bearing_deg", sigma_bearing_deg, {.unit = "deg", .min = 0.0});
     v("bounded", bounded, {.description = "noise uniform in the ellipsoid 4 diag(sigma^2)"});
+  }
+  template <class E>
+  void check(E& error) const {
+    for (std::size_t i = 1; i < moves.size(); ++i)
+      if (moves[i].at_s < moves[i - 1].at_s) {
+        error("moves", "moves in time order", "moves[" + std::to_string(i) + "] at " + std::to_string(moves[i].at_s) +
+                                                  " s before moves[" + std::to_string(i - 1) + "]");
+        return;
+      }
   }
 
   TargetParams trajectory() const;

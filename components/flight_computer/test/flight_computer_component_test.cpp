@@ -89,8 +89,7 @@ TEST(FlightComputerComponent, ModeWaypointsNeedsAListAndGainsAreChecked) {
                                          "params: {mode: waypoints, autopilot: {pitch_kp: -1}}"))
     all += d.str() + "\n";
   EXPECT_NE(all.find("params.waypoints: expected a way-point list for mode waypoints, found nothing"), std::string::npos) << all;
-  EXPECT_NE(all.find("params.autopilot: expected parameters the flight computer accepts"), std::string::npos) << all;
-  EXPECT_NE(all.find("pitch_kp"), std::string::npos) << all;
+  EXPECT_NE(all.find("params.autopilot.pitch_kp: expected a number >= 0, found '-1'"), std::string::npos) << all;
 }
 
 }  // namespace

@@ -90,7 +90,8 @@ TEST(StartSet, ARestartKeepsTheHeadingsTurnCount) {
 }
 
 TEST(AircraftSetEstimator, StartsThenFailsWithoutAnAppliedInputAndStartsAgain) {
-  AircraftSetEstimator est{AircraftSetEstimatorConfig{}};
+  const AircraftSetEstimatorConfig config;
+  AircraftSetEstimator est(config);
   const StateVector<double> x = some_state();
   SetStep s = est.step(1'000'000'000, report_of(x, 0.2, 1.0));
   EXPECT_TRUE(s.published);

@@ -50,6 +50,15 @@ TEST(TargetComponent, MeasuresRangeAndBearingFromTheUavAndMovesOnCommand) {
   EXPECT_NEAR(h.last<msg::TargetMeasurement>("measurement").bearing_rad(), M_PI / 2, 1e-9);
 }
 
+TEST(TargetComponent, MovesOutOfTimeOrderAreReportedAtTheTable) {
+  const auto d = Harness::diagnose("ocp.target.Target", "params: {moves: [{at_s: 5, v_north_mps: 1, v_east_mps: 0}, {at_s: 2, north_m: 0, east_m: 0}]}");
+  ASSERT_FALSE(d.empty());
+  EXPECT_EQ(d[0].key, "components.dut.params.moves");
+  EXPECT_EQ(d[0].expected, "moves in time order");
+  EXPECT_EQ(d[0].loc.line, 1);
+  EXPECT_EQ(d[0].loc.column, 17);  // the list after "moves: "
+}
+
 TEST(TargetComponent, AMoveNeedsBothCoordinates) {
   std::string all;
   for (const auto& d : Harness::diagnose("ocp.target.Target", "params: {moves: [{at_s: 1, north_m: 5}]}"))
