@@ -26,6 +26,7 @@ namespace ocp::test {
 namespace {
 
 const std::string kMission = std::string(OCP_SOURCE_DIR) + "/deployments/esmf_waypoint_flight.yaml";
+const std::string kGusty = std::string(OCP_SOURCE_DIR) + "/deployments/esmf_gusty_flight.yaml";
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
 using namespace ocp::aircraft;  // StateIndex: the state order of kModelAircraft (eq. 32)
@@ -54,6 +55,12 @@ struct MissionStats {
   double first_suspect_s = -1.0, last_suspect_s = -1.0;
   Eigen::Vector3d position_axes = Eigen::Vector3d::Zero();
   Eigen::Vector3d attitude_axes = Eigen::Vector3d::Zero();
+  Vec12 mean_axes = Vec12::Zero();      // each state's projected semi-axis, mean over the sets
+  Vec12 min_axes = Vec12::Constant(1e300);
+  int unflagged = 0, unflagged_inside = 0;
+  double worst_unflagged = 0.0;
+  double worst_reestablish_s = 0.0;     // from a breakdown to the next re-established set
+  int breakdowns_not_reestablished = 0;
   std::map<std::string, std::int64_t> counters;  // the filter's health counters, last report
 };
 
@@ -62,10 +69,11 @@ std::int64_t counter(const MissionStats& st, const std::string& name) {
   return it == st.counters.end() ? -1 : it->second;
 }
 
-MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {}) {
+MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {},
+                 const std::string& mission = kMission) {
   std::vector<std::string> sets{"seed=" + std::to_string(seed)};
   sets.insert(sets.end(), extra.begin(), extra.end());
-  const RunResult r = run_deployment(kMission, domain, sets, "esmf_" + std::to_string(seed) + ".txt");
+  const RunResult r = run_deployment(mission, domain, sets, "esmf_" + std::to_string(seed) + ".txt");
   std::map<std::int64_t, Vec12> truth;
   std::vector<msg::EllipsoidalSet> out;
   MissionStats st;
@@ -79,7 +87,14 @@ MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {
     }
   }
   int averaged = 0;
+  double pending_breakdown_s = -1.0;
   for (const auto& m : out) {
+    const double t = to_seconds(m.state_time_ns());
+    if ((m.status() & msg::kSetReestablished) && pending_breakdown_s >= 0.0) {
+      st.worst_reestablish_s = std::max(st.worst_reestablish_s, t - pending_breakdown_s);
+      pending_breakdown_s = -1.0;
+    }
+    if ((m.status() & msg::kSetDisjoint) && pending_breakdown_s < 0.0) pending_breakdown_s = t;
     ++st.sets;
     if (m.status() & msg::kSetInvalid) {
       ++st.invalid;
@@ -116,6 +131,16 @@ MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {
       if (q <= 1.0 + 1e-9) ++st.inside_after_35;
     }
     st.worst = std::max(st.worst, q);
+    if (!(m.status() & (msg::kSetSuspect | msg::kSetDisjoint))) {
+      ++st.unflagged;
+      if (q <= 1.0 + 1e-9) ++st.unflagged_inside;
+      st.worst_unflagged = std::max(st.worst_unflagged, q);
+    }
+    for (int i = 0; i < 12; ++i) {
+      const double axis = L.row(i).norm();
+      st.mean_axes(i) += axis;
+      st.min_axes(i) = std::min(st.min_axes(i), axis);
+    }
     if (to_seconds(m.state_time_ns()) >= 5.0) {
       const esmf::Ellipsoid<12> set{c, L};
       st.position_axes += esmf::projected_semi_axes(set, {kX, kY, kH}).head<3>();
@@ -127,6 +152,8 @@ MissionStats fly(int seed, int domain, const std::vector<std::string>& extra = {
     st.position_axes /= averaged;
     st.attitude_axes /= averaged;
   }
+  if (st.checks > 0) st.mean_axes /= st.checks;
+  if (pending_breakdown_s >= 0.0 && pending_breakdown_s < 179.5) ++st.breakdowns_not_reestablished;
   return st;
 }
 
@@ -208,6 +235,88 @@ TEST(EsmfMission, NonFiniteReadingsAreLeftOutAndTheGuaranteeHolds) {
   EXPECT_EQ(st.invalid, 0);
   EXPECT_GT(st.checks, 550);
   EXPECT_EQ(st.inside, st.checks);
+}
+
+int env_condition_seeds() {
+  const char* v = std::getenv("OCP_ESMF_CONDITION_SEEDS");
+  return v != nullptr ? std::max(1, std::atoi(v)) : 2;
+}
+
+struct Condition {
+  const char* name;
+  std::string mission;
+  std::vector<std::string> sets;
+};
+
+// The conditions of experiment 5 and their parts, each with the turbulence in the simulator's
+// bounded mode and the filter's wind cover for it: every unflagged set holds the truth.
+// OCP_ESMF_CONDITION_SEEDS seeds each (default 2; the full set: 50).
+TEST(EsmfConditions, EveryUnflaggedSetHoldsTheTruthInWindGustsAndBoundedTurbulence) {
+  const std::vector<std::string> calm_gusty = {"components.sim.params.wind.turbulence=none",
+                                               "components.esmf.params.wind_cover.turbulence=none"};
+  const auto turbulence = [](const char* severity) {
+    return std::vector<std::string>{std::string("components.sim.params.wind.turbulence=") + severity,
+                                    "components.sim.params.wind.turbulence_bounded=true",
+                                    std::string("components.esmf.params.wind_cover.turbulence=") + severity,
+                                    "components.esmf.params.sequential_blocks=false"};
+  };
+  const std::vector<Condition> conditions = {
+      {"calm", kMission, {}},
+      {"wind 12 m/s, gusts to 20 m/s", kGusty, calm_gusty},
+      {"light bounded turbulence", kMission, turbulence("light")},
+      {"moderate bounded turbulence", kMission, turbulence("moderate")},
+      {"all three (experiment 5)", kGusty, {}},
+  };
+  const int seeds = env_condition_seeds();
+  int domain = 60;
+  for (const Condition& c : conditions) {
+    int sets = 0, unflagged = 0, inside = 0, flagged = 0;
+    double worst = 0.0;
+    Vec12 axes = Vec12::Zero();
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const MissionStats st = fly(100 + seed, domain++ % 10 + 60, c.sets, c.mission);
+      sets += st.checks;
+      unflagged += st.unflagged;
+      inside += st.unflagged_inside;
+      flagged += st.checks - st.unflagged;
+      worst = std::max(worst, st.worst_unflagged);
+      axes += st.mean_axes / seeds;
+      EXPECT_EQ(counter(st, "failed_steps"), 0) << c.name << " seed " << seed;
+      EXPECT_GT(st.checks, 3500) << c.name << " seed " << seed;
+    }
+    std::printf("[ esmf conditions ] %-30s %d seeds: unflagged inside %d/%d (largest level %.3f), flagged %.2f %%; "
+                "mean semi-axes V %.2f m/s, alpha %.2f, beta %.2f deg, p q r %.2f %.2f %.2f deg/s, phi theta psi %.2f %.2f %.2f deg, x y h %.1f %.1f %.1f m\n",
+                c.name, seeds, inside, unflagged, worst, 100.0 * flagged / std::max(1, sets), axes(kV), axes(kAlpha) * kDeg,
+                axes(kBeta) * kDeg, axes(kP) * kDeg, axes(kQ) * kDeg, axes(kR) * kDeg, axes(kPhi) * kDeg,
+                axes(kTheta) * kDeg, axes(kPsi) * kDeg, axes(kX), axes(kY), axes(kH));
+    EXPECT_EQ(inside, unflagged) << c.name;
+    EXPECT_GT(unflagged, 0) << c.name;
+  }
+}
+
+// Gaussian turbulence breaks the bounded-disturbance assumption on purpose (no wind cover): the
+// breakdowns are flagged, each set re-established from the sensors within 0.3 s (the next report
+// with a GPS fix of its time: 4 Hz), and no set collapses onto a wrong state.
+TEST(EsmfConditions, UnboundedTurbulenceIsFlaggedReestablishedAndNeverCollapses) {
+  for (int seed = 1; seed <= 2; ++seed) {
+    const MissionStats st = fly(200 + seed, 70 + seed, {"components.sim.params.wind.turbulence=moderate"});
+    std::printf("[ esmf gaussian ] seed %d: inside %d/%d, unflagged inside %d/%d, breakdowns %lld + %lld near misses, re-established %lld, worst %.2f s; "
+                "smallest semi-axes V %.3f m/s, alpha %.3f deg, x %.2f m, h %.2f m\n",
+                seed, st.inside, st.checks, st.unflagged_inside, st.unflagged,
+                static_cast<long long>(counter(st, "disjoint_updates")), static_cast<long long>(counter(st, "near_misses")),
+                static_cast<long long>(counter(st, "reestablished")), st.worst_reestablish_s, st.min_axes(kV),
+                st.min_axes(kAlpha) * kDeg, st.min_axes(kX), st.min_axes(kH));
+    EXPECT_GT(counter(st, "disjoint_updates") + counter(st, "near_misses"), 0) << "seed " << seed;  // it does break
+    EXPECT_GT(counter(st, "reestablished"), 0) << "seed " << seed;
+    EXPECT_EQ(st.unflagged_inside, st.unflagged) << "seed " << seed;
+    EXPECT_LE(st.worst_reestablish_s, 0.3 + 1e-9) << "seed " << seed;
+    EXPECT_EQ(st.breakdowns_not_reestablished, 0) << "seed " << seed;
+    // Never collapsed: the smallest sets stay of the sensors' order (the collapsed ones were
+    // 1e-3 m/s and a few cm).
+    EXPECT_GT(st.min_axes(kV), 0.1) << "seed " << seed;
+    EXPECT_GT(st.min_axes(kX), 1.0) << "seed " << seed;
+    EXPECT_GT(st.min_axes(kH), 0.5) << "seed " << seed;
+  }
 }
 
 }  // namespace

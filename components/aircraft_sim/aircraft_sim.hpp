@@ -243,6 +243,8 @@ void AircraftSimConfig::visit(V& v) {
                                     .choices = {"none", "light", "moderate", "severe"}});
   v("wind.turbulence_w20_mps", turbulence_w20_mps, {.unit = "m/s", .min = 0.0, .description = "wind speed at 20 ft; overrides turbulence"});
   v("wind.turbulence_axes", w.turbulence_axes, {.choices = {"flight_path", "mean_wind"}});
+  v("wind.turbulence_bounded", w.turbulence_bounded, {.description = "bounded Dryden turbulence (3 sigma; sim/wind README.md): for set-membership filters"});
+  v("wind.turbulence_bounded_period_s", w.turbulence_bounded_period_s, {.unit = "s", .min = 1e-3, .max = 1.0, .description = "bounded mode: the forming filters' grid (linear in between)"});
   v("wind.gusts", w.gusts, {.description = "1-cosine gusts: {start_s, duration_s or length_m, amplitude_ned_mps: [n, e, d], hold}"});
   v("sensors.bounded", sensors_bounded, {.description = "every sensor in bounded-noise mode (set-membership filters)"});
   auto& ss = sim.sensors;

@@ -3,7 +3,7 @@
 # ocp.sr_esmf.SrEsmf.
 ocp_add_core(ocp_sr_esmf_core
   SOURCES set_kernels.cpp sr_esmf.cpp aircraft_esmf_model.cpp aircraft_set_estimator.cpp
-  LIBS ocp_sensors ocp_aircraft
+  LIBS ocp_sensors ocp_aircraft ocp_wind
   TESTS test/set_kernels_test.cpp test/sr_esmf_test.cpp test/remainder_test.cpp
         test/aircraft_esmf_test.cpp test/aircraft_set_estimator_test.cpp
   BENCH bench/esmf_bench.cpp

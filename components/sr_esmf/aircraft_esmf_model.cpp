@@ -75,6 +75,15 @@ void validate_aircraft_esmf_config(const AircraftEsmfConfig& c) {
     // Zero is allowed (a state without disturbance), negative or non-finite is not.
     if (!(value >= 0.0 && std::isfinite(value))) reject(name, show(value), "a finite value >= 0");
   }
+  const AircraftWindCover& w = c.wind_cover;
+  if (!(w.deviation_mps >= 0.0 && std::isfinite(w.deviation_mps)))
+    reject("wind_cover.deviation_mps", show(w.deviation_mps), "a finite value >= 0");
+  if (!(w.change_rate_mps2 >= 0.0 && std::isfinite(w.change_rate_mps2)))
+    reject("wind_cover.change_rate_mps2", show(w.change_rate_mps2), "a finite value >= 0");
+  if (!(w.change_per_period_mps >= 0.0 && std::isfinite(w.change_per_period_mps)) || !(w.period_s > 0.0))
+    reject("wind_cover.change_per_period_mps", show(w.change_per_period_mps), "a finite value >= 0 and a period > 0");
+  if (!(w.min_airspeed_mps > 0.0 && w.max_airspeed_mps >= w.min_airspeed_mps && std::isfinite(w.max_airspeed_mps)))
+    reject("wind_cover.min_airspeed_mps", show(w.min_airspeed_mps), "0 < min_airspeed_mps <= max_airspeed_mps");
   const auto bounds = bound_matrices(c.sensor_bounds);
   for (std::size_t i = 0; i < bounds.size(); ++i) {
     const Eigen::MatrixXd& e = bounds[i];
@@ -130,6 +139,14 @@ Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const Aircraft
 
 AircraftEsmfModel::AircraftEsmfModel(const AircraftEsmfConfig& config) : config_(config) {
   validate_aircraft_esmf_config(config_);
+  // h predicts the GPS velocity with the told wind: its bound also holds the wind's deviation
+  // (the Minkowski sum with the ball of that radius, outer ellipsoid of least trace).
+  const double dev = config_.wind_cover.deviation_mps;
+  Eigen::Matrix3d& gv = config_.sensor_bounds.gps_velocity;
+  if (dev > 0.0 && !gv.isZero(0.0)) {
+    const double a = std::sqrt(gv.trace()) / (std::sqrt(gv.trace()) + std::sqrt(3.0) * dev);
+    gv = gv / a + dev * dev / (1.0 - a) * Eigen::Matrix3d::Identity();
+  }
   const auto bounds = bound_matrices(config_.sensor_bounds);
   usable_mask_ = 0;
   std::uint32_t unusable = 0;
@@ -171,7 +188,63 @@ AircraftMeasurement AircraftEsmfModel::measurement(const sim::SensorSample& samp
 }
 
 Eigen::MatrixXd AircraftEsmfModel::process_bound_sqrt(double dt) const {
-  return disturbance_semi_axes(config_.disturbance, dt).asDiagonal();
+  return disturbance_semi_axes(config_, dt).asDiagonal();
+}
+
+Eigen::VectorXd minkowski_sum_semi_axes(const std::vector<Eigen::VectorXd>& semi_axes,
+                                        const Eigen::VectorXd& scale) {
+  std::vector<double> root_trace;
+  double total = 0.0;
+  for (const Eigen::VectorXd& s : semi_axes) {
+    root_trace.push_back(std::sqrt(s.cwiseQuotient(scale).squaredNorm()));
+    total += root_trace.back();
+  }
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(scale.size());
+  if (!(total > 0.0)) return q;
+  for (std::size_t j = 0; j < semi_axes.size(); ++j) {
+    if (!(root_trace[j] > 0.0)) continue;
+    q += semi_axes[j].cwiseAbs2() / (root_trace[j] / total);
+  }
+  return q.cwiseSqrt();
+}
+
+Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const AircraftEsmfConfig& c,
+                                                                  double dt) {
+  using namespace aircraft;
+  const Eigen::Matrix<double, kAircraftStateDim, 1> model = disturbance_semi_axes(c.disturbance, dt);
+  const AircraftWindCover& w = c.wind_cover;
+  if (!w.active()) return model;
+  const AircraftParams& p = c.params;
+  const double change = w.change_over(dt);  // |dw| over the step
+  const double v_min = w.min_airspeed_mps;
+  const double qbar = 0.5 * p.air_density_sea_level_kgpm3 * w.max_airspeed_mps * w.max_airspeed_mps;
+  // The lift and drag slopes move V and alpha further over the step (about a tenth).
+  const double force_share = 1.0 + 0.5 * dt * qbar * p.wing_area_m2 *
+                                       (std::abs(p.aero.c_lift_alpha) + std::abs(p.aero.c_drag_alpha)) /
+                                       (p.mass_kg * v_min);
+  Eigen::VectorXd position = Eigen::VectorXd::Zero(kAircraftStateDim);
+  position(kX) = position(kY) = position(kH) = w.deviation_mps * dt;
+  // A ball through the three position axes: the ellipsoid with equal semi-axes holds it.
+  Eigen::VectorXd flow = Eigen::VectorXd::Zero(kAircraftStateDim);
+  flow(kV) = force_share * change;
+  flow(kAlpha) = force_share * change / v_min;
+  flow(kBeta) = force_share * change / v_min;
+  // The moments' response, half a step of the flow angles' drift, each axis at its worst: the
+  // box of the three, inside sqrt(3) times its half-widths.
+  const double angle = change / v_min;
+  Eigen::VectorXd rates = Eigen::VectorXd::Zero(kAircraftStateDim);
+  rates(kQ) = qbar * p.wing_area_m2 * p.mean_chord_m * std::abs(p.aero.c_pitch_alpha) / p.iyy_kgm2 * angle * dt / 2;
+  rates(kP) = qbar * p.wing_area_m2 * p.wing_span_m * std::abs(p.aero.c_roll_beta) / p.ixx_kgm2 * angle * dt / 2;
+  rates(kR) = qbar * p.wing_area_m2 * p.wing_span_m * std::abs(p.aero.c_yaw_beta) / p.izz_kgm2 * angle * dt / 2;
+  rates *= std::sqrt(3.0);
+  // The attitudes integrate those rates over the step.
+  rates(kPhi) = rates(kP) * dt / 2;
+  rates(kTheta) = rates(kQ) * dt / 2;
+  rates(kPsi) = rates(kR) * dt / 2;
+  Eigen::VectorXd scale = model;
+  for (int i = 0; i < kAircraftStateDim; ++i)
+    if (!(scale(i) > 0.0)) scale(i) = 1.0;
+  return minkowski_sum_semi_axes({model, position, flow, rates}, scale);
 }
 
 Eigen::MatrixXd AircraftEsmfModel::measurement_bound_sqrt(const AircraftMeasurement& y) const {

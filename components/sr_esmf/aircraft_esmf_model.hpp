@@ -89,6 +89,35 @@ struct AircraftDisturbanceBound {
   double position_mps = 0.5;        // x, y, h (an unknown steady wind moves them)
 };
 
+/// The wind the filter is not told, bounded: its deviation from the told steady wind (gusts,
+/// turbulence, an error of the told wind) and the rate it can change at, averaged over any
+/// filter step. What the disturbance set and the GPS velocity's bound then also cover
+/// (docs/algorithms.md, "The SR-ESMF in wind"):
+///   position  a ball of radius deviation dt (the ground velocity is the air velocity plus it)
+///   V, alpha, beta  the air velocity changes by the wind's change c = rate dt over the step, a
+///             rotation of (dV, V cos(beta) dalpha, V dbeta): the ellipsoid with semi-axes
+///             (c, c / V_min, c / V_min), times (1 + the lift and drag slopes' share)
+///   p, q, r   the moments' response to those flow-angle changes over the step,
+///             |C_m_alpha|, |C_l_beta|, |C_n_beta| at the largest dynamic pressure, half a step
+///   GPS velocity  its bound plus the ball of radius deviation (h predicts it with the told wind)
+/// The parts are summed as ellipsoids (their Minkowski sum's outer ellipsoid) with the model's
+/// own disturbance set.
+struct AircraftWindCover {
+  double deviation_mps = 0.0;
+  double change_rate_mps2 = 0.0;       ///< a smooth part's rate (gusts)
+  double change_per_period_mps = 0.0;  ///< a rough part's change over up to one period (turbulence)
+  double period_s = 0.05;
+  double min_airspeed_mps = 15.0;
+  double max_airspeed_mps = 40.0;
+  bool active() const {
+    return deviation_mps > 0.0 || change_rate_mps2 > 0.0 || change_per_period_mps > 0.0;
+  }
+  /// |w(t + dt) - w(t)| <= this.
+  double change_over(double dt) const {
+    return change_rate_mps2 * dt + std::ceil(dt / period_s - 1e-9) * change_per_period_mps;
+  }
+};
+
 struct AircraftEsmfConfig {
   /// The filter's own aircraft parameters (configured, never read from the simulator).
   aircraft::AircraftParams params;
@@ -97,6 +126,7 @@ struct AircraftEsmfConfig {
   /// The steady wind f and h assume [m/s, NED].
   Eigen::Vector3d wind_ned_mps = Eigen::Vector3d::Zero();
   AircraftDisturbanceBound disturbance;
+  AircraftWindCover wind_cover;
   /// Error ellipsoid of each sensor (zero: the sensor is not used).
   sim::SensorErrorBounds sensor_bounds;
 };
@@ -115,6 +145,17 @@ sim::SensorSuiteParams bounded_sensor_suite_params();
 /// Q^(1/2) semi-axes for a step of dt (state order).
 Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const AircraftDisturbanceBound& b,
                                                                   double dt);
+
+/// The semi-axes of the disturbance set for a step of dt: the model's (disturbance_semi_axes)
+/// and the wind cover's parts, summed as ellipsoids (AircraftWindCover).
+Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const AircraftEsmfConfig& c,
+                                                                  double dt);
+
+/// The outer ellipsoid of the Minkowski sum of axis-aligned ellipsoids E(0, diag(s_j^2)):
+/// E(0, sum_j diag(s_j^2) / a_j) with a_j > 0 summing to 1, a_j proportional to the root of
+/// E_j's trace in units of `scale` (the least trace there). Returns its semi-axes.
+Eigen::VectorXd minkowski_sum_semi_axes(const std::vector<Eigen::VectorXd>& semi_axes,
+                                        const Eigen::VectorXd& scale);
 
 class AircraftEsmfModel
     : public TemplatedModel<AircraftEsmfModel, kAircraftStateDim, AircraftInput,

@@ -17,6 +17,25 @@ double seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 }  // namespace
 
+AircraftWindCover WindCoverParams::cover() const {
+  double w20 = 0.0;
+  if (turbulence == Turbulence::kLight) w20 = sim::w20_mps(sim::TurbulenceSeverity::kLight);
+  if (turbulence == Turbulence::kModerate) w20 = sim::w20_mps(sim::TurbulenceSeverity::kModerate);
+  if (turbulence == Turbulence::kSevere) w20 = sim::w20_mps(sim::TurbulenceSeverity::kSevere);
+  w20 = turbulence_w20_mps.value_or(w20);
+  const sim::TurbulenceEnvelope t = sim::bounded_turbulence_envelope(
+      w20, min_altitude_m, max_altitude_m, min_airspeed_mps, max_airspeed_mps, turbulence_period_s,
+      max_turn_rate_radps);
+  AircraftWindCover c;
+  c.deviation_mps = steady_error_mps + gust_mps + t.magnitude_mps;
+  c.change_rate_mps2 = gust_rate_mps2;
+  c.change_per_period_mps = t.period_change_mps;
+  c.period_s = turbulence_period_s;
+  c.min_airspeed_mps = min_airspeed_mps;
+  c.max_airspeed_mps = max_airspeed_mps;
+  return c;
+}
+
 std::uint32_t AircraftSetEstimatorConfig::use_mask() const {
   const std::uint32_t bits[] = {sim::kSensorGyro, sim::kSensorAccel, sim::kSensorAirData,
                                 sim::kSensorBaro, sim::kSensorGps, sim::kSensorAttitude};
@@ -28,6 +47,9 @@ std::uint32_t AircraftSetEstimatorConfig::use_mask() const {
 
 SrEsmfOptions AircraftSetEstimatorConfig::filter_options() const {
   SrEsmfOptions o = options;
+  // Re-established sets replace a broken one: a block whose set misses the predicted one is
+  // left out (not inflated until they meet, which would shrink the set onto a wrong state).
+  if (reestablish) o.max_inflations = 0;
   if (std::any_of(trace_state_weights.begin(), trace_state_weights.end(), [](double w) { return w != 1.0; }))
     o.state_weights = Eigen::Map<const Eigen::VectorXd>(trace_state_weights.data(), kAircraftStateDim);
   return o;
@@ -39,6 +61,7 @@ AircraftEsmfConfig AircraftSetEstimatorConfig::model_config() const {
   c.rk4_substeps = rk4_substeps;
   c.wind_ned_mps = wind_ned_mps;
   c.disturbance = disturbance;
+  c.wind_cover = wind_cover.cover();
   c.sensor_bounds = sim::sensor_error_bounds(sensors);
   return c;
 }
@@ -48,7 +71,9 @@ AircraftSetEstimator::AircraftSetEstimator(const AircraftSetEstimatorConfig& con
       bounds_(config.model_config().sensor_bounds),
       use_mask_(config.use_mask()),
       initial_margin_(config.initial_margin),
-      suspect_for_ns_(static_cast<std::int64_t>(1e9 * config.suspect_for_s)) {}
+      suspect_for_ns_(static_cast<std::int64_t>(1e9 * config.suspect_for_s)),
+      reestablish_(config.reestablish),
+      suspect_delta_(config.suspect_delta) {}
 
 void AircraftSetEstimator::add_applied_input(std::int64_t stamp_ns,
                                              const aircraft::InputVector<double>& u) {
@@ -150,6 +175,7 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
       filter_.initialize(first->center, first->shape_sqrt);
       if (restart_pending_) ++counts_.restarts;
       restart_pending_ = false;
+      reestablish_pending_ = false;
       last_stamp_ = stamp;
       out.published = true;
       out.state_time_ns = stamp;
@@ -157,6 +183,23 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     return out;
   }
   if (stamp <= last_stamp_) return out;  // a report older than the set: nothing to do
+  if (reestablish_pending_) {
+    // The set again from this report's direct readings when they are all there (the heading's
+    // turn count kept); otherwise the step as usual, flagged.
+    if (const auto again = start_set(s, bounds_, initial_margin_, filter_.center()(aircraft::kPsi))) {
+      filter_.initialize(again->center, again->shape_sqrt);
+      ++counts_.reestablished;
+      reestablish_pending_ = false;
+      bool ignored = false;
+      input_over(last_stamp_, stamp, &ignored);  // the inputs up to now are spent
+      last_stamp_ = stamp;
+      out.published = true;
+      out.reestablished = true;
+      out.state_time_ns = stamp;
+      out.suspect = last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_;
+      return out;
+    }
+  }
   bool inexact = false;
   const std::optional<AircraftInput> u = input_over(last_stamp_, stamp, &inexact);
   if (inexact) ++counts_.inexact_inputs;
@@ -188,11 +231,13 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
   }
   const AircraftMeasurement y =
       filter_.model().measurement(s, use_mask_ & finite, filter_.center()(aircraft::kPsi));
+  const Ellipsoid<kAircraftStateDim> predicted = filter_.ellipsoid();
   const Status st = filter_.update(y, AircraftInput(u->u));
   ++counts_.steps;
   if (st.code == StatusCode::kOk) ++counts_.updates;
   if (st.sets_disjoint) {
     last_disjoint_ = stamp;
+    if (reestablish_) reestablish_pending_ = true;
     ++counts_.disjoint_updates;
     counts_.inflation_steps += st.inflation_steps;
     out.disjoint = true;
@@ -213,6 +258,17 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     counts_.skipped_blocks += st.blocks_skipped;
     out.block_skipped = true;
   }
+  if (!st.sets_disjoint && filter_.delta() >= suspect_delta_) {
+    // A near miss: the sets barely met, the update shrank the set onto their sliver.
+    last_disjoint_ = stamp;
+    ++counts_.near_misses;
+    out.disjoint = true;
+    if (reestablish_) reestablish_pending_ = true;
+  }
+  // A broken update is not kept: the predicted set stands (flagged) until the set is
+  // re-established, so a set never collapses onto a wrong state.
+  if (reestablish_pending_ && (st.sets_disjoint || filter_.delta() >= suspect_delta_))
+    filter_.initialize(predicted.center, predicted.shape_sqrt);
   if (!st.ok() && st.code != StatusCode::kDisjointInflated && st.code != StatusCode::kDisjointSkipped) {
     // The update was skipped and the predicted set kept: still a valid set, one measurement
     // short.
@@ -221,7 +277,7 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     out.anomalies.push_back("SR-ESMF at t = " + std::to_string(s.time_s) + " s: update skipped (" +
                             to_string(st.code) + "), the predicted set kept");
   }
-  out.suspect = last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_;
+  out.suspect = reestablish_pending_ || (last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_);
   out.published = true;
   out.state_time_ns = stamp;
   return out;

@@ -20,6 +20,7 @@
 #include "sim/aircraft/aircraft_model.hpp"
 #include "sim/aircraft/aircraft_params.hpp"
 #include "sim/sensors/sensor_suite.hpp"
+#include "sim/wind/wind_model.hpp"
 
 #include <Eigen/Core>
 
@@ -38,18 +39,69 @@ inline constexpr std::uint32_t kDirectSensors = sim::kSensorGyro | sim::kSensorA
                                                 sim::kSensorBaro | sim::kSensorGps |
                                                 sim::kSensorAttitude;
 
+/// The wind the filter is not told, as a descriptor bounds it: the told wind's error, the gusts'
+/// magnitude and rate, and bounded Dryden turbulence of a severity (the simulator's bounded mode,
+/// sim/wind's bounded_turbulence_envelope over the flight envelope). cover() adds them up.
+struct WindCoverParams {
+  enum class Turbulence { kNone, kLight, kModerate, kSevere };
+  double steady_error_mps = 0.0;
+  double gust_mps = 0.0;
+  double gust_rate_mps2 = 0.0;
+  Turbulence turbulence = Turbulence::kNone;
+  std::optional<double> turbulence_w20_mps;   ///< overrides `turbulence`
+  double min_altitude_m = 30.0;
+  double max_altitude_m = 300.0;
+  double min_airspeed_mps = 15.0;
+  double max_airspeed_mps = 40.0;
+  double max_turn_rate_radps = 0.6;
+  double turbulence_period_s = 0.05;          ///< the bounded turbulence's grid period
+
+  template <class V>
+  void visit(V& v) {
+    v("steady_error_mps", steady_error_mps, {.unit = "m/s", .min = 0.0, .description = "bound on |the told wind_ned_mps - the true steady wind|"});
+    v("gust_mps", gust_mps, {.unit = "m/s", .min = 0.0, .description = "bound on the gusts' magnitude (the simulator's 1-cosine gusts: |amplitude_ned_mps|)"});
+    v("gust_rate_mps2", gust_rate_mps2, {.unit = "m/s^2", .min = 0.0, .description = "bound on their rate of change (1-cosine: pi |amplitude| / duration)"});
+    v("turbulence", turbulence, {.description = "bounded Dryden turbulence of this severity (the simulator's turbulence_bounded)", .choices = {"none", "light", "moderate", "severe"}});
+    v("turbulence_w20_mps", turbulence_w20_mps, {.unit = "m/s", .min = 0.0, .description = "overrides turbulence"});
+    v("min_altitude_m", min_altitude_m, {.unit = "m", .min = 1.0});
+    v("max_altitude_m", max_altitude_m, {.unit = "m", .min = 1.0});
+    v("min_airspeed_mps", min_airspeed_mps, {.unit = "m/s", .min = 1.0, .description = "the flight envelope the bounds hold over"});
+    v("max_airspeed_mps", max_airspeed_mps, {.unit = "m/s", .min = 1.0});
+    v("max_turn_rate_radps", max_turn_rate_radps, {.unit = "rad/s", .min = 0.0});
+    v("turbulence_period_s", turbulence_period_s, {.unit = "s", .min = 1e-3, .max = 1.0, .description = "the bounded turbulence's grid period (the simulator's turbulence_bounded_period_s)"});
+  }
+  template <class E>
+  void check(E& error) const {
+    if (max_altitude_m < min_altitude_m) error("max_altitude_m", ">= min_altitude_m", std::to_string(max_altitude_m));
+    if (max_airspeed_mps < min_airspeed_mps) error("max_airspeed_mps", ">= min_airspeed_mps", std::to_string(max_airspeed_mps));
+  }
+  /// The bounds the filter covers: deviation = steady error + gusts + the turbulence's
+  /// magnitude; change = the gusts' rate over the step + the turbulence's change per period.
+  AircraftWindCover cover() const;
+};
+
 /// The estimator as a descriptor configures it (the parameters of ocp.sr_esmf.SrEsmf).
 struct AircraftSetEstimatorConfig {
   aircraft::AircraftParams known;                 ///< the filter's model, not the simulator's truth
   int rk4_substeps = 5;
   Eigen::Vector3d wind_ned_mps = Eigen::Vector3d::Zero();
   AircraftDisturbanceBound disturbance;
+  WindCoverParams wind_cover;
   /// The sensors' sigmas: each bound is (N + 2) diag(sigma^2), as the simulator's bounded mode.
   sim::SensorSuiteParams sensors = bounded_sensor_suite_params();
   /// Used sensors: gyro, accel, air data, baro, GPS, attitude.
   std::array<bool, 6> use{true, true, true, true, true, true};
   double suspect_for_s = 10.0;
   double initial_margin = 1.0;
+  /// After a fired delta check (the assumptions were violated: the set may not hold the state),
+  /// the disjoint block is left out (max_inflations 0) and the set is re-established from the
+  /// next report that measures every state, as the first set is; until then every set is
+  /// flagged kSetSuspect (and for suspect_for_s after the check).
+  bool reestablish = true;
+  /// A set whose delta (B15) reaches this after an update is taken as broken too: the predicted
+  /// and measured sets nearly missed each other, and the set shrinks onto their sliver. Healthy
+  /// sets stay below about 0.3 in every tested condition (docs/results.md).
+  double suspect_delta = 0.5;
   SrEsmfOptions options;
   std::vector<double> trace_state_weights = std::vector<double>(kAircraftStateDim, 1.0);
 
@@ -77,8 +129,9 @@ struct SetStep {
   bool invalid = false;         ///< a failed step: the set no longer holds the truth; restart
   bool inexact_input = false;   ///< the applied input held over the step (one was missing)
   bool block_skipped = false;   ///< a measurement block left out (non-finite, skipped update)
-  bool disjoint = false;        ///< the delta check fired (B15)
-  bool suspect = false;         ///< within suspect_for_s of a fired delta check
+  bool disjoint = false;        ///< a breakdown: the delta check fired (B15) or a near miss
+  bool suspect = false;         ///< within suspect_for_s of a breakdown, or not re-established yet
+  bool reestablished = false;   ///< re-established from this report's direct readings
   std::vector<std::string> anomalies;  ///< for the health topic, in order
 };
 
@@ -87,7 +140,7 @@ struct SetEstimatorCounts {
   std::int64_t steps = 0, updates = 0, disjoint_updates = 0, inflation_steps = 0,
                skipped_blocks = 0, failed_steps = 0, restarts = 0, steps_without_input = 0,
                inexact_inputs = 0, misaligned_gps_fixes = 0, nonfinite_readings = 0,
-               skipped_updates = 0;
+               skipped_updates = 0, reestablished = 0, near_misses = 0;
 };
 
 class AircraftSetEstimator {
@@ -137,10 +190,13 @@ class AircraftSetEstimator {
   std::deque<std::pair<std::int64_t, aircraft::InputVector<double>>> applied_;
   std::optional<aircraft::InputVector<double>> last_input_;
   std::int64_t last_stamp_ = 0;
-  std::int64_t last_disjoint_ = -1;          // state time of the last fired delta check
+  std::int64_t last_disjoint_ = -1;          // state time of the last breakdown (a fired delta check, a near miss)
+  double suspect_delta_ = 0.5;
   std::int64_t last_disjoint_report_ = -1;   // when an anomaly last said so
   std::int64_t disjoint_since_report_ = 0;
   bool restart_pending_ = false;
+  bool reestablish_ = false;       // configured
+  bool reestablish_pending_ = false;
   SetEstimatorCounts counts_;
 };
 
@@ -154,6 +210,7 @@ void AircraftSetEstimatorConfig::visit(V& v) {
   v("disturbance.body_rate_radps2", disturbance.body_rate_radps2, {.unit = "rad/s^2", .min = 0.0});
   v("disturbance.attitude_radps", disturbance.attitude_radps, {.unit = "rad/s", .min = 0.0});
   v("disturbance.position_mps", disturbance.position_mps, {.unit = "m/s", .min = 0.0});
+  v("wind_cover", wind_cover);
   const char* bound = "the bound is (N+2) diag(sigma^2), as the simulator's bounded mode";
   v("sensors.gyro.sigma", sensors.gyro.noise.sigma, {.unit = "rad/s", .min = 0.0, .description = bound});
   v("sensors.accel.sigma", sensors.accel.noise.sigma, {.unit = "m/s^2", .min = 0.0, .description = bound});
@@ -167,11 +224,14 @@ void AircraftSetEstimatorConfig::visit(V& v) {
     v(std::string("sensors.") + names[i] + ".use", use[i], {.description = "intersect with this sensor's measurements"});
   v("suspect_for_s", suspect_for_s, {.unit = "s", .min = 0.0, .description = "sets are flagged kSetSuspect for this long after a delta check fired (the assumptions were violated)"});
   v("initial_margin", initial_margin, {.min = 1.0, .max = 100.0, .description = "the first set: the direct sensors' bounds times this"});
+  v("reestablish", reestablish, {.description = "after a fired delta check, the set again from the next report that measures every state"});
+  v("suspect_delta", suspect_delta, {.min = 0.0, .max = 1.0, .description = "a set's delta (B15) at or above this is a breakdown as a fired delta check is (1: only disjoint sets)"});
   v("parameter_choice", options.parameter_choice, {.description = "beta_k, rho_k+1: eq. 15 (trace) or eq. 16 (volume)", .choices = {"trace", "volume"}});
   v("trace_state_weights", trace_state_weights, {.min = 1e-6, .description = "trace mode: per-state factors on eq. 15's trace (state order of eq. 32); e.g. 3 on x, y, h for a tighter position, a looser attitude", .size = kAircraftStateDim});
   v("inflation_factor", options.inflation_factor, {.min = 1.0 + 1e-9, .description = "delta check: R_hat multiplied by this until the sets intersect"});
   v("max_inflations", options.max_inflations, {.min = 0.0, .max = 1000.0});
   v("inflate_process", options.inflate_process, {.description = "also inflate the predicted set when the sets are disjoint"});
+  v("sequential_blocks", options.sequential_blocks, {.description = "one intersection per sensor block (true) or one with the product bound of all (false)"});
 }
 
 }  // namespace ocp::esmf

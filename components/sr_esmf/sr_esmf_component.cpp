@@ -31,7 +31,8 @@ class SrEsmfComponent final : public Component {
                                {"failed_steps", &c.failed_steps}, {"restarts", &c.restarts},
                                {"steps_without_input", &c.steps_without_input}, {"inexact_inputs", &c.inexact_inputs},
                                {"misaligned_gps_fixes", &c.misaligned_gps_fixes},
-                               {"nonfinite_readings", &c.nonfinite_readings}, {"skipped_updates", &c.skipped_updates}})
+                               {"nonfinite_readings", &c.nonfinite_readings}, {"skipped_updates", &c.skipped_updates},
+                               {"reestablished", &c.reestablished}, {"near_misses", &c.near_misses}})
       counters_.emplace_back(ctx.counter(name), value);
     ctx.periodic("step", this, &SrEsmfComponent::step, {.default_rate_hz = 20.0, .description = "a filter step per sensor report received"});
     AircraftSetEstimatorConfig config;
@@ -73,6 +74,7 @@ class SrEsmfComponent final : public Component {
       if (s.block_skipped) status |= msg::kSetBlockSkipped;
       if (s.disjoint) status |= msg::kSetDisjoint;
       if (s.suspect) status |= msg::kSetSuspect;
+      if (s.reestablished) status |= msg::kSetReestablished;
     }
     const Ellipsoid<kAircraftStateDim> e = estimator_->set();
     msg::EllipsoidalSet m;

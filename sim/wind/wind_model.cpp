@@ -151,6 +151,13 @@ DrydenSecondOrderStep dryden_second_order_step(double time_constant_s, double dt
   return out;
 }
 
+double GaussianSource::next_within(double limit) {
+  for (;;) {
+    const double n = next();
+    if (std::abs(n) <= limit) return n;
+  }
+}
+
 double GaussianSource::next() {
   if (has_spare_) {
     has_spare_ = false;
@@ -175,11 +182,19 @@ WindModel::WindModel(const WindParams& params, std::uint64_t seed)
   gust_distance_m_.assign(params_.gusts.size(), 0.0);
   // Stationary start: u ~ N(0, 1), v and w states ~ N(0, I/4). Draw order u, v1, v2, w1, w2
   // (the same order every step uses).
-  u_state_ = noise_.next();
-  v_state_(0) = 0.5 * noise_.next();
-  v_state_(1) = 0.5 * noise_.next();
-  w_state_(0) = 0.5 * noise_.next();
-  w_state_(1) = 0.5 * noise_.next();
+  u_state_ = draw();
+  v_state_(0) = 0.5 * draw();
+  v_state_(1) = 0.5 * draw();
+  w_state_(0) = 0.5 * draw();
+  w_state_(1) = 0.5 * draw();
+}
+
+double WindModel::draw() {
+  return params_.turbulence_bounded ? noise_.next_within(kBoundedSigmas) : noise_.next();
+}
+
+double WindModel::bounded_output(double y) const {
+  return params_.turbulence_bounded ? std::clamp(y, -kBoundedSigmas, kBoundedSigmas) : y;
 }
 
 Eigen::Vector3d WindModel::gusts_at(double t_s) const {
@@ -194,12 +209,17 @@ Eigen::Vector3d WindModel::gusts_at(double t_s) const {
   return sum;
 }
 
-Eigen::Vector3d WindModel::turbulence_ned(double altitude_m, double heading_rad) const {
+Eigen::Vector3d WindModel::unit_outputs() const {
+  return Eigen::Vector3d(bounded_output(u_state_), bounded_output(v_state_(0) + kSqrt3 * v_state_(1)),
+                         bounded_output(w_state_(0) + kSqrt3 * w_state_(1)));
+}
+
+Eigen::Vector3d WindModel::to_ned(const Eigen::Vector3d& unit, double altitude_m, double heading_rad) const {
   const DrydenScales s = dryden_low_altitude_scales(altitude_m, params_.turbulence_w20_mps,
                                                     params_.turbulence_min_altitude_m);
-  const double ug = s.sigma_u_mps * u_state_;
-  const double vg = s.sigma_v_mps * (v_state_(0) + kSqrt3 * v_state_(1));
-  const double wg = s.sigma_w_mps * (w_state_(0) + kSqrt3 * w_state_(1));
+  const double ug = s.sigma_u_mps * unit(0);
+  const double vg = s.sigma_v_mps * unit(1);
+  const double wg = s.sigma_w_mps * unit(2);
   double axis_rad = heading_rad;
   if (params_.turbulence_axes == TurbulenceAxes::kMeanWind) {
     const double horizontal = std::hypot(steady_ned_mps_(0), steady_ned_mps_(1));
@@ -209,6 +229,54 @@ Eigen::Vector3d WindModel::turbulence_ned(double altitude_m, double heading_rad)
   const double sn = std::sin(axis_rad);
   // u_g along the axis, v_g to its right (horizontal), w_g down.
   return Eigen::Vector3d(c * ug - sn * vg, sn * ug + c * vg, wg);
+}
+
+Eigen::Vector3d WindModel::turbulence_ned(double altitude_m, double heading_rad) const {
+  return to_ned(unit_outputs(), altitude_m, heading_rad);
+}
+
+void WindModel::advance_filters(double dt_s, double altitude_m, double airspeed_mps) {
+  // Forming filters over dt with the time constants L / V of this altitude and airspeed.
+  const DrydenScales scales = dryden_low_altitude_scales(altitude_m, params_.turbulence_w20_mps,
+                                                         params_.turbulence_min_altitude_m);
+  const double v_mps = std::max(airspeed_mps, params_.turbulence_min_airspeed_mps);
+  const DrydenFirstOrderStep su = dryden_first_order_step(scales.length_u_m / v_mps, dt_s);
+  const DrydenSecondOrderStep sv = dryden_second_order_step(scales.length_v_m / v_mps, dt_s);
+  const DrydenSecondOrderStep sw = dryden_second_order_step(scales.length_w_m / v_mps, dt_s);
+  const double nu = draw();
+  const Eigen::Vector2d nv(draw(), draw());
+  const Eigen::Vector2d nw(draw(), draw());
+  u_state_ = su.phi * u_state_ + su.gain * nu;
+  v_state_ = (sv.phi * v_state_ + sv.gain * nv).eval();
+  w_state_ = (sw.phi * w_state_ + sw.gain * nw).eval();
+  if (params_.turbulence_bounded) {
+    u_state_ = std::clamp(u_state_, -kBoundedSigmas, kBoundedSigmas);
+    v_state_ = v_state_.cwiseMax(-0.5 * kBoundedSigmas).cwiseMin(0.5 * kBoundedSigmas);
+    w_state_ = w_state_.cwiseMax(-0.5 * kBoundedSigmas).cwiseMin(0.5 * kBoundedSigmas);
+  }
+}
+
+Eigen::Vector3d WindModel::bounded_unit_outputs(double t_s, double altitude_m, double airspeed_mps) {
+  const double period = params_.turbulence_bounded_period_s;
+  if (!grid_started_) {
+    grid_started_ = true;
+    grid_t0_s_ = std::floor(t_s / period) * period;
+    grid_y0_ = unit_outputs();
+    advance_filters(period, altitude_m, airspeed_mps);
+    grid_y1_ = unit_outputs();
+  }
+  // A jump back restarts the grid there (the filters keep their states).
+  if (t_s < grid_t0_s_) {
+    grid_t0_s_ = std::floor(t_s / period) * period;
+  }
+  while (t_s >= grid_t0_s_ + period * (1.0 - 1e-9)) {
+    grid_t0_s_ += period;
+    grid_y0_ = grid_y1_;
+    advance_filters(period, altitude_m, airspeed_mps);
+    grid_y1_ = unit_outputs();
+  }
+  const double f = std::clamp((t_s - grid_t0_s_) / period, 0.0, 1.0);
+  return grid_y0_ + f * (grid_y1_ - grid_y0_);
 }
 
 WindSample WindModel::step(double t_s, double dt_s, double airspeed_mps, double altitude_m,
@@ -230,7 +298,10 @@ WindSample WindModel::step(double t_s, double dt_s, double airspeed_mps, double 
     out.w_ned_mps = w_end_ned_mps_;
     out.turbulence_ned_mps = turbulence_end_ned_mps_;
   } else {
-    out.turbulence_ned_mps = turbulence_ned(altitude_m, heading_rad);
+    out.turbulence_ned_mps =
+        params_.turbulence_bounded
+            ? to_ned(bounded_unit_outputs(t_s, altitude_m, airspeed_mps), altitude_m, heading_rad)
+            : turbulence_ned(altitude_m, heading_rad);
     out.w_ned_mps = steady_ned_mps_ + gusts_at(t_s) + out.turbulence_ned_mps;
   }
 
@@ -242,27 +313,76 @@ WindSample WindModel::step(double t_s, double dt_s, double airspeed_mps, double 
     if (t_end > start) gust_distance_m_[i] += speed * (t_end - std::max(t_s, start));
   }
 
-  // Forming filters over dt with the time constants L / V of this step's altitude and airspeed.
-  const DrydenScales scales = dryden_low_altitude_scales(altitude_m, params_.turbulence_w20_mps,
-                                                         params_.turbulence_min_altitude_m);
-  const double v_mps = std::max(airspeed_mps, params_.turbulence_min_airspeed_mps);
-  const DrydenFirstOrderStep su = dryden_first_order_step(scales.length_u_m / v_mps, dt_s);
-  const DrydenSecondOrderStep sv = dryden_second_order_step(scales.length_v_m / v_mps, dt_s);
-  const DrydenSecondOrderStep sw = dryden_second_order_step(scales.length_w_m / v_mps, dt_s);
-  const double nu = noise_.next();
-  const Eigen::Vector2d nv(noise_.next(), noise_.next());
-  const Eigen::Vector2d nw(noise_.next(), noise_.next());
-  u_state_ = su.phi * u_state_ + su.gain * nu;
-  v_state_ = (sv.phi * v_state_ + sv.gain * nv).eval();
-  w_state_ = (sw.phi * w_state_ + sw.gain * nw).eval();
-
-  turbulence_end_ned_mps_ = turbulence_ned(altitude_m, heading_rad);
+  if (params_.turbulence_bounded) {
+    turbulence_end_ned_mps_ =
+        to_ned(bounded_unit_outputs(t_end, altitude_m, airspeed_mps), altitude_m, heading_rad);
+  } else {
+    advance_filters(dt_s, altitude_m, airspeed_mps);
+    turbulence_end_ned_mps_ = turbulence_ned(altitude_m, heading_rad);
+  }
   w_end_ned_mps_ = steady_ned_mps_ + gusts_at(t_end) + turbulence_end_ned_mps_;
   t_end_s_ = t_end;
   chained_ = true;
 
   out.wdot_ned_mps2 = (w_end_ned_mps_ - out.w_ned_mps) / dt_s;
   return out;
+}
+
+namespace {
+
+// Bound on the change of a forming filter's unit output y = c s over one grid period under
+// the saturations: s' = sat(phi s + gain n), |n_j| <= 3, |s_j| <= s_max_j, sat 1-Lipschitz per
+// component and the output clip 1-Lipschitz, so |y' - y| <= sum_i |c_i| (sum_j |phi - I|_ij
+// s_max_j + 3 sum_j |gain_ij|). Linear interpolation between the grid points changes y over any
+// interval up to the period by at most that much.
+double first_order_period_change(double time_constant_s, double period_s) {
+  const DrydenFirstOrderStep f = dryden_first_order_step(time_constant_s, period_s);
+  return std::abs(f.phi - 1.0) * 3.0 + 3.0 * std::abs(f.gain);
+}
+
+double second_order_period_change(double time_constant_s, double period_s) {
+  const DrydenSecondOrderStep f = dryden_second_order_step(time_constant_s, period_s);
+  const Eigen::Matrix2d a = f.phi - Eigen::Matrix2d::Identity();
+  const double c[2] = {1.0, kSqrt3};
+  double out = 0.0;
+  for (int i = 0; i < 2; ++i)
+    out += c[i] * (std::abs(a(i, 0)) * 1.5 + std::abs(a(i, 1)) * 1.5 +
+                   3.0 * (std::abs(f.gain(i, 0)) + std::abs(f.gain(i, 1))));
+  return std::min(out, 6.0);  // the output clip: |y| <= 3
+}
+
+}  // namespace
+
+TurbulenceEnvelope bounded_turbulence_envelope(double w20, double min_altitude_m,
+                                               double max_altitude_m, double min_airspeed_mps,
+                                               double max_airspeed_mps, double period_s,
+                                               double max_turn_rate_radps,
+                                               double altitude_clamp_m, double margin) {
+  TurbulenceEnvelope e;
+  e.period_s = period_s;
+  if (!(w20 > 0.0)) return e;
+  constexpr int kGrid = 24;
+  for (int i = 0; i <= kGrid; ++i) {
+    const double h = min_altitude_m + (max_altitude_m - min_altitude_m) * i / kGrid;
+    const DrydenScales s = dryden_low_altitude_scales(h, w20, altitude_clamp_m);
+    const double magnitude = 3.0 * std::sqrt(s.sigma_u_mps * s.sigma_u_mps +
+                                             s.sigma_v_mps * s.sigma_v_mps +
+                                             s.sigma_w_mps * s.sigma_w_mps);
+    e.magnitude_mps = std::max(e.magnitude_mps, magnitude);
+    for (int j = 0; j <= kGrid; ++j) {
+      const double v = min_airspeed_mps + (max_airspeed_mps - min_airspeed_mps) * j / kGrid;
+      const double du = s.sigma_u_mps * first_order_period_change(s.length_u_m / v, period_s);
+      const double dv = s.sigma_v_mps * second_order_period_change(s.length_v_m / v, period_s);
+      const double dw = s.sigma_w_mps * second_order_period_change(s.length_w_m / v, period_s);
+      // The components' change, then the axes' rotation with the heading over the period.
+      const double change = std::sqrt(du * du + dv * dv + dw * dw) +
+                            max_turn_rate_radps * period_s * magnitude;
+      e.period_change_mps = std::max(e.period_change_mps, change);
+    }
+  }
+  e.magnitude_mps *= margin;
+  e.period_change_mps *= margin;
+  return e;
 }
 
 }  // namespace ocp::sim

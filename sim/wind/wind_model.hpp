@@ -91,6 +91,16 @@ struct WindParams {
   double turbulence_min_altitude_m = 3.048;  // altitude clamp (10 ft): L_w = h must stay > 0
   double turbulence_min_airspeed_mps = 1.0;  // airspeed clamp for the time constants L / V
   TurbulenceAxes turbulence_axes = TurbulenceAxes::kFlightPath;
+  // Bounded mode (for set-membership filters, as the sensors have one): the forming filters are
+  // advanced on a grid of turbulence_bounded_period_s (their exact discretisation over it),
+  // driven by white noise truncated to |n| <= 3 per component, their unit-variance states
+  // saturated at three stationary standard deviations (u: 3; v, w: 1.5 each) and their outputs
+  // at 3; between grid points the turbulence is linear in time. So every component is within
+  // 3 sigma and the turbulence changes by a bounded amount over any interval up to the period
+  // (bounded_turbulence_envelope()). The spectrum is Dryden's but for the rare saturations and
+  // above 1 / period (wavelengths under V period, 1.25 m at 25 m/s and 0.05 s).
+  bool turbulence_bounded = false;
+  double turbulence_bounded_period_s = 0.05;
 };
 
 /// Throws std::invalid_argument naming the field (e.g. "gusts[1].duration_s") and its value when
@@ -141,6 +151,23 @@ struct DrydenSecondOrderStep {
 };
 DrydenSecondOrderStep dryden_second_order_step(double time_constant_s, double dt_s);
 
+/// What the bounded turbulence mode guarantees over a flight envelope: the turbulence vector's
+/// magnitude and how much it can change over any interval up to the grid period, whatever the
+/// altitude and airspeed in the envelope and whatever the heading does at up to
+/// max_turn_rate_radps (the flight-path axes rotate with it). Derived from the saturations and
+/// each forming filter's transition and gain over the period (worst case over a grid of the
+/// envelope, times `margin` for the slow drift of the intensities with altitude).
+struct TurbulenceEnvelope {
+  double magnitude_mps = 0.0;        ///< |turbulence| <= this [m/s]
+  double period_change_mps = 0.0;    ///< |turbulence(t + tau) - turbulence(t)| <= this, tau <= period
+  double period_s = 0.0;
+};
+TurbulenceEnvelope bounded_turbulence_envelope(double w20_mps, double min_altitude_m,
+                                               double max_altitude_m, double min_airspeed_mps,
+                                               double max_airspeed_mps, double period_s = 0.05,
+                                               double max_turn_rate_radps = 0.6,
+                                               double altitude_clamp_m = 3.048, double margin = 1.1);
+
 /// White noise for the forming filters: std::mt19937_64 (fully specified by the standard) and
 /// Box-Muller written out here, so a seed gives the same sequence with any standard library
 /// (given the same libm log/sin/cos, which glibc computes to within an ulp).
@@ -148,6 +175,8 @@ class GaussianSource {
  public:
   explicit GaussianSource(std::uint64_t seed) : engine_(seed) {}
   double next();
+  /// A draw of the normal distribution truncated to [-limit, limit] (redrawn beyond it).
+  double next_within(double limit);
 
  private:
   std::mt19937_64 engine_;
@@ -190,6 +219,18 @@ class WindModel {
  private:
   Eigen::Vector3d gusts_at(double t_s) const;
   Eigen::Vector3d turbulence_ned(double altitude_m, double heading_rad) const;
+  Eigen::Vector3d to_ned(const Eigen::Vector3d& unit, double altitude_m, double heading_rad) const;
+  double draw();                           // the forming filters' white noise (truncated when bounded)
+  double bounded_output(double y) const;   // the output clip of the bounded mode
+  // Bounded mode: the unit outputs at the grid points either side of t, advancing the filters
+  // over the grid (with the time constants of this altitude and airspeed) as t reaches them.
+  Eigen::Vector3d bounded_unit_outputs(double t_s, double altitude_m, double airspeed_mps);
+  Eigen::Vector3d unit_outputs() const;    // of the current states
+  void advance_filters(double dt_s, double altitude_m, double airspeed_mps);
+  static constexpr double kBoundedSigmas = 3.0;
+  bool grid_started_ = false;
+  double grid_t0_s_ = 0.0;                 // the grid point at or before the current time
+  Eigen::Vector3d grid_y0_ = Eigen::Vector3d::Zero(), grid_y1_ = Eigen::Vector3d::Zero();
 
   WindParams params_;
   Eigen::Vector3d steady_ned_mps_;

@@ -514,3 +514,55 @@ TEST(WindModel, SteadyWindOnlyDriftsTheTrimAndAnUpdraftRaisesTheAngleOfAttack) {
 
 }  // namespace
 }  // namespace ocp::sim
+
+namespace ocp::sim {
+namespace {
+
+// The bounded mode keeps the turbulence within its magnitude and every change over up to one
+// grid period within the envelope, over long runs through changing altitude, airspeed and
+// heading.
+TEST(BoundedTurbulence, StaysInsideItsEnvelopeThroughChangingAltitudeAirspeedAndHeading) {
+  for (const double w20 : {w20_mps(TurbulenceSeverity::kLight), w20_mps(TurbulenceSeverity::kModerate)}) {
+    WindParams p;
+    p.turbulence_w20_mps = w20;
+    p.turbulence_bounded = true;
+    const double dt = 0.01;
+    const TurbulenceEnvelope env = bounded_turbulence_envelope(w20, 50.0, 200.0, 18.0, 35.0, 0.05, 0.6);
+    ASSERT_GT(env.magnitude_mps, 0.0);
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      WindModel m(p, seed);
+      std::vector<Eigen::Vector3d> w;
+      double worst_window = 0.0, worst_magnitude = 0.0;
+      for (int k = 0; k < 60000; ++k) {  // 10 minutes
+        const double t = k * dt;
+        const double h = 125.0 + 75.0 * std::sin(t / 40.0);
+        const double v = 26.5 + 8.5 * std::sin(t / 17.0);
+        const double psi = 0.5 * t;  // turning at 0.5 rad/s
+        w.push_back(m.step(t, dt, v, h, psi).turbulence_ned_mps);
+        worst_magnitude = std::max(worst_magnitude, w.back().norm());
+        for (int back = 1; back <= 5 && back <= k; ++back)  // windows of 0.01 .. 0.05 s
+          worst_window = std::max(worst_window, (w[k] - w[k - back]).norm());
+      }
+      EXPECT_LE(worst_magnitude, env.magnitude_mps) << "seed " << seed;
+      EXPECT_LE(worst_window, env.period_change_mps) << "seed " << seed;
+      // Not vacuous: the process reaches a fair share of its bounds.
+      EXPECT_GT(worst_magnitude, 0.3 * env.magnitude_mps);
+      EXPECT_GT(worst_window, 0.1 * env.period_change_mps);
+    }
+  }
+}
+
+TEST(BoundedTurbulence, HasTheDrydenIntensityButForTheSaturations) {
+  WindParams p;
+  p.turbulence_w20_mps = w20_mps(TurbulenceSeverity::kModerate);
+  p.turbulence_bounded = true;
+  WindModel m(p, 11);
+  const DrydenScales s = dryden_low_altitude_scales(100.0, p.turbulence_w20_mps, p.turbulence_min_altitude_m);
+  double sum2 = 0.0;
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) sum2 += std::pow(m.step(k * 0.01, 0.01, 25.0, 100.0, 0.0).turbulence_ned_mps(2), 2);
+  EXPECT_NEAR(std::sqrt(sum2 / n), s.sigma_w_mps, 0.15 * s.sigma_w_mps);
+}
+
+}  // namespace
+}  // namespace ocp::sim
