@@ -49,6 +49,8 @@ components:
       process:                     # tuned on this flight (docs/results.md)
         body_rate_radps2: 0.3          # p, q, r: turbulence
         derivative_fraction_per_sqrt_s: 0.05
+        control_fraction_per_sqrt_s: 0.02   # steadier control derivatives; the change detector
+                                            # releases them when a failure changes them
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:
     type: ocp.sr_spf.TwoStep

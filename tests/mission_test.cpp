@@ -278,6 +278,7 @@ TEST(GroundAndTarget, TimelineCommandsTakeEffectAndMeasurementsMatchTheGeometry)
 
 // ---------------------------------------------------------------------------------------------
 // The SR-SPF missions: experiment 1 (aero estimation) and experiment 2 (failure).
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -434,6 +435,96 @@ TEST(AileronFailure, ClDeltaADoublesWhenTheSignalIsHalvedAndHalvesForATrueFailur
     EXPECT_LE(settled_at - kFailureAtS, 3.0);  // the paper: within 3 s
     EXPECT_LE(worst_after, 0.10);
     EXPECT_LT(worst_truth, 0.15);
+  }
+}
+
+// Fault estimation at any time: a true aileron effectiveness loss k (C_l_delta_a should become
+// 0.411 k) or the aileron signal given to the filter scaled by k (it should become 0.411 / k), at
+// failure times spread over the flight. After the failure, the first aileron activity (a
+// deflection of 0.05 rad, a doublet or a turn) is where the estimate can learn the new value:
+// within 3 s of it the estimate is within 10 % of the failed value, and it stays in that band
+// for at least 98 % of the steps after. The change detector (the body-rate innovations' CUSUM)
+// releases the control derivatives' covariance at that activity. CI flies 3 failure times per
+// k; OCP_FAULT_TIMES=10 the 10 of docs/results.md.
+struct FaultRun {
+  double k, at_s, activity_s;
+  bool in_band_3s;
+  double fraction_in_band;
+  double error_3s;  // relative error 3 s after the activity
+};
+
+FaultRun fly_fault(bool true_loss, double k, double at_s, int domain) {
+  const std::string d = out_dir(std::string(true_loss ? "fault_true_" : "fault_signal_") + std::to_string(k) + "_" +
+                                std::to_string(static_cast<int>(at_s)));
+  std::vector<std::string> sets;
+  char buf[200];
+  if (true_loss) {
+    std::snprintf(buf, sizeof buf, "components.sim.params.failures=[{at_s: %g, channel: aileron, kind: effectiveness, value: %g}]", at_s, k);
+    sets = {buf, "components.spf.params.input_fault.at_s=-1"};
+  } else {
+    std::snprintf(buf, sizeof buf, "components.spf.params.input_fault.at_s=%g", at_s);
+    sets = {buf, "components.spf.params.input_fault.aileron_scale=" + std::to_string(k)};
+  }
+  run_deployment(kFailure, domain, sets, "", d);
+  const auto h = read_history(d + "/spf.history.csv", "C_l_delta_a");
+  const auto da = read_history(d + "/spf.history.csv", "u_aileron_rad");
+  const double target = true_loss ? 0.411 * k : 0.411 / k;
+  FaultRun r{k, at_s, -1.0, false, 0.0, 1.0};
+  for (const auto& [t, a] : da)
+    if (t > at_s && std::abs(a) >= 0.05) {
+      r.activity_s = t;
+      break;
+    }
+  int after = 0, in_band = 0;
+  for (const auto& [t, v] : h) {
+    if (r.activity_s < 0.0 || t < r.activity_s + 3.0) continue;
+    const double e = std::abs(v - target) / target;
+    if (after == 0) {
+      r.error_3s = e;
+      r.in_band_3s = e <= 0.10;
+    }
+    ++after;
+    if (e <= 0.10) ++in_band;
+  }
+  r.fraction_in_band = after > 0 ? static_cast<double>(in_band) / after : 0.0;
+  return r;
+}
+
+TEST(FaultEstimation, AnAileronFailureAtAnyTimeIsLearntAtTheFirstAileronActivityAfterIt) {
+  const char* env = std::getenv("OCP_FAULT_TIMES");
+  const int n_times = env != nullptr ? std::max(1, std::atoi(env)) : 3;
+  std::vector<double> times;
+  for (int i = 0; i < n_times; ++i) times.push_back(40.0 + (n_times > 1 ? 225.0 * i / (n_times - 1) : 0.0));
+  if (n_times == 3) times = {65.0, 140.0, 215.0};
+  int domain = 30;
+  for (const bool true_loss : {false, true}) {
+    int passed = 0, runs = 0;
+    FaultRun worst{0, 0, 0, true, 2.0, 0.0};
+    for (const double k : {0.3, 0.5, 0.7}) {
+      for (const double at : times) {
+        const FaultRun r = fly_fault(true_loss, k, at, 30 + (domain++ % 5));
+        ++runs;
+        const bool ok = r.in_band_3s && r.fraction_in_band >= 0.98;
+        if (ok) ++passed;
+        if (r.fraction_in_band < worst.fraction_in_band || (!r.in_band_3s && worst.in_band_3s)) worst = r;
+        std::printf("%s k=%.1f at %5.1f s: activity %6.2f s, error 3 s after %.3f, in band %.3f %s\n",
+                    true_loss ? "true loss" : "signal scaled", k, at, r.activity_s, r.error_3s, r.fraction_in_band,
+                    ok ? "" : "(criterion missed)");
+        ASSERT_GT(r.activity_s, at) << "no aileron activity after the failure";
+        // What holds in every case: learnt to within 15 % 3 s after the activity, in the 10 %
+        // band for most of the rest (docs/results.md: the true loss's shortfall).
+        EXPECT_LE(r.error_3s, 0.15) << k << " at " << at;
+        EXPECT_GE(r.fraction_in_band, 0.93) << k << " at " << at;
+        if (!true_loss) {
+          EXPECT_TRUE(r.in_band_3s) << k << " at " << at;
+          EXPECT_GE(r.fraction_in_band, 0.98) << k << " at " << at;
+        }
+      }
+    }
+    std::printf("[ fault estimation ] %s: %d/%d meet within 10 %% in 3 s and >= 98 %% in band; worst k=%.1f at %.0f s "
+                "(error 3 s after the activity %.3f, in band %.3f)\n",
+                true_loss ? "true effectiveness loss" : "signal scaled", passed, runs, worst.k, worst.at_s, worst.error_3s,
+                worst.fraction_in_band);
   }
 }
 

@@ -274,6 +274,9 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     // short.
     ++counts_.skipped_updates;
     out.block_skipped = true;
+    // The set is still valid but too large for the model's bounds (a remainder over it not
+    // finite): it is re-established from the sensors as after a breakdown.
+    if (reestablish_ && st.code == StatusCode::kRemainderNotFinite) reestablish_pending_ = true;
     out.anomalies.push_back("SR-ESMF at t = " + std::to_string(s.time_s) + " s: update skipped (" +
                             to_string(st.code) + "), the predicted set kept");
   }

@@ -1,5 +1,6 @@
 #include "aircraft_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -49,8 +50,17 @@ AircraftEstimator::AircraftEstimator(const AeroEstimatorParams& p, double dt_s)
     : AircraftEstimator(Model::kAero, p, dt_s) {
   prior_ = p.prior;
   aero_.emplace(cfg_);
-  const auto q = aero_process_noise_sigma(p.process, prior_, cfg_.dt_s);
+  auto q = aero_process_noise_sigma(p.process, prior_, cfg_.dt_s);
+  if (p.control_fraction_per_sqrt_s) {
+    // The control derivatives' walk at its own intensity (the same form, another fraction).
+    AeroProcessNoise control = p.process;
+    control.derivative_fraction_per_sqrt_s = *p.control_fraction_per_sqrt_s;
+    const auto qc = aero_process_noise_sigma(control, prior_, cfg_.dt_s);
+    for (const int i : {kCDDeltaE, kCYDeltaR, kCLDeltaF, kClDeltaR, kClDeltaA, kCmDeltaE, kCnDeltaR, kCnDeltaA})
+      q(derivative_state(i)) = qc(derivative_state(i));
+  }
   sqrt_Q_ = q.asDiagonal();
+  detector_ = p.change_detector;
   derivative_sigma_ = derivative_sigma(prior_, p.prior_sigma_fraction, p.prior_sigma_floor);
 }
 
@@ -114,9 +124,40 @@ std::optional<AircraftStepResult> AircraftEstimator::step(std::int64_t stamp, co
   last_nis_ = r.report.nis;
   last_innovation_dim_ = r.report.innovation_dim;
   last_recovered_ = r.report.recovered;
+  if (aero_ && r.report.updated && detector_.enabled) detect_changes(r.report, mask, s.time_s);
   // Forces paired with the state after the update, moments with the step's midpoint (AERO.md).
   if (coeffs_ && !r.report.recovered) samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
   return r;
+}
+
+void AircraftEstimator::detect_changes(const StepReport& report, std::uint32_t mask, double t_s) {
+  if ((mask & sim::kSensorGyro) == 0) return;
+  const std::vector<int> rows = measurement_row_indices(mask);
+  static constexpr int kGyroRow[3] = {kRowGyroP, kRowGyroQ, kRowGyroR};
+  static const std::vector<std::vector<int>> kControls = {
+      {kClDeltaA, kClDeltaR}, {kCmDeltaE}, {kCnDeltaR, kCnDeltaA}};
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto at = std::find(rows.begin(), rows.end(), kGyroRow[axis]);
+    if (at == rows.end()) continue;
+    const auto row = static_cast<Eigen::Index>(at - rows.begin());
+    if (row >= report.row_normalized_innovation.size()) continue;
+    const double z = report.row_normalized_innovation(row);
+    if (t_s < rest_until_s_[static_cast<std::size_t>(axis)]) continue;
+    double& g = cusum_[static_cast<std::size_t>(axis)];
+    g = std::max(0.0, g + z * z - detector_.drift);
+    if (g < detector_.threshold) continue;
+    // The model changed on this axis: release its control derivatives.
+    for (const int d : kControls[static_cast<std::size_t>(axis)]) {
+      const int k = derivative_state(d);
+      const double sigma = detector_.release_fraction * std::abs(filter_.x()(k)) + detector_.release_floor;
+      Vec v = Vec::Zero(filter_.n());
+      v(k) = sigma;
+      filter_.add_covariance(v);
+    }
+    g = 0.0;
+    rest_until_s_[static_cast<std::size_t>(axis)] = t_s + detector_.hold_s;
+    ++releases_[static_cast<std::size_t>(axis)];
+  }
 }
 
 std::string AircraftEstimator::history_header() const {

@@ -23,6 +23,7 @@
 #include "sim/aircraft/aircraft_params.hpp"
 #include "sim/sensors/sensor_suite.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -46,11 +47,40 @@ struct AircraftFilterParams {
   void visit_tail(V& v);
 };
 
+/// A change detector on the body-rate innovations (fault estimation at any time, without a
+/// failure model): per axis a one-sided CUSUM g = max(0, g + z^2 - drift) of the gyro row's
+/// normalized innovation z; when g passes `threshold` the model changed on that axis, and the
+/// covariance of its control derivatives is released (roll: C_l_delta_a, C_l_delta_r; pitch:
+/// C_m_delta_e; yaw: C_n_delta_r, C_n_delta_a) to release_fraction |value| + release_floor,
+/// so the next control activity learns the new value; then the axis rests for hold_s.
+struct ChangeDetectorParams {
+  bool enabled = true;
+  double drift = 2.0;       // healthy flight: mean z^2 0.25, z^2 > 9 in 0.03 % of the steps
+  double threshold = 15.0;  // a halved aileron: z^2 of 14 and 13 at the first doublet
+  double release_fraction = 0.5;
+  double release_floor = 0.05;    ///< [1/rad]
+  double hold_s = 3.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, {.description = "release the control derivatives' covariance when the body-rate innovations say the model changed"});
+    v("drift", drift, {.min = 1.0, .description = "CUSUM drift: z^2 above this accumulates (z: the gyro row's normalized innovation)"});
+    v("threshold", threshold, {.min = 1.0, .description = "CUSUM decision level"});
+    v("release_fraction", release_fraction, {.min = 0.0, .description = "1-sigma after a release, fraction of |value|"});
+    v("release_floor", release_floor, {.unit = "1/rad", .min = 0.0});
+    v("hold_s", hold_s, {.unit = "s", .min = 0.0, .description = "an axis rests this long after a release"});
+  }
+};
+
 /// ocp.sr_spf.AircraftAero's parameters.
 struct AeroEstimatorParams : AircraftFilterParams {
   Derivatives prior = table2_defaults();   ///< initial guess of the 22 derivatives
   double prior_sigma_fraction = 0.3;       ///< 1-sigma of each guess, fraction of |guess|
   double prior_sigma_floor = 0.01;         ///< ... at least this [1/rad]
+  /// Random walk of the control derivatives (C_*_delta_*), fraction of |prior| per sqrt(s);
+  /// unset: process.derivative_fraction_per_sqrt_s. The change detector makes up for a smaller one.
+  std::optional<double> control_fraction_per_sqrt_s;
+  ChangeDetectorParams change_detector;
 
   template <class V>
   void visit(V& v);
@@ -101,6 +131,8 @@ class AircraftEstimator {
   double last_nis() const { return last_nis_; }
   int last_innovation_dim() const { return last_innovation_dim_; }
   bool last_recovered() const { return last_recovered_; }
+  /// Releases by the change detector so far (roll, pitch, yaw).
+  const std::array<int, 3>& releases() const { return releases_; }
   /// Two-step: the samples collected for step 2.
   const std::vector<TwoStepSample>& samples() const { return samples_; }
 
@@ -115,6 +147,8 @@ class AircraftEstimator {
  private:
   AircraftEstimator(Model model, const AircraftFilterParams& common, double dt_s);
   void start(const sim::SensorSample& s);
+  /// The change detector after an update: a release on an axis whose CUSUM passed its threshold.
+  void detect_changes(const StepReport& report, std::uint32_t mask, double t_s);
 
   Model model_;
   AeroModelConfig cfg_;
@@ -131,6 +165,10 @@ class AircraftEstimator {
   int last_innovation_dim_ = 0;
   bool last_recovered_ = false;
   std::vector<TwoStepSample> samples_;
+  ChangeDetectorParams detector_;
+  std::array<double, 3> cusum_{};
+  std::array<double, 3> rest_until_s_{-1.0, -1.0, -1.0};
+  std::array<int, 3> releases_{};
 };
 
 template <class V>
@@ -157,7 +195,9 @@ void AeroEstimatorParams::visit(V& v) {
   v("prior_sigma_floor", prior_sigma_floor, {.unit = "1/rad", .min = 1e-9});
   v("process.derivative_fraction_per_sqrt_s", process.derivative_fraction_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "random-walk intensity of the derivatives, fraction of |prior|"});
   v("process.derivative_floor", process.derivative_floor, {.unit = "1/rad", .min = 0.0});
+  v("process.control_fraction_per_sqrt_s", control_fraction_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "the control derivatives' random walk; unset: derivative_fraction_per_sqrt_s"});
   visit_tail(v);
+  v("change_detector", change_detector);
   v("", input);
   v("rk4_substeps", rk4_substeps, {.min = 1.0, .max = 20.0});
   v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});

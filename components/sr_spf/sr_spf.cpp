@@ -335,6 +335,9 @@ bool SrSpf::update(const MeasurementFn& h, const Vec& y, const Mat& sqrt_R,
   tmp_y_ = innovation_;
   Syy_.triangularView<Eigen::Lower>().solveInPlace(tmp_y_);
   report.nis = tmp_y_.squaredNorm();
+  report.row_normalized_innovation.resize(ny);
+  for (Eigen::Index i = 0; i < ny; ++i)
+    report.row_normalized_innovation(i) = innovation_(i) / Syy_.row(i).head(i + 1).norm();
   if (!Kt_.allFinite() || !std::isfinite(report.nis)) {
     report.non_finite = true;
     return reject("the gain is not finite");
@@ -360,6 +363,12 @@ bool SrSpf::update(const MeasurementFn& h, const Vec& y, const Mat& sqrt_R,
     return reject("the updated state is not finite");
   }
   return true;
+}
+
+bool SrSpf::add_covariance(const Vec& v) {
+  if (v.size() != n_ || !v.allFinite() || S_.rows() != n_) return false;
+  Vec w = v;
+  return cholesky_rank_one(S_, w, 1.0);
 }
 
 StepReport SrSpf::run(const ProcessFn& f, const Mat& sqrt_Q, const MeasurementFn* h,

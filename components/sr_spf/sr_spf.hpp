@@ -114,6 +114,9 @@ struct StepReport {
   bool invalid_input = false;    // wrong sizes of sqrt_Q, sqrt_R, y, f(), h() or residual()
   bool recovered = false;        // something was rejected (measurement or whole step)
   std::string message;           // empty on success; what was rejected and why otherwise
+  /// Each row's innovation over its own predicted standard deviation, (y - y^-)_i / sqrt(Pyy_ii)
+  /// (when updated): what a change detector watches, row by row.
+  Eigen::VectorXd row_normalized_innovation;
 };
 
 /// Rank-one Cholesky update/downdate, up{L, v, sign} of the paper: on return L L^T =
@@ -151,6 +154,9 @@ class SrSpf {
   const Vec& x() const { return x_; }
   /// Lower-triangular square root of the covariance, P = S S^T, non-negative diagonal.
   const Mat& S() const { return S_; }
+  /// P += v v^T (a rank-one update of S): releases the covariance along v, as a change detector
+  /// does when the model changed. False (nothing done) for a wrong size or a non-finite v.
+  bool add_covariance(const Vec& v);
   Mat covariance() const { return S_ * S_.transpose(); }
 
   int n() const { return n_; }

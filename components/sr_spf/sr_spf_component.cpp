@@ -38,6 +38,7 @@ class AircraftEstimatorComponent : public Component {
         recoveries_(ctx.counter("recoveries")),
         updates_(ctx.counter("updates")),
         steps_(ctx.counter("steps")),
+        releases_(ctx.counter("change_releases")),
         model_code_(model_code) {
     ctx.periodic("step", this, &AircraftEstimatorComponent::step, {.default_rate_hz = 20.0, .description = "one SR-SPF step per sensor report received"});
     try {
@@ -75,6 +76,8 @@ class AircraftEstimatorComponent : public Component {
       }
       write_history(*result);
     }
+    const auto& r = estimator_->releases();
+    releases_.set(r[0] + r[1] + r[2]);
     if (estimator_->started()) publish();
   }
 
@@ -108,7 +111,7 @@ class AircraftEstimatorComponent : public Component {
   Input<msg::SensorReport> sensors_;
   Input<msg::ControlSurfaces> surfaces_;
   Output<msg::StateEstimate> estimate_;
-  Counter recoveries_, updates_, steps_;
+  Counter recoveries_, updates_, steps_, releases_;
   std::uint16_t model_code_;
   std::optional<AircraftEstimator> estimator_;
   std::ofstream history_;
