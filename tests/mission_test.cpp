@@ -383,20 +383,89 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
     EXPECT_NEAR(two.at(key).first, kTable2.at(key), 0.1 * std::abs(kTable2.at(key))) << key;
 }
 
-// The same with another truth: the simulator flies different derivatives, the estimates follow.
-TEST(AeroEstimation, AnotherTruthMovesTheEstimates) {
+// The same with another truth, away from the filter's guesses (the deployment's prior): the
+// simulator flies other derivatives, the estimates follow them, not the default truth.
+TEST(AeroEstimation, AnotherTruthAwayFromTheGuessesMovesTheEstimates) {
   const std::string d = out_dir("aero2");
-  run_deployment(kAero, 24, {"components.sim.params.aircraft.C_l_p=-0.45",
-                             "components.sim.params.aircraft.C_m_alpha=-0.8",
-                             "components.sim.params.aircraft.C_n_r=-0.03"}, "", d);
+  const std::map<std::string, double> truth{{"C_l_p", -0.75}, {"C_m_alpha", -0.75}, {"C_n_r", -0.035}};
+  const std::map<std::string, double> guess{{"C_l_p", -0.45}, {"C_m_alpha", -1.3}, {"C_n_r", -0.024}};  // aero_estimation.yaml
+  std::vector<std::string> sets;
+  for (const auto& [key, value] : truth) sets.push_back("components.sim.params.aircraft." + key + "=" + std::to_string(value));
+  run_deployment(kAero, 24, sets, "", d);
   const auto t = read_table(d + "/spf.derivatives.md");
   ASSERT_EQ(t.size(), 22u);
-  for (const auto& [key, truth] : std::map<std::string, double>{{"C_l_p", -0.45}, {"C_m_alpha", -0.8}, {"C_n_r", -0.03}}) {
+  for (const auto& [key, value] : truth) {
     const auto [v, s2] = t.at(key);
-    std::printf("%s: %.4f +- %.4f (truth %.3f, default %.3f)\n", key.c_str(), v, s2, truth, kTable2.at(key));
-    EXPECT_LE(std::abs(v - truth), s2) << key;
-    EXPECT_LT(std::abs(v - truth), std::abs(v - kTable2.at(key))) << key;  // nearer the new truth
+    std::printf("%s: %.4f +- %.4f (truth %.3f, guess %.3f, default %.3f)\n", key.c_str(), v, s2, value, guess.at(key), kTable2.at(key));
+    EXPECT_LE(std::abs(v - value), s2) << key;
+    EXPECT_LT(std::abs(v - value), 0.1 * std::abs(value)) << key;
+    EXPECT_LT(std::abs(v - value), std::abs(v - kTable2.at(key))) << key;  // nearer the new truth
+    EXPECT_LT(std::abs(v - value), 0.3 * std::abs(guess.at(key) - value)) << key;  // well away from the guess
   }
+}
+
+// Experiment 1 from guesses whose prior 2-sigma bound excludes the truth for every derivative
+// (each guess 1.5 or 0.6 times the truth, 1-sigma 15 % of the guess, at least 0.001): the estimates must move
+// to the truth on the evidence of the flight. A filter that never updates (every sensor off)
+// keeps its guesses and fails the same criteria.
+std::map<std::string, double> far_guesses() {
+  std::map<std::string, double> g;
+  for (int i = 0; i < spf::kNumDerivatives; ++i) {
+    const std::string& key = spf::table2_keys()[static_cast<std::size_t>(i)];
+    g[key] = kTable2.at(key) * (i % 2 == 0 ? 1.5 : 0.6);
+  }
+  return g;
+}
+
+struct FarGuessResult {
+  int inside = 0, nearer = 0, smaller_bound = 0;
+  std::string not_nearer, not_smaller;
+};
+
+FarGuessResult fly_far_guesses(const std::string& name, int domain, const std::vector<std::string>& extra) {
+  const std::string d = out_dir(name);
+  const auto g = far_guesses();
+  std::vector<std::string> sets{"components.spf.params.prior_sigma_fraction=0.15",
+                                "components.spf.params.prior_sigma_floor=0.001"};
+  for (const auto& [key, value] : g) sets.push_back("components.spf.params.prior." + key + "=" + std::to_string(value));
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  run_deployment(kAero, domain, sets, "", d);
+  const auto t = read_table(d + "/spf.derivatives.md");
+  EXPECT_EQ(t.size(), 22u);
+  FarGuessResult r;
+  for (const auto& [key, vs] : t) {
+    const double truth = kTable2.at(key), guess = g.at(key);
+    const double prior_two_sigma = 2.0 * std::max(0.15 * std::abs(guess), 0.001);
+    EXPECT_GT(std::abs(guess - truth), prior_two_sigma) << key << ": the prior already holds the truth";
+    if (std::abs(vs.first - truth) <= vs.second) ++r.inside;
+    if (std::abs(vs.first - truth) < std::abs(guess - truth)) ++r.nearer; else r.not_nearer += key + " ";
+    if (vs.second < prior_two_sigma) ++r.smaller_bound; else r.not_smaller += key + " ";
+  }
+  std::printf("%s: %d/22 inside 2 sigma, %d/22 nearer the truth than the guess (not: %s), %d/22 with a smaller bound (not: %s)\n",
+              name.c_str(), r.inside, r.nearer, r.not_nearer.c_str(), r.smaller_bound, r.not_smaller.c_str());
+  return r;
+}
+
+TEST(AeroEstimation, FromGuessesWhosePriorExcludesTheTruthEveryDerivativeMovesToIt) {
+  const FarGuessResult r = fly_far_guesses("aero_far", 27, {});
+  EXPECT_GE(r.inside, 20);
+  // C_L_delta_f is never excited (the flap does not move); C_L_q is the known bias
+  // (docs/results.md): the other 20 end nearer the truth than their guess.
+  EXPECT_GE(r.nearer, 20);
+  // The bound shrinks for the derivatives the flight excites most (the random walk widens the
+  // others: measured 11 of 22; C_L_q, C_m_q, C_L_delta_f, C_Y_p, ... grow).
+  EXPECT_GE(r.smaller_bound, 10);
+}
+
+TEST(AeroEstimation, AFilterThatNeverUpdatesFailsTheSameCriteria) {
+  std::vector<std::string> off;
+  for (const char* sensor : {"gyro", "accel", "air_data", "baro", "gps", "attitude"})
+    off.push_back(std::string("components.sim.params.sensors.") + sensor + ".enabled=false");
+  const FarGuessResult r = fly_far_guesses("aero_never", 28, off);
+  // Its 2-sigma bounds grow with the random walk until most hold the truth (measured 18 of 22):
+  // that criterion alone cannot tell it from a working filter; these can.
+  EXPECT_LT(r.nearer, 12);
+  EXPECT_EQ(r.smaller_bound, 0);
 }
 
 // Experiment 2: the aileron signal given to the filter is halved at 152 s: C_l_delta_a doubles,
