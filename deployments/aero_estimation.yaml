@@ -46,13 +46,18 @@ components:
         C_n_delta_r: 0.034
         C_n_delta_a: -0.017
       prior_sigma_fraction: 0.3
-      process:                     # tuned on this flight (docs/results.md)
+      plant_step_s: 0.01           # the simulator's step: its input timing reproduced exactly
+      input_delay_s: 0
+      process:                     # docs/results.md, "Tuning"
+        airspeed_mps2: 2.1             # V, alpha, beta: light Dryden turbulence at 100 m and
+        flow_angle_radps: 0.12         # 25 m/s, its rms change per 0.05 s step / V / step
         body_rate_radps2: 0.3          # p, q, r: turbulence
-        derivative_fraction_per_sqrt_s: 0.05
-        control_fraction_per_sqrt_s: 0.02   # steadier control derivatives; the change detector
-                                            # releases them when a failure changes them
+        derivative_fraction_per_sqrt_s: 0.02   # every derivative's walk; the change detector
+                                               # releases the control ones when a failure moves them
+      wind: {estimate: true}       # the ground track carries the turbulence: wind states
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /spf/estimate}
   two_step:
     type: ocp.sr_spf.TwoStep
     tasks: {step: {rate_hz: 20}}
+    params: {plant_step_s: 0.01, input_delay_s: 0}
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /two_step/estimate}

@@ -9,6 +9,7 @@ ocp_add_core(ocp_sr_spf_core
   TESTS test/sr_spf_test.cpp test/target_tracker_test.cpp test/actuator_input_test.cpp
         test/aero_model_test.cpp test/two_step_test.cpp test/plant_input_test.cpp
         test/target_track_test.cpp
+  TEST_LIBS ocp_actuators
   BENCH bench/spf_bench.cpp
   BENCH_NAME spf_bench)
 if(OCP_BUILD_BENCH)

@@ -77,25 +77,46 @@ AeroModel::AeroModel(const AeroModelConfig& config) : config_(config) {
 }
 
 aircraft::AircraftParams AeroModel::params_at(const Vec& x) const {
-  detail::demand_size(x, kStateDim, "AeroModel::params_at", "x");
-  return params_with_derivatives<double>(config_.known, x.tail<kNumDerivatives>());
+  detail::demand_size(x, state_dim(), "AeroModel::params_at", "x");
+  return params_with_derivatives<double>(config_.known, x.segment<kNumDerivatives>(kNumAircraftStates));
 }
 
+namespace {
+// The wind f and h use: the wind states' value, or the configured steady wind.
+Eigen::Vector3d wind_of(const AeroModelConfig& c, const Vec& x) {
+  return c.wind_states ? Eigen::Vector3d(x.segment<kNumWindStates>(kWindState)) : c.wind_ned_mps;
+}
+}  // namespace
+
 Vec AeroModel::f(const Vec& x, const Vec& u, const Vec& w) const {
-  detail::demand_size(x, kStateDim, "aero_f", "x");
   detail::demand_size(u, kNumInputs, "aero_f", "u");
-  detail::demand_size(w, kProcessNoiseDim, "aero_f", "w");
-  const State<double> next = step<double>(x, u);
+  const Eigen::MatrixXd pieces = u;
+  return f_pieces(x, pieces, w);
+}
+
+Vec AeroModel::f_pieces(const Vec& x, const Eigen::MatrixXd& pieces, const Vec& w) const {
+  detail::demand_size(x, state_dim(), "aero_f", "x");
+  detail::demand_size(w, state_dim(), "aero_f", "w");
+  if (pieces.rows() != kNumInputs || pieces.cols() < 1) {
+    std::fprintf(stderr, "ocp::spf::aero_f: pieces is %ld x %ld, expected 5 x m, m >= 1\n",
+                 static_cast<long>(pieces.rows()), static_cast<long>(pieces.cols()));
+    std::abort();
+  }
+  const Eigen::Matrix<double, kNumInputs, Eigen::Dynamic> p = pieces;
+  const State<double> x34 = x.head<kAeroNumStates>();
   // Additive process noise: w[0..11] on the aircraft states, w[12..33] the derivatives' random
-  // walk (theta_{k+1} = theta_k + w_theta).
+  // walk (theta_{k+1} = theta_k + w_theta), w[34..36] the wind's.
+  Vec next = x;
+  next.head<kAeroNumStates>() = step_pieces<double>(x34, p, wind_of(config_, x));
   return next + w;
 }
 
 Vec AeroModel::h(const Vec& x, const Vec& u, const Vec& v, std::uint32_t mask) const {
-  detail::demand_size(x, kStateDim, "aero_h", "x");
+  detail::demand_size(x, state_dim(), "aero_h", "x");
   detail::demand_size(u, kNumInputs, "aero_h", "u");
   detail::demand_size(v, kMeasurementNoiseDim, "aero_h", "v");
-  const MeasurementVector y = measure_all<double>(x, u) + v;
+  const State<double> x34 = x.head<kAeroNumStates>();
+  const MeasurementVector y = measure_all<double>(x34, u, wind_of(config_, x)) + v;
   return select_rows(y, mask);
 }
 

@@ -15,6 +15,9 @@
 //               configured `known` parameters, in the configured steady wind (zero by default),
 //               plus w[0..11] (unmodelled accelerations, turbulence, the wind)
 //             derivative part: theta_{k+1} = theta_k + w[12..33]  (random walk)
+//   wind    optional (AeroModelConfig::wind_states): x gains [w_N w_E w_D] (37), the wind the
+//           position kinematics and the GPS rows see, a random walk w_{k+1} = w_k + w[34..36];
+//           without it the configured steady wind stands in
 //   h       y_k = h(x_k, u_k, v_k)                                                    (eq. 2)
 //             the rows of sim::ideal_measurements() at x's own derivatives (the accelerometer
 //             depends on them: that is where the force derivatives become observable; the
@@ -168,7 +171,15 @@ struct AeroModelConfig {
   /// The steady wind f and h assume [m/s, NED]. Zero by default: the filter has no wind states,
   /// so an unknown wind is left to the process noise (see AERO.md on what that costs).
   Eigen::Vector3d wind_ned_mps = Eigen::Vector3d::Zero();
+  /// Three more states, the wind [m/s, NED] (indices 34..36): the ground track (GPS) then
+  /// measures air velocity plus the estimated wind instead of assuming wind_ned_mps. A gusty or
+  /// turbulent wind that the filter does not have makes the GPS rows pull the air-relative
+  /// states and the derivatives (AERO.md, "Wind states").
+  bool wind_states = false;
 };
+
+inline constexpr int kNumWindStates = 3;
+inline constexpr int kWindState = kAeroNumStates;  // first wind state, when present
 
 /// Throws std::invalid_argument naming the field and value ("AeroModelConfig.dt_s = 0: expected
 /// a finite value > 0") when the configuration is unusable.
@@ -188,9 +199,15 @@ class AeroModel {
   explicit AeroModel(const AeroModelConfig& config);
 
   const AeroModelConfig& config() const { return config_; }
+  /// 34, or 37 with wind states: the size of x and w in f and h.
+  int state_dim() const { return kAeroNumStates + (config_.wind_states ? kNumWindStates : 0); }
 
   /// Eq. (1): f(x, u, w) (x: 34, u: 5, w: 34).
   Vec f(const Vec& x, const Vec& u, const Vec& w) const;
+  /// Eq. (1) with the input changing within the step: column i of `pieces` (5 x m) is held
+  /// over the i-th m-th of the step (the plant's own input steps, PlantInputModel's pieces);
+  /// each piece takes rk4_substeps RK4 steps. pieces with one column is f.
+  Vec f_pieces(const Vec& x, const Eigen::MatrixXd& pieces, const Vec& w) const;
   /// Eq. (2): h(x, u, v) restricted to the rows of `mask` (x: 34, u: 5, v: 16).
   Vec h(const Vec& x, const Vec& u, const Vec& v, std::uint32_t mask) const;
 
@@ -211,14 +228,42 @@ class AeroModel {
     return out;
   }
 
+  /// Noise-free f with the input in pieces (columns of 5), each held over dt_s / pieces.
+  template <typename T>
+  State<T> step_pieces(const State<T>& x, const Eigen::Matrix<T, aircraft::kNumInputs, Eigen::Dynamic>& pieces) const {
+    return step_pieces<T>(x, pieces, config_.wind_ned_mps.template cast<T>());
+  }
+  /// The same in a given steady wind [m/s, NED] (the wind states' value).
+  template <typename T>
+  State<T> step_pieces(const State<T>& x, const Eigen::Matrix<T, aircraft::kNumInputs, Eigen::Dynamic>& pieces,
+                       const aircraft::Vector3<T>& wind) const {
+    const aircraft::AircraftParamsT<T> p =
+        params_with_derivatives<T>(config_.known, x.template tail<kNumDerivatives>());
+    aircraft::StateVector<T> xa = x.template head<kNumAircraftStates>();
+    const auto m = pieces.cols();
+    const double dt = config_.dt_s / static_cast<double>(m * config_.rk4_substeps);
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const aircraft::InputVector<T> u = pieces.col(j);
+      for (int i = 0; i < config_.rk4_substeps; ++i) xa = aircraft::rk4_step(xa, u, wind, p, dt);
+    }
+    State<T> out = x;
+    out.template head<kNumAircraftStates>() = xa;
+    return out;
+  }
+
   /// Noise-free h in any scalar, all 16 rows.
   template <typename T>
   Eigen::Matrix<T, kNumMeasurementRows, 1> measure_all(const State<T>& x,
                                                        const aircraft::InputVector<T>& u) const {
+    return measure_all<T>(x, u, config_.wind_ned_mps.template cast<T>());
+  }
+  /// The same in a given wind [m/s, NED].
+  template <typename T>
+  Eigen::Matrix<T, kNumMeasurementRows, 1> measure_all(const State<T>& x, const aircraft::InputVector<T>& u,
+                                                       const aircraft::Vector3<T>& wind) const {
     const aircraft::AircraftParamsT<T> p =
         params_with_derivatives<T>(config_.known, x.template tail<kNumDerivatives>());
     const aircraft::StateVector<T> xa = x.template head<kNumAircraftStates>();
-    const aircraft::Vector3<T> wind = config_.wind_ned_mps.template cast<T>();
     return stack_measurements(sim::ideal_measurements(xa, u, wind, p));
   }
 

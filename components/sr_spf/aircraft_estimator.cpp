@@ -49,7 +49,16 @@ AircraftEstimator::AircraftEstimator(Model model, const AircraftFilterParams& p,
 AircraftEstimator::AircraftEstimator(const AeroEstimatorParams& p, double dt_s)
     : AircraftEstimator(Model::kAero, p, dt_s) {
   prior_ = p.prior;
+  wind_ = p.wind;
+  cfg_.wind_ned_mps = Eigen::Vector3d(p.wind.ned_mps[0], p.wind.ned_mps[1], p.wind.ned_mps[2]);
+  cfg_.wind_states = p.wind.estimate;
   aero_.emplace(cfg_);
+  const int n = aero_->state_dim();
+  if (n != kAeroNumStates) {
+    filter_ = SrSpf(n, n, kNumMeasurementRows, SrSpfOptions{.sigma_f = p.sigma_f, .additive_process_noise = true});
+    // The GPS rows see the estimated wind: no allowance for a wind the model lacks.
+    sqrt_R_ = measurement_noise_sqrt(default_measurement_noise_sigma());
+  }
   auto q = aero_process_noise_sigma(p.process, prior_, cfg_.dt_s);
   if (p.control_fraction_per_sqrt_s) {
     // The control derivatives' walk at its own intensity (the same form, another fraction).
@@ -59,7 +68,14 @@ AircraftEstimator::AircraftEstimator(const AeroEstimatorParams& p, double dt_s)
     for (const int i : {kCDDeltaE, kCYDeltaR, kCLDeltaF, kClDeltaR, kClDeltaA, kCmDeltaE, kCnDeltaR, kCnDeltaA})
       q(derivative_state(i)) = qc(derivative_state(i));
   }
-  sqrt_Q_ = q.asDiagonal();
+  Vec qn = Vec::Zero(n);
+  qn.head<kAeroNumStates>() = q;
+  if (n != kAeroNumStates) {
+    const double root_dt = std::sqrt(cfg_.dt_s);
+    qn.segment<2>(kWindState).setConstant(p.wind.walk_mps_per_sqrt_s[0] * root_dt);
+    qn(kWindState + 2) = p.wind.walk_mps_per_sqrt_s[1] * root_dt;
+  }
+  sqrt_Q_ = qn.asDiagonal();
   detector_ = p.change_detector;
   derivative_sigma_ = derivative_sigma(prior_, p.prior_sigma_fraction, p.prior_sigma_floor);
 }
@@ -78,10 +94,18 @@ void AircraftEstimator::start(const sim::SensorSample& s) {
   const aircraft::StateVector<double> xa = initial_aircraft_state(s, initial_heading(s));
   const AircraftStateSigma sa = default_initial_state_sigma();
   if (aero_) {
-    Vec x0(kAeroNumStates);
+    const int n = aero_->state_dim();
+    Vec x0(n);
     x0.head<kNumAircraftStates>() = xa;
-    x0.tail<kNumDerivatives>() = prior_;
-    filter_.reset(x0, aero_initial_sqrt_covariance(sa, derivative_sigma_));
+    x0.segment<kNumDerivatives>(kNumAircraftStates) = prior_;
+    Mat S0 = Mat::Zero(n, n);
+    S0.topLeftCorner<kAeroNumStates, kAeroNumStates>() = aero_initial_sqrt_covariance(sa, derivative_sigma_);
+    if (n != kAeroNumStates) {
+      x0.segment<kNumWindStates>(kWindState) = cfg_.wind_ned_mps;
+      S0.bottomRightCorner<kNumWindStates, kNumWindStates>() =
+          Eigen::Matrix3d::Identity() * std::max(wind_.initial_sigma_mps, 1e-6);
+    }
+    filter_.reset(x0, S0);
   } else {
     Vec x0(kCoeffNumStates);
     x0.head<kNumAircraftStates>() = xa;
@@ -110,7 +134,14 @@ std::optional<AircraftStepResult> AircraftEstimator::step(std::int64_t stamp, co
   const Vec uu = r.u;
   ProcessFn f;
   MeasurementFn h;
-  if (aero_) {
+  // With the plant's input steps (plant_step_s): f integrates each step with its own input and
+  // h sees the input the plant applies at the report's time (the last step's).
+  const Eigen::MatrixXd& pieces = input_.pieces();
+  const Vec u_at_report = pieces.cols() > 0 ? Vec(pieces.col(pieces.cols() - 1)) : uu;
+  if (aero_ && pieces.cols() > 0) {
+    f = [&](const Vec& x, const Vec& w) { return aero_->f_pieces(x, pieces, w); };
+    h = [&](const Vec& x, const Vec& v) { return aero_->h(x, u_at_report, v, mask); };
+  } else if (aero_) {
     f = [&](const Vec& x, const Vec& w) { return aero_->f(x, uu, w); };
     h = [&](const Vec& x, const Vec& v) { return aero_->h(x, uu, v, mask); };
   } else {
@@ -165,7 +196,9 @@ std::string AircraftEstimator::history_header() const {
   h << "t_s";
   if (aero_)
     for (const auto& k : table2_keys()) h << "," << k << "," << k << "_sigma";
-  else
+  if (aero_ && aero_->state_dim() > kAeroNumStates)
+    for (const char* k : {"wind_n_mps", "wind_e_mps", "wind_d_mps"}) h << "," << k << "," << k << "_sigma";
+  if (!aero_)
     for (const auto& k : coefficient_names()) h << "," << k << "," << k << "_sigma";
   h << ",nis,u_thrust_n,u_elevator_rad,u_aileron_rad,u_rudder_rad,u_flap_rad,p_radps,q_radps,r_radps\n";
   return h.str();

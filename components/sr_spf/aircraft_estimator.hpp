@@ -72,6 +72,26 @@ struct ChangeDetectorParams {
   }
 };
 
+/// The wind the aero filter assumes or estimates (AERO.md, "Wind states").
+struct WindStateParams {
+  bool estimate = false;                       ///< three wind states (a random walk each)
+  std::array<double, 3> ned_mps{0.0, 0.0, 0.0};  ///< the steady wind told; the estimate's start
+  double initial_sigma_mps = 3.0;              ///< 1-sigma of that start, per axis
+  /// Random-walk intensity, horizontal and vertical. Dryden turbulence of standard deviation
+  /// sigma and time constant T = L / V changes the wind by about sigma sqrt(3 / T) per sqrt(s)
+  /// over a short step (the second-order form's slope at 0): light turbulence at 100 m and
+  /// 25 m/s, 1.06 sqrt(3 / 10.5) and 0.77 sqrt(3 / 4) m/s.
+  std::array<double, 2> walk_mps_per_sqrt_s{0.6, 0.7};
+
+  template <class V>
+  void visit(V& v) {
+    v("estimate", estimate, {.description = "estimate the wind (three states, NED): the GPS rows then see air velocity plus that wind; false: the steady wind below is the truth to the filter"});
+    v("ned_mps", ned_mps, {.unit = "m/s", .description = "the steady wind told to the filter (NED); with estimate, where the estimate starts"});
+    v("initial_sigma_mps", initial_sigma_mps, {.unit = "m/s", .min = 0.0, .description = "with estimate: 1-sigma of the start, per axis"});
+    v("walk_mps_per_sqrt_s", walk_mps_per_sqrt_s, {.unit = "m/s/sqrt(s)", .min = 0.0, .description = "with estimate: random-walk intensity, horizontal and vertical (turbulence: sigma sqrt(3 L / V) per sqrt(s))"});
+  }
+};
+
 /// ocp.sr_spf.AircraftAero's parameters.
 struct AeroEstimatorParams : AircraftFilterParams {
   Derivatives prior = table2_defaults();   ///< initial guess of the 22 derivatives
@@ -81,6 +101,7 @@ struct AeroEstimatorParams : AircraftFilterParams {
   /// unset: process.derivative_fraction_per_sqrt_s. The change detector makes up for a smaller one.
   std::optional<double> control_fraction_per_sqrt_s;
   ChangeDetectorParams change_detector;
+  WindStateParams wind;
 
   template <class V>
   void visit(V& v);
@@ -169,6 +190,7 @@ class AircraftEstimator {
   std::array<double, 3> cusum_{};
   std::array<double, 3> rest_until_s_{-1.0, -1.0, -1.0};
   std::array<int, 3> releases_{};
+  WindStateParams wind_;
 };
 
 template <class V>
@@ -198,9 +220,10 @@ void AeroEstimatorParams::visit(V& v) {
   v("process.control_fraction_per_sqrt_s", control_fraction_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "the control derivatives' random walk; unset: derivative_fraction_per_sqrt_s"});
   visit_tail(v);
   v("change_detector", change_detector);
+  v("wind", wind);
   v("", input);
   v("rk4_substeps", rk4_substeps, {.min = 1.0, .max = 20.0});
-  v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});
+  v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise for the wind the model does not have; not used with wind.estimate"});
 }
 
 template <class V>
