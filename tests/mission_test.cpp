@@ -383,6 +383,40 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
     EXPECT_NEAR(two.at(key).first, kTable2.at(key), 0.1 * std::abs(kTable2.at(key))) << key;
 }
 
+// Consistency over seeds the other tests do not use: for every derivative, the normalized error
+// (estimate - truth) / sigma at the end of the flight has an RMS of at most 1.5 (the bound is
+// not over-confident) and a mean of at most 1 in magnitude (no bias); C_L_delta_f, which the
+// flight never excites (the flap does not move), is reported aside. Every seed keeps at least
+// 20 of 22 inside 2 sigma. CI flies 4 seeds; OCP_CONSISTENCY_SEEDS=15 the 15 of docs/results.md
+// (measured there: worst RMS 0.99, worst |mean| 0.60, 22/22 inside in every seed).
+TEST(AeroEstimation, NormalizedErrorsAreUnbiasedAndNotOverconfidentOverSeeds) {
+  const char* env = std::getenv("OCP_CONSISTENCY_SEEDS");
+  const int n_seeds = env != nullptr ? std::max(2, std::atoi(env)) : 4;
+  const int first = n_seeds >= 15 ? 11 : 31;
+  std::map<std::string, std::vector<double>> z;
+  for (int seed = first; seed < first + n_seeds; ++seed) {
+    const std::string d = out_dir("aero_consistency_" + std::to_string(seed));
+    run_deployment(kAero, 40 + seed % 20, {"seed=" + std::to_string(seed)}, "", d);
+    const auto t = read_table(d + "/spf.derivatives.md");
+    ASSERT_EQ(t.size(), 22u) << "seed " << seed;
+    std::string outside;
+    const int inside = inside_two_sigma(t, kTable2, outside);
+    std::printf("seed %d: %d/22 inside 2 sigma; outside: %s\n", seed, inside, outside.c_str());
+    EXPECT_GE(inside, 20) << "seed " << seed;
+    for (const auto& [key, vs] : t) z[key].push_back((vs.first - kTable2.at(key)) / (vs.second / 2.0));
+  }
+  for (const auto& [key, e] : z) {
+    double sum = 0.0, sum2 = 0.0;
+    for (const double v : e) { sum += v; sum2 += v * v; }
+    const double mean = sum / static_cast<double>(e.size());
+    const double rms = std::sqrt(sum2 / static_cast<double>(e.size()));
+    std::printf("%-12s normalized error over %d seeds: RMS %.2f, mean %+.2f\n", key.c_str(), n_seeds, rms, mean);
+    if (key == "C_L_delta_f") continue;
+    EXPECT_LE(rms, 1.5) << key;
+    EXPECT_LE(std::abs(mean), 1.0) << key;
+  }
+}
+
 // The same with another truth, away from the filter's guesses (the deployment's prior): the
 // simulator flies other derivatives, the estimates follow them, not the default truth.
 TEST(AeroEstimation, AnotherTruthAwayFromTheGuessesMovesTheEstimates) {
@@ -564,7 +598,8 @@ TEST(FaultEstimation, AnAileronFailureAtAnyTimeIsLearntAtTheFirstAileronActivity
   const int n_times = env != nullptr ? std::max(1, std::atoi(env)) : 3;
   std::vector<double> times;
   for (int i = 0; i < n_times; ++i) times.push_back(40.0 + (n_times > 1 ? 225.0 * i / (n_times - 1) : 0.0));
-  if (n_times == 3) times = {65.0, 140.0, 215.0};
+  // CI: three times that fall mid-manoeuvre, between and just before aileron doublets.
+  if (n_times == 3) times = {58.0, 149.0, 233.0};
   int domain = 30;
   for (const bool true_loss : {false, true}) {
     int passed = 0, runs = 0;
@@ -580,14 +615,8 @@ TEST(FaultEstimation, AnAileronFailureAtAnyTimeIsLearntAtTheFirstAileronActivity
                     true_loss ? "true loss" : "signal scaled", k, at, r.activity_s, r.error_3s, r.fraction_in_band,
                     ok ? "" : "(criterion missed)");
         ASSERT_GT(r.activity_s, at) << "no aileron activity after the failure";
-        // What holds in every case: learnt to within 15 % 3 s after the activity, in the 10 %
-        // band for most of the rest (docs/results.md: the true loss's shortfall).
-        EXPECT_LE(r.error_3s, 0.15) << k << " at " << at;
-        EXPECT_GE(r.fraction_in_band, 0.93) << k << " at " << at;
-        if (!true_loss) {
-          EXPECT_TRUE(r.in_band_3s) << k << " at " << at;
-          EXPECT_GE(r.fraction_in_band, 0.98) << k << " at " << at;
-        }
+        EXPECT_TRUE(r.in_band_3s) << k << " at " << at << ": error 3 s after the activity " << r.error_3s;
+        EXPECT_GE(r.fraction_in_band, 0.98) << k << " at " << at;
       }
     }
     std::printf("[ fault estimation ] %s: %d/%d meet within 10 %% in 3 s and >= 98 %% in band; worst k=%.1f at %.0f s "

@@ -129,14 +129,42 @@ std::optional<AircraftStepResult> AircraftEstimator::step(std::int64_t stamp, co
   r.time_s = s.time_s;
   r.u = input_.held_input(last_stamp_, stamp);
   last_stamp_ = stamp;
-  const std::uint32_t mask = s.valid_mask;
-  const Vec y = select_measurement(s, mask);
-  const Vec uu = r.u;
+  StepInput in{s.time_s, s.valid_mask, select_measurement(s, s.valid_mask), r.u, input_.pieces()};
+  const bool detect = aero_ && detector_.enabled;
+  if (detect && detector_.replay_s > 0.0) {
+    recent_.push_back({filter_.x(), filter_.S(), in});
+    while (!recent_.empty() && recent_.front().input.time_s < s.time_s - detector_.replay_s) recent_.pop_front();
+  }
+  r.report = filter_step(in);
+  if (detect && r.report.updated) {
+    double run_start_s = s.time_s;
+    const int axes = detect_changes(r.report, in.mask, s.time_s, run_start_s);
+    if (axes != 0 && !recent_.empty()) {
+      // Back to the step where the run began, released there, and the steps since replayed.
+      std::size_t from = 0;
+      while (from + 1 < recent_.size() && recent_[from].input.time_s < run_start_s) ++from;
+      filter_.reset(recent_[from].x, recent_[from].S);
+      release(axes);
+      for (std::size_t i = from; i < recent_.size(); ++i) r.report = filter_step(recent_[i].input);
+      recent_.clear();
+    } else if (axes != 0) {
+      release(axes);
+    }
+  }
+  last_nis_ = r.report.nis;
+  last_innovation_dim_ = r.report.innovation_dim;
+  last_recovered_ = r.report.recovered;
+  return r;
+}
+
+StepReport AircraftEstimator::filter_step(const StepInput& in) {
+  const std::uint32_t mask = in.mask;
+  const Vec& uu = in.u;
   ProcessFn f;
   MeasurementFn h;
   // With the plant's input steps (plant_step_s): f integrates each step with its own input and
   // h sees the input the plant applies at the report's time (the last step's).
-  const Eigen::MatrixXd& pieces = input_.pieces();
+  const Eigen::MatrixXd& pieces = in.pieces;
   const Vec u_at_report = pieces.cols() > 0 ? Vec(pieces.col(pieces.cols() - 1)) : uu;
   if (aero_ && pieces.cols() > 0) {
     f = [&](const Vec& x, const Vec& w) { return aero_->f_pieces(x, pieces, w); };
@@ -148,36 +176,47 @@ std::optional<AircraftStepResult> AircraftEstimator::step(std::int64_t stamp, co
     f = [&](const Vec& x, const Vec& w) { return coeffs_->f(x, uu, w); };
     h = [&](const Vec& x, const Vec& v) { return coeffs_->h(x, uu, v, mask); };
   }
-  const bool measure = y.size() > 0 && y.allFinite();
+  const bool measure = in.y.size() > 0 && in.y.allFinite();
   Vec x_previous;
   if (coeffs_) x_previous = filter_.x();  // the two-step sample's moment alignment
-  r.report = filter_.step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &y : nullptr, sqrt_R_);
-  last_nis_ = r.report.nis;
-  last_innovation_dim_ = r.report.innovation_dim;
-  last_recovered_ = r.report.recovered;
-  if (aero_ && r.report.updated && detector_.enabled) detect_changes(r.report, mask, s.time_s);
+  const StepReport report = filter_.step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &in.y : nullptr, sqrt_R_);
   // Forces paired with the state after the update, moments with the step's midpoint (AERO.md).
-  if (coeffs_ && !r.report.recovered) samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
-  return r;
+  if (coeffs_ && !report.recovered) samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
+  return report;
 }
 
-void AircraftEstimator::detect_changes(const StepReport& report, std::uint32_t mask, double t_s) {
-  if ((mask & sim::kSensorGyro) == 0) return;
+int AircraftEstimator::detect_changes(const StepReport& report, std::uint32_t mask, double t_s, double& run_start_s) {
+  int axes = 0;
+  if ((mask & sim::kSensorGyro) == 0) return axes;
   const std::vector<int> rows = measurement_row_indices(mask);
   static constexpr int kGyroRow[3] = {kRowGyroP, kRowGyroQ, kRowGyroR};
-  static const std::vector<std::vector<int>> kControls = {
-      {kClDeltaA, kClDeltaR}, {kCmDeltaE}, {kCnDeltaR, kCnDeltaA}};
   for (int axis = 0; axis < 3; ++axis) {
     const auto at = std::find(rows.begin(), rows.end(), kGyroRow[axis]);
     if (at == rows.end()) continue;
     const auto row = static_cast<Eigen::Index>(at - rows.begin());
     if (row >= report.row_normalized_innovation.size()) continue;
     const double z = report.row_normalized_innovation(row);
-    if (t_s < rest_until_s_[static_cast<std::size_t>(axis)]) continue;
-    double& g = cusum_[static_cast<std::size_t>(axis)];
+    const auto a = static_cast<std::size_t>(axis);
+    if (t_s < rest_until_s_[a]) continue;
+    double& g = cusum_[a];
+    if (g == 0.0) run_start_s_[a] = t_s;  // a run may begin here
     g = std::max(0.0, g + z * z - detector_.drift);
     if (g < detector_.threshold) continue;
-    // The model changed on this axis: release its control derivatives.
+    // The model changed on this axis.
+    axes |= 1 << axis;
+    run_start_s = std::min(run_start_s, run_start_s_[a]);
+    g = 0.0;
+    rest_until_s_[a] = t_s + detector_.hold_s;
+    ++releases_[a];
+  }
+  return axes;
+}
+
+void AircraftEstimator::release(int axes) {
+  static const std::vector<std::vector<int>> kControls = {
+      {kClDeltaA, kClDeltaR}, {kCmDeltaE}, {kCnDeltaR, kCnDeltaA}};
+  for (int axis = 0; axis < 3; ++axis) {
+    if ((axes & (1 << axis)) == 0) continue;
     for (const int d : kControls[static_cast<std::size_t>(axis)]) {
       const int k = derivative_state(d);
       const double sigma = detector_.release_fraction * std::abs(filter_.x()(k)) + detector_.release_floor;
@@ -185,9 +224,6 @@ void AircraftEstimator::detect_changes(const StepReport& report, std::uint32_t m
       v(k) = sigma;
       filter_.add_covariance(v);
     }
-    g = 0.0;
-    rest_until_s_[static_cast<std::size_t>(axis)] = t_s + detector_.hold_s;
-    ++releases_[static_cast<std::size_t>(axis)];
   }
 }
 

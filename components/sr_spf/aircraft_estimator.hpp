@@ -26,6 +26,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,6 +61,10 @@ struct ChangeDetectorParams {
   double release_fraction = 0.5;
   double release_floor = 0.05;    ///< [1/rad]
   double hold_s = 3.0;
+  /// On an alarm the filter goes back to where the CUSUM run began (the change-time estimate:
+  /// the last step with g = 0), releases there and replays the steps since, so the innovations
+  /// that raised the alarm are not spent on the other derivatives first; at most this far back.
+  double replay_s = 2.0;
 
   template <class V>
   void visit(V& v) {
@@ -69,6 +74,7 @@ struct ChangeDetectorParams {
     v("release_fraction", release_fraction, {.min = 0.0, .description = "1-sigma after a release, fraction of |value|"});
     v("release_floor", release_floor, {.unit = "1/rad", .min = 0.0});
     v("hold_s", hold_s, {.unit = "s", .min = 0.0, .description = "an axis rests this long after a release"});
+    v("replay_s", replay_s, {.unit = "s", .min = 0.0, .max = 30.0, .description = "on an alarm, release where the CUSUM run began and replay the steps since (at most this far back); 0: release at the alarm"});
   }
 };
 
@@ -168,8 +174,20 @@ class AircraftEstimator {
  private:
   AircraftEstimator(Model model, const AircraftFilterParams& common, double dt_s);
   void start(const sim::SensorSample& s);
-  /// The change detector after an update: a release on an axis whose CUSUM passed its threshold.
-  void detect_changes(const StepReport& report, std::uint32_t mask, double t_s);
+  /// What one filter step is given (kept for the detector's replay).
+  struct StepInput {
+    double time_s = 0.0;
+    std::uint32_t mask = 0;
+    Vec y;
+    Vec u;                   // the average input over the step
+    Eigen::MatrixXd pieces;  // the plant's input steps, or empty
+  };
+  StepReport filter_step(const StepInput& in);
+  /// The change detector after an update: the axes whose CUSUM passed its threshold (bit per
+  /// axis), and where the earliest of their runs began.
+  int detect_changes(const StepReport& report, std::uint32_t mask, double t_s, double& run_start_s);
+  /// Releases the control derivatives of the axes in `axes` at the filter's present state.
+  void release(int axes);
 
   Model model_;
   AeroModelConfig cfg_;
@@ -189,6 +207,13 @@ class AircraftEstimator {
   ChangeDetectorParams detector_;
   std::array<double, 3> cusum_{};
   std::array<double, 3> rest_until_s_{-1.0, -1.0, -1.0};
+  std::array<double, 3> run_start_s_{};
+  struct Snapshot {
+    Vec x;
+    Mat S;
+    StepInput input;  // the step taken from (x, S)
+  };
+  std::deque<Snapshot> recent_;  // the last replay_s of steps, for the detector's replay
   std::array<int, 3> releases_{};
   WindStateParams wind_;
 };
