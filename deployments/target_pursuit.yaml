@@ -14,7 +14,7 @@ description: SR-SPF target tracking + SPP pursuit of a 15 m/s target, two passes
 domain: 0
 seed: 1
 clock: {mode: lockstep, tick_hz: 100, speed: max}
-stop: {after_s: 120}
+stop: {after_s: 300}   # at the latest; the target stops the run after the second pass
 
 processes:
   aircraft: [sim, target]
@@ -36,7 +36,7 @@ components:
   target:
     type: ocp.target.Target
     tasks: {step: {rate_hz: 10}}
-    params: {initial: {north_m: 1500, east_m: 150, speed_mps: 15, course_deg: 175}}
+    params: {initial: {north_m: 1500, east_m: 150, speed_mps: 15, course_deg: 175}, stop_after_passes: 2}
     ports: {uav: /sim/state, measurement: /target/measurement, truth: /target/truth}
   tracker:
     type: ocp.sr_spf.TargetTracker

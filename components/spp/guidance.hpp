@@ -30,6 +30,9 @@ struct SppParams {
   double pass_radius_m = 15.0;
   double terminal_range_m = 400.0;
   double terminal_max_angle_rad = kDeg * 60.0;
+  double terminal_aim_gain = 2.0;
+  double go_around_turn_radii = 3.5;
+  double wind_time_constant_s = 10.0;
 
   template <class V>
   void visit(V& v) {
@@ -56,6 +59,11 @@ struct SppParams {
     v("terminal_range_m", terminal_range_m, {.unit = "m", .min = 0.0, .description = "pursuit: inside this range of the target the guide task aims the leg at the intercept point "
                                                                                    "every cycle, from the UAV's ground velocity and the newest track (0: off)"});
     v("terminal_max_angle_deg", terminal_max_angle_rad, {.unit = "deg", .min = 1.0, .max = 180.0, .description = "terminal guidance only while the intercept point is within this angle of the ground course", .scale = kDeg});
+    v("terminal_aim_gain", terminal_aim_gain, {.min = 0.5, .max = 5.0, .description = "terminal guidance aims at the intercept with its offset from the ground course line "
+                                                                                   "scaled by this (1: at the intercept; > 1: as proportional navigation with N > 1)"});
+    v("go_around_turn_radii", go_around_turn_radii, {.min = 0.0, .max = 50.0, .description = "pursuit: with the target behind and nearer than this many ground turn radii, fly away from it "
+                                                                                          "until that far, then turn back (README.md, \"Go-around\"; 0: off)"});
+    v("wind_time_constant_s", wind_time_constant_s, {.unit = "s", .min = 0.1, .max = 600.0, .description = "pursuit: the wind estimate's low-pass (ground velocity minus air velocity)"});
   }
 };
 
@@ -74,6 +82,56 @@ void run_through(std::vector<Waypoint>& waypoints, double run_through_m);
 std::size_t advance_waypoint(std::span<const Waypoint> waypoints, std::size_t current,
                              const Vec2& position_ne_m, double pass_radius_m);
 
+/// The wind the UAV flies in, from what the payload sees: the GPS ground velocity minus the air
+/// velocity (airspeed along the heading; the sideslip is left out), low-passed with time
+/// constant tau_s against turbulence. Zero until the first update with a ground velocity.
+class WindEstimate {
+ public:
+  explicit WindEstimate(double tau_s) : tau_s_(tau_s) {}
+  void update(double dt_s, const Vec2& ground_velocity_ne_mps, double heading_rad, double airspeed_mps);
+  const Vec2& wind_ne_mps() const { return wind_; }
+
+ private:
+  double tau_s_;
+  Vec2 wind_ = Vec2::Zero();
+  bool started_ = false;
+};
+
+/// The largest radius over ground of a turn flown at the air-relative radius R_min: a circle in
+/// the air mass drifts with the wind, and where the ground speed is V + |w| its curvature over
+/// ground is (V / (V + |w|))^2 of the air-relative one: R_min ((V + |w|) / V)^2.
+double ground_turn_radius_m(double min_turn_radius_m, double airspeed_mps, double wind_speed_mps);
+
+/// Pursuit's go-around (README.md, "Go-around"). After a pass, or an approach that cannot end in
+/// one (the target behind the UAV and near: inside the turn circles a turn towards it only
+/// circles it), the UAV opens the distance sideways: it keeps pace with the target along the
+/// target's course and flies away from the target's track with the rest of its ground speed,
+/// on the side it is on, until the target is `range_m` away; then the pursuit resumes, as a
+/// crossing approach with room to turn in. (Flying straight away from the target would, behind
+/// a target moving away, end in another slow tail chase.) Armed again only once the target has
+/// been ahead (within `ahead_angle_rad` of the ground course), so the turn back is not taken
+/// for another pass.
+class GoAround {
+ public:
+  /// From the UAV (position, ground course and speed) and the target's position and velocity
+  /// now; true while the UAV should fly the go-around.
+  bool update(const UavState& uav, const Vec2& target_ne_m, const Vec2& target_velocity_ne_mps, double range_m,
+              double ahead_angle_rad);
+  bool active() const { return active_; }
+  int count() const { return count_; }
+  /// The go-around's ground course now (valid while active()).
+  Vec2 direction(const UavState& uav, const Vec2& target_ne_m, const Vec2& target_velocity_ne_mps) const;
+
+ private:
+  bool active_ = false;
+  bool armed_ = true;
+  int count_ = 0;
+  double side_ = 1.0;  // +1: the UAV to the right of the target's course (seen along it)
+};
+
+/// The go-around's way points: [UAV, UAV + length_m along `direction`].
+std::vector<Waypoint> go_around_waypoints(const UavState& uav, const Vec2& direction, double length_m, double now_s);
+
 /// Terminal guidance's geometry and limits.
 struct TerminalOptions {
   double range_m = 400.0;           ///< the target within this range; 0: off
@@ -82,6 +140,7 @@ struct TerminalOptions {
   double min_turn_radius_m = 110.0;
   double safety_margin_m = 5.0;
   double max_time_to_go_s = 60.0;
+  double aim_gain = 1.0;  ///< the intercept's offset from the ground course line, scaled
 };
 
 /// Terminal guidance (pursuit, final approach): the last legs of the streamline path are a

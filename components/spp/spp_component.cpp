@@ -51,8 +51,10 @@ class SppComponent final : public Component {
         options_out_(ctx.output<msg::PathOptions>("options", {.required = false, .description = "every option of the last cycle (plots)"})),
         plans_(ctx.counter("plans")),
         no_path_(ctx.counter("no_path")),
-        stale_(ctx.counter("stale_inputs")) {
+        stale_(ctx.counter("stale_inputs")),
+        go_arounds_(ctx.counter("go_arounds")) {
     ctx.params("", params_);
+    wind_ = WindEstimate(params_.wind_time_constant_s);
     try {
       planner_.emplace(params_.planner);
       const PlannerOptions& o = planner_->options();
@@ -77,6 +79,47 @@ class SppComponent final : public Component {
     return uav_over_ground(Vec2(s.x_m(), s.y_m()), s.h_m(), s.psi_rad(), s.airspeed_mps(), ground_velocity);
   }
 
+  /// The wind estimate (guide rate) from the newest state and GPS velocity.
+  void update_wind(const Tick& tick) {
+    if (!state_.fresh() || !sensors_.bound() || !sensors_.fresh()) return;
+    const msg::VehicleState& s = *state_.latest();
+    const auto& v = sensors_.latest()->gps_velocity_mps();
+    wind_.update(tick.period_s(), Vec2(v[0], v[1]), s.psi_rad(), s.airspeed_mps());
+    airspeed_now_ = s.airspeed_mps();
+  }
+
+  /// The largest turn radius over ground in the present wind (guidance.hpp).
+  double ground_turn_radius() const {
+    return ground_turn_radius_m(planner_->options().min_turn_radius_m, airspeed_now_, wind_.wind_ne_mps().norm());
+  }
+
+  /// The target's track predicted to now, when there is a fresh one.
+  std::optional<std::pair<Vec2, Vec2>> track_now(const Tick& tick) {
+    if (!target_.bound() || target_.latest() == nullptr || !target_.fresh()) return std::nullopt;
+    const msg::TargetEstimate& t = *target_.latest();
+    const Vec2 v(t.velocity_mps()[0], t.velocity_mps()[1]);
+    return std::pair{Vec2(t.position_m()[0], t.position_m()[1]) + v * (tick.time_s() - to_seconds(t.header().stamp_ns())), v};
+  }
+
+  /// Pursuit's go-around (guidance.hpp): true while it flies the UAV away from the target.
+  bool go_around(const UavState& u, const Tick& tick) {
+    if (!pursuit() || !(params_.go_around_turn_radii > 0.0)) return false;
+    const auto track = track_now(tick);
+    if (!track) return go_around_.active();
+    const double range = params_.go_around_turn_radii * ground_turn_radius();
+    const bool was = go_around_.active();
+    if (!go_around_.update(u, track->first, track->second, range, params_.terminal_max_angle_rad)) {
+      if (was) plan_.reset();  // planned before the go-around: the next plan replaces it
+      return false;
+    }
+    if (!was) {
+      go_arounds_.increment();
+      terminal_active_ = false;
+    }
+    publish_list(go_around_waypoints(u, go_around_.direction(u, track->first, track->second), range, tick.time_s()), 1);
+    return true;
+  }
+
   void plan(const Tick& tick) {
     if (!planner_) return;
     const auto u = uav();
@@ -89,6 +132,7 @@ class SppComponent final : public Component {
       return;
     }
     Goal goal = Goal::point(params_.goal_ne_m);
+    if (go_around_.active()) return;  // the guide task flies the go-around
     if (pursuit()) {
       if (!target_.bound() || target_.latest() == nullptr) return;  // no track yet
       if (!target_.fresh()) {
@@ -134,8 +178,10 @@ class SppComponent final : public Component {
   }
 
   void guide(const Tick& tick) {
+    update_wind(tick);
     const auto u = uav();
     if (!u) return;
+    if (go_around(*u, tick)) return;
     if (terminal(*u, tick)) return;
     if (!plan_ || plan_->waypoints.size() < 2) return;
     const std::size_t next = advance_waypoint(plan_->waypoints, current_, u->position_ne_m, params_.pass_radius_m);
@@ -153,10 +199,11 @@ class SppComponent final : public Component {
     // No track yet is not stale (plan() says the same); a stale one counts in the health.
     if (!pursuit() || params_.terminal_range_m <= 0.0 || !target_.bound() || target_.latest() == nullptr || !target_.fresh())
       return stop_terminal(was);
-    const msg::TargetEstimate& t = *target_.latest();
-    const Vec2 v(t.velocity_mps()[0], t.velocity_mps()[1]);
-    const Vec2 p = Vec2(t.position_m()[0], t.position_m()[1]) + v * (tick.time_s() - to_seconds(t.header().stamp_ns()));
-    const auto legs = terminal_waypoints(u, p, v, tick.time_s(), obstacles_now_, terminal_options_);
+    const auto [p, v] = *track_now(tick);
+    TerminalOptions o = terminal_options_;
+    o.min_turn_radius_m = ground_turn_radius();
+    o.aim_gain = params_.terminal_aim_gain;
+    const auto legs = terminal_waypoints(u, p, v, tick.time_s(), obstacles_now_, o);
     if (!legs) return stop_terminal(was);
     terminal_ = *legs;
     terminal_active_ = true;
@@ -245,7 +292,7 @@ class SppComponent final : public Component {
   Output<msg::Path> path_;
   Output<msg::Waypoints> waypoints_;
   Output<msg::PathOptions> options_out_;
-  Counter plans_, no_path_, stale_;
+  Counter plans_, no_path_, stale_, go_arounds_;
   std::optional<Planner> planner_;
   std::optional<PlanResult> plan_;
   std::vector<Obstacle> obstacles_now_;  // the last plan's obstacles (the terminal legs' guard)
@@ -255,6 +302,9 @@ class SppComponent final : public Component {
   bool terminal_active_ = false;
   std::size_t current_ = 0;
   double altitude_now_ = 0.0;
+  WindEstimate wind_{10.0};
+  double airspeed_now_ = 0.0;
+  GoAround go_around_;
 };
 
 }  // namespace

@@ -27,6 +27,9 @@ class TargetComponent final : public Component {
         rejected_(ctx.counter("rejected_commands")) {
     const auto config = ctx.params<TargetConfig>();
     id_ = config.id;
+    stop_after_passes_ = config.stop_after_passes;
+    pass_range_m_ = config.pass_range_m;
+    stop_delay_s_ = config.stop_delay_s;
     const double rate = ctx.task_rate_hz("step", 10.0);
     const RangeBearingSensorParams s = config.sensor(rate);
     sigma_ = s.noise.sigma;
@@ -79,6 +82,7 @@ class TargetComponent final : public Component {
       p_uav += (p_uav - previous_uav_) * ((t - t_uav) / (t_uav - previous_t_s_));
     previous_uav_ = Eigen::Vector2d(uav->x_m(), uav->y_m());
     previous_t_s_ = t_uav;
+    count_passes(t, (p_uav - Eigen::Vector2d(x(0), x(1))).norm());
     const RangeBearingMeasurement m = sensor_->step(t, x, p_uav);
     if (!m.valid) return;
     msg::TargetMeasurement out;
@@ -89,6 +93,23 @@ class TargetComponent final : public Component {
     out.sigma_bearing_rad(sigma_(1));
     out.uav_position_m({p_uav.x(), p_uav.y(), uav->h_m()});
     measurement_.publish(out);
+  }
+
+  // A pass: one encounter, the UAV inside pass_range_m and out again (its closest approach is
+  // the pass; flying alongside after it makes no second one). After stop_after_passes of them
+  // and stop_delay_s, the run is asked to stop (the mission's event-based end).
+  void count_passes(double t, double d) {
+    if (stop_after_passes_ <= 0) return;
+    if (d < pass_range_m_) {
+      inside_ = true;
+    } else if (inside_) {
+      inside_ = false;
+      if (++passes_ == stop_after_passes_) stop_at_s_ = t + stop_delay_s_;
+    }
+    if (t >= stop_at_s_ && !stop_requested_) {
+      stop_requested_ = true;
+      ctx_.request_stop(std::to_string(passes_) + " passes of the UAV");
+    }
   }
 
   ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
@@ -103,6 +124,11 @@ class TargetComponent final : public Component {
   Eigen::Vector2d previous_uav_ = Eigen::Vector2d::Zero();  // the UAV state the last step saw
   double previous_t_s_ = std::numeric_limits<double>::quiet_NaN();
   std::uint32_t id_ = 1;
+  int stop_after_passes_ = 0, passes_ = 0;
+  double pass_range_m_ = 150.0, stop_delay_s_ = 2.0;
+  bool inside_ = false;
+  double stop_at_s_ = std::numeric_limits<double>::infinity();
+  bool stop_requested_ = false;
 };
 
 }  // namespace ocp::sim

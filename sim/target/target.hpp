@@ -177,6 +177,12 @@ struct TargetConfig {
   double sigma_range_m = 1.0;
   double sigma_bearing_deg = 1.0;
   bool bounded = false;
+  /// An event-based end of the mission: after this many passes of the UAV (encounters: the
+  /// horizontal UAV-target distance below pass_range_m and back above it) and stop_delay_s
+  /// more, the target asks the run to stop. 0: never.
+  int stop_after_passes = 0;
+  double pass_range_m = 150.0;
+  double stop_delay_s = 2.0;
 
   template <class V>
   void visit(V& v) {
@@ -191,6 +197,9 @@ struct TargetConfig {
     v("sigma_range_m", sigma_range_m, {.unit = "m", .min = 0.0});
     v("sigma_bearing_deg", sigma_bearing_deg, {.unit = "deg", .min = 0.0});
     v("bounded", bounded, {.description = "noise uniform in the ellipsoid 4 diag(sigma^2)"});
+    v("stop_after_passes", stop_after_passes, {.min = 0.0, .max = 1000.0, .description = "ask the run to stop this many passes of the UAV after the start (and stop_delay_s); 0: never"});
+    v("pass_range_m", pass_range_m, {.unit = "m", .min = 1.0, .description = "a pass: the UAV inside this horizontal distance of the target, and out again"});
+    v("stop_delay_s", stop_delay_s, {.unit = "s", .min = 0.0, .max = 3600.0, .description = "after the last counted pass (the UAV out of pass_range_m), before the stop"});
   }
   template <class E>
   void check(E& error) const {

@@ -1,5 +1,6 @@
 // Tests of the guidance between plans (guidance.hpp): the run-through leg, the advance of the
-// active way point, terminal guidance's geometry and its limits.
+// active way point, terminal guidance's geometry and its limits, the wind estimate, the ground
+// turn radius and the go-around.
 #include "guidance.hpp"
 
 #include <gtest/gtest.h>
@@ -81,6 +82,74 @@ TEST(Guidance, NoTerminalLegsOutOfRangeBehindInsideTheTurnCircleOrThroughAnObsta
   block.center_ne_m = Vec2(100, 200);  // well clear of the line
   const std::vector<Obstacle> clear{block};
   EXPECT_TRUE(terminal_waypoints(u, Vec2(300, 0), Vec2(-15, 0), 0.0, clear, o));
+}
+
+TEST(Guidance, TheAimGainScalesTheInterceptsOffsetFromTheCourseLine) {
+  // The target 300 m ahead, 30 m to the right, closing head on: the intercept lies 18.75 m
+  // right of the course line (the target's offset carried with it); gain 2 aims at 37.5 m.
+  const UavState u = uav_at(Vec2(0, 0), 0.0);
+  TerminalOptions o;
+  const auto one = terminal_waypoints(u, Vec2(300, 30), Vec2(-15, 0), 0.0, {}, o);
+  o.aim_gain = 2.0;
+  const auto two = terminal_waypoints(u, Vec2(300, 30), Vec2(-15, 0), 0.0, {}, o);
+  ASSERT_TRUE(one && two);
+  const Vec2 intercept = (*one)[1].position_ne_m;
+  EXPECT_NEAR(intercept.y(), 30.0, 1e-9);  // the target's east does not change
+  EXPECT_NEAR((*two)[1].position_ne_m.x(), intercept.x(), 1e-9);
+  EXPECT_NEAR((*two)[1].position_ne_m.y(), 2.0 * intercept.y(), 1e-9);
+  // On the course line the gain changes nothing.
+  const auto ahead = terminal_waypoints(u, Vec2(300, 0), Vec2(-15, 0), 0.0, {}, o);
+  ASSERT_TRUE(ahead);
+  EXPECT_NEAR((*ahead)[1].position_ne_m.y(), 0.0, 1e-12);
+}
+
+TEST(Guidance, TheWindEstimateIsGroundVelocityMinusAirVelocityLowPassed) {
+  WindEstimate w(10.0);
+  // Heading north at 25 m/s air-relative, 20 m/s north and 5 m/s east over ground: wind (-5, 5).
+  w.update(0.1, Vec2(20, 5), 0.0, 25.0);
+  EXPECT_NEAR((w.wind_ne_mps() - Vec2(-5, 5)).norm(), 0.0, 1e-12);  // the first sample as it is
+  // A step to calm: after one time constant (100 steps of 0.1 s) about e^-1 of it is left.
+  for (int i = 0; i < 100; ++i) w.update(0.1, Vec2(25, 0), 0.0, 25.0);
+  EXPECT_NEAR(w.wind_ne_mps().norm(), std::sqrt(50.0) * std::pow(0.99, 100), 1e-9);
+  w.update(0.1, Vec2(std::nan(""), 0), 0.0, 25.0);  // a bad sample is left out
+  EXPECT_TRUE(w.wind_ne_mps().allFinite());
+}
+
+TEST(Guidance, TheGroundTurnRadiusGrowsWithTheSquareOfTheGroundSpeedRatio) {
+  EXPECT_DOUBLE_EQ(ground_turn_radius_m(110.0, 25.0, 0.0), 110.0);
+  EXPECT_NEAR(ground_turn_radius_m(110.0, 25.0, 8.0), 110.0 * (33.0 / 25.0) * (33.0 / 25.0), 1e-9);
+  EXPECT_DOUBLE_EQ(ground_turn_radius_m(110.0, 0.0, 8.0), 110.0);  // no airspeed yet
+}
+
+TEST(Guidance, AfterAPassTheGoAroundOpensTheRangeSidewaysThenHandsBack) {
+  // Head-on pass: the UAV flies north at 25 m/s, the target south at 15 m/s, just passed 50 m
+  // behind it, 10 m to its left (west).
+  GoAround g;
+  const Vec2 vt(-15, 0);
+  UavState u = uav_at(Vec2(0, 0), 0.0);
+  EXPECT_FALSE(g.update(u, Vec2(600, -10), vt, 400.0, std::numbers::pi / 3));  // ahead: nothing
+  EXPECT_TRUE(g.update(u, Vec2(-50, -10), vt, 400.0, std::numbers::pi / 3));
+  EXPECT_EQ(g.count(), 1);
+  // The UAV is east of the target's southbound track (on its left): the go-around keeps pace
+  // with the target along its course and opens the range eastwards.
+  const Vec2 d = g.direction(u, Vec2(-50, -10), vt);
+  EXPECT_NEAR(d.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(d.dot(vt.normalized()) * u.speed_mps, 15.0, 1e-9);  // pace along the target's course
+  EXPECT_GT(d.y(), 0.0);                                           // away from it: east
+  const auto w = go_around_waypoints(u, d, 400.0, 3.0);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_NEAR((w[1].position_ne_m - w[0].position_ne_m).norm(), 400.0, 1e-9);
+  // Still near: active; 400 m away: hands back, and stays out until the target was ahead.
+  EXPECT_TRUE(g.update(u, Vec2(-200, -10), vt, 400.0, std::numbers::pi / 3));
+  EXPECT_FALSE(g.update(u, Vec2(-450, -10), vt, 400.0, std::numbers::pi / 3));
+  u.heading_rad = std::numbers::pi / 2;  // turning back: the target behind-right, near
+  EXPECT_FALSE(g.update(u, Vec2(-100, -300), vt, 400.0, std::numbers::pi / 3));
+  u.heading_rad = std::numbers::pi;  // turned: the target ahead re-arms it
+  EXPECT_FALSE(g.update(u, Vec2(-300, 0), vt, 400.0, std::numbers::pi / 3));
+  EXPECT_TRUE(g.update(u, Vec2(100, 0), vt, 400.0, std::numbers::pi / 3));  // passed again
+  EXPECT_EQ(g.count(), 2);
+  GoAround off;
+  EXPECT_FALSE(off.update(u, Vec2(100, 0), vt, 0.0, std::numbers::pi / 3));  // range 0: off
 }
 
 }  // namespace
