@@ -59,5 +59,9 @@ components:
   two_step:
     type: ocp.sr_spf.TwoStep
     tasks: {step: {rate_hz: 20}}
-    params: {plant_step_s: 0.01, input_delay_s: 0}
+    params:
+      plant_step_s: 0.01
+      input_delay_s: 0
+      process: {flow_angle_radps: 0.15}   # turbulence's alpha and beta (components/sr_spf/AERO.md)
+      # coefficient_per_sqrt_s 0.3 and smoother_lag_s 1 (the defaults): step 1 smoothed
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /two_step/estimate}

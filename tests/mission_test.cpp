@@ -367,9 +367,9 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
   const int n = inside_two_sigma(t, kTable2, outside);
   std::printf("experiment 1: %d/22 inside 2 sigma; outside: %s\n", n, outside.c_str());
   EXPECT_GE(n, 20);
-  // The two-step fit, reported beside it: with the moment coefficients paired with the step's
-  // midpoint state, the lateral derivatives come out within 10 % (measured: 15 of 22 within
-  // 10 %; the pitch-damping pair is wrong, docs/results.md).
+  // The two-step fit, reported beside it, from step 1's smoothed estimates (AERO.md): measured
+  // 18 of the 21 identifiable within 10 % (C_L_delta_f, never excited, is not identifiable;
+  // C_L_q, whose term is a thousandth of C_L, is never within 10 %; docs/results.md).
   const auto two = read_table(d + "/two_step.derivatives.md");
   EXPECT_EQ(two.size(), 22u);
   int within = 0;
@@ -378,7 +378,7 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
     if (it != two.end() && std::abs(it->second.first - truth) <= 0.1 * std::abs(truth)) ++within;
   }
   std::printf("two-step: %d/22 within 10 %% of the truth\n", within);
-  EXPECT_GE(within, 14);
+  EXPECT_GE(within, 16);
   for (const char* key : {"C_l_beta", "C_l_r", "C_l_p", "C_l_delta_a", "C_n_beta", "C_n_r", "C_n_p", "C_n_delta_r", "C_n_delta_a"})
     EXPECT_NEAR(two.at(key).first, kTable2.at(key), 0.1 * std::abs(kTable2.at(key))) << key;
 }
@@ -394,6 +394,7 @@ TEST(AeroEstimation, NormalizedErrorsAreUnbiasedAndNotOverconfidentOverSeeds) {
   const int n_seeds = env != nullptr ? std::max(2, std::atoi(env)) : 4;
   const int first = n_seeds >= 15 ? 11 : 31;
   std::map<std::string, std::vector<double>> z;
+  int two_step_met = 0;
   for (int seed = first; seed < first + n_seeds; ++seed) {
     const std::string d = out_dir("aero_consistency_" + std::to_string(seed));
     run_deployment(kAero, 40 + seed % 20, {"seed=" + std::to_string(seed)}, "", d);
@@ -404,7 +405,23 @@ TEST(AeroEstimation, NormalizedErrorsAreUnbiasedAndNotOverconfidentOverSeeds) {
     std::printf("seed %d: %d/22 inside 2 sigma; outside: %s\n", seed, inside, outside.c_str());
     EXPECT_GE(inside, 20) << "seed " << seed;
     for (const auto& [key, vs] : t) z[key].push_back((vs.first - kTable2.at(key)) / (vs.second / 2.0));
+    // The two-step method beside it: of the 21 identifiable derivatives (not C_L_delta_f),
+    // how many within 10 % of the truth; the criterion is 20 (measured 17 to 21 over seeds
+    // 11-25, met in 2 of 15: a named shortfall, docs/results.md).
+    const auto two = read_table(d + "/two_step.derivatives.md");
+    int within = 0;
+    std::string off;
+    for (const auto& [key, truth] : kTable2) {
+      if (key == "C_L_delta_f") continue;
+      const auto it = two.find(key);
+      if (it != two.end() && std::abs(it->second.first - truth) <= 0.1 * std::abs(truth)) ++within;
+      else off += key + " ";
+    }
+    std::printf("seed %d: two-step %d/21 within 10 %%; not: %s\n", seed, within, off.c_str());
+    two_step_met += within >= 20;
+    EXPECT_GE(within, 16) << "seed " << seed;
   }
+  std::printf("[ criterion ] two-step >= 20 of 21 within 10 %%: met in %d/%d seeds\n", two_step_met, n_seeds);
   for (const auto& [key, e] : z) {
     double sum = 0.0, sum2 = 0.0;
     for (const double v : e) { sum += v; sum2 += v * v; }

@@ -87,6 +87,8 @@ AircraftEstimator::AircraftEstimator(const TwoStepEstimatorParams& p, double dt_
   const auto qa = aero_process_noise_sigma(p.process, table2_defaults(), cfg_.dt_s);
   q.head<kNumAircraftStates>() = qa.head<kNumAircraftStates>();
   q.tail<kNumCoefficients>().setConstant(p.coefficient_per_sqrt_s * std::sqrt(cfg_.dt_s));
+  if (p.smoother_lag_s > 0.0)
+    smoother_.emplace(std::max(1, static_cast<int>(std::lround(p.smoother_lag_s / cfg_.dt_s))), p.sigma_f);
   sqrt_Q_ = q.asDiagonal();
 }
 
@@ -179,10 +181,51 @@ StepReport AircraftEstimator::filter_step(const StepInput& in) {
   const bool measure = in.y.size() > 0 && in.y.allFinite();
   Vec x_previous;
   if (coeffs_) x_previous = filter_.x();  // the two-step sample's moment alignment
+  if (smoother_) {
+    if (smoother_->size() == 0) {
+      take_smoothed(smoother_->push(filter_.x()));
+      smoother_inputs_.push_back({});
+    }
+    const Vec zero_w = Vec::Zero(sqrt_Q_.cols());
+    smoother_->predict(filter_.x(), filter_.S(), [&](const Vec& x) { return f(x, zero_w); }, sqrt_Q_);
+  }
   const StepReport report = filter_.step(f, sqrt_Q_, measure ? &h : nullptr, measure ? &in.y : nullptr, sqrt_R_);
   // Forces paired with the state after the update, moments with the step's midpoint (AERO.md).
-  if (coeffs_ && !report.recovered) samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
+  if (coeffs_ && !report.recovered) {
+    if (smoother_) {
+      // smoother_inputs_ stays aligned with the window: one input per entry, taken with it.
+      take_smoothed(smoother_->push(filter_.x()));
+      smoother_inputs_.push_back({u_at_report, uu});
+    } else {
+      samples_.push_back(two_step_sample(filter_.x(), x_previous, uu));
+    }
+  }
   return report;
+}
+
+void AircraftEstimator::take_smoothed(const std::vector<Vec>& estimates) {
+  for (const Vec& x : estimates) {
+    StepInputs u;
+    if (!smoother_inputs_.empty()) {
+      u = smoother_inputs_.front();
+      smoother_inputs_.pop_front();
+    }
+    if (last_smoothed_.size() == x.size() && last_input_.at_report.size() > 0 && u.average.size() > 0)
+      samples_.push_back(smoothed_sample(last_smoothed_, last_input_.at_report, x, u.average));
+    last_smoothed_ = x;
+    last_input_ = u;
+  }
+}
+
+TwoStepSample smoothed_sample(const Vec& x, const Vec& u_at_x, const Vec& x_next, const Vec& u_over_step) {
+  // The coefficient state at t_k is held over [t_k, t_k+1] by f and gives the accelerometer at
+  // t_k in h: the smoothed value goes with the state and the applied input at t_k for the
+  // forces, with the step's midpoint and average input for the moments (AERO.md, "Step 1's
+  // smoother").
+  TwoStepSample s = two_step_sample(x, u_at_x);
+  s.x_moments = (0.5 * (x.head<kNumAircraftStates>() + x_next.head<kNumAircraftStates>())).eval();
+  s.u_moments = aircraft::InputVector<double>(u_over_step);
+  return s;
 }
 
 int AircraftEstimator::detect_changes(const StepReport& report, std::uint32_t mask, double t_s, double& run_start_s) {
@@ -266,7 +309,21 @@ std::string AircraftEstimator::report() const {
       out += line;
     }
   } else {
-    const TwoStepFit fit = fit_derivatives(samples_, cfg_.known);
+    // With the smoother, the estimates still in its window too, smoothed with what there is.
+    std::vector<TwoStepSample> samples = samples_;
+    if (smoother_) {
+      const std::vector<Vec> rest = smoother_->window();
+      Vec previous = last_smoothed_;
+      StepInputs previous_u = last_input_;
+      for (std::size_t i = 0; i < rest.size() && i < smoother_inputs_.size(); ++i) {
+        const StepInputs& u = smoother_inputs_[i];
+        if (u.average.size() > 0 && previous_u.at_report.size() > 0 && previous.size() == rest[i].size())
+          samples.push_back(smoothed_sample(previous, previous_u.at_report, rest[i], u.average));
+        previous = rest[i];
+        previous_u = u;
+      }
+    }
+    const TwoStepFit fit = fit_derivatives(samples, cfg_.known);
     out += "| derivative | two-step | 2 SE |\n|---|---|---|\n";
     for (const auto& key : table2_keys()) {
       const auto v = fit.value.find(key);

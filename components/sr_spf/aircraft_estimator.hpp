@@ -17,6 +17,7 @@
 #include "aero_model.hpp"
 #include "plant_input.hpp"
 #include "sr_spf.hpp"
+#include "smoother.hpp"
 #include "two_step.hpp"
 
 #include "sim/aircraft/aircraft_model.hpp"
@@ -115,11 +116,21 @@ struct AeroEstimatorParams : AircraftFilterParams {
 
 /// ocp.sr_spf.TwoStep's parameters.
 struct TwoStepEstimatorParams : AircraftFilterParams {
-  double coefficient_per_sqrt_s = 0.02;    ///< random walk of C_D .. C_n
+  /// Random walk of C_D .. C_n: fast enough for the smoothed estimates to follow a manoeuvre
+  /// (AERO.md, "Step 1's smoother": 0.02 left C_m_q 76 % off, 0.3 to 3 within 12-40 %).
+  double coefficient_per_sqrt_s = 0.3;
+  /// Step 1's estimates are smoothed over this much of the following flight before the fit
+  /// (smoother.hpp; AERO.md, "Step 1's smoother"); 0: the filtered estimates.
+  double smoother_lag_s = 1.0;
 
   template <class V>
   void visit(V& v);
 };
+
+/// A two-step sample from smoothed estimates x_{k|N}, x_{k+1|N}: the forces at x with u_at_x
+/// (the input the plant applies at t_k), the moments at the midpoint with u_over_step (the
+/// average input over [t_k, t_k+1]).
+TwoStepSample smoothed_sample(const Vec& x, const Vec& u_at_x, const Vec& x_next, const Vec& u_over_step);
 
 /// The 12 aircraft states a filter started cold can claim from one sensor report: air data,
 /// body rates, theta = alpha (level flight), the heading given, the GPS position (or the baro
@@ -161,6 +172,7 @@ class AircraftEstimator {
   /// Releases by the change detector so far (roll, pitch, yaw).
   const std::array<int, 3>& releases() const { return releases_; }
   /// Two-step: the samples collected for step 2.
+  /// The two-step samples so far (with the smoother, those that left its window).
   const std::vector<TwoStepSample>& samples() const { return samples_; }
 
   /// The history CSV (one line per step): time, each estimated parameter and its 1-sigma, the
@@ -204,6 +216,17 @@ class AircraftEstimator {
   int last_innovation_dim_ = 0;
   bool last_recovered_ = false;
   std::vector<TwoStepSample> samples_;
+  /// The two-step samples from the smoother's estimates as they leave its window: x_{k|N}
+  /// with x_{k-1|N} and the step's input.
+  void take_smoothed(const std::vector<Vec>& estimates);
+  std::optional<FixedLagSmoother> smoother_;
+  struct StepInputs {
+    Vec at_report;  // the input the plant applies at the step's end (the report)
+    Vec average;    // over the step
+  };
+  std::deque<StepInputs> smoother_inputs_;  // of the step that gave each window entry (empty: none)
+  Vec last_smoothed_;
+  StepInputs last_input_;
   ChangeDetectorParams detector_;
   std::array<double, 3> cusum_{};
   std::array<double, 3> rest_until_s_{-1.0, -1.0, -1.0};
@@ -256,6 +279,7 @@ void TwoStepEstimatorParams::visit(V& v) {
   visit_common(v);
   visit_tail(v);
   v("process.coefficient_per_sqrt_s", coefficient_per_sqrt_s, {.unit = "1/sqrt(s)", .min = 0.0, .description = "random walk of C_D .. C_n"});
+  v("smoother_lag_s", smoother_lag_s, {.unit = "s", .min = 0.0, .max = 60.0, .description = "step 1's estimates smoothed (fixed-lag unscented RTS) over this much of the following flight; 0: filtered"});
   v("", input);
   v("rk4_substeps", rk4_substeps, {.min = 1.0, .max = 20.0});
   v("gps_wind_allowance_mps", gps_wind_allowance_mps, {.unit = "m/s", .min = 0.0, .description = "added to the GPS velocity noise: the model assumes still air"});

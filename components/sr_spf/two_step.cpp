@@ -112,6 +112,7 @@ bool sample_valid(const TwoStepSample& s) {
   for (double c : s.coefficients) {
     if (!std::isfinite(c)) return false;
   }
+  if (s.u_moments && !s.u_moments->allFinite()) return false;
   if (s.x_moments && (!s.x_moments->allFinite() || (*s.x_moments)(aircraft::kV) <= 0.0)) {
     return false;
   }
@@ -312,9 +313,10 @@ TwoStepFit fit_derivatives(const std::vector<TwoStepSample>& samples,
   moment_rows.reserve(samples.size());
   for (const TwoStepSample& s : samples) {
     rows.push_back(regressors(s, known));
-    if (s.x_moments) {
+    if (s.x_moments || s.u_moments) {
       TwoStepSample at_moments = s;
-      at_moments.x = *s.x_moments;
+      if (s.x_moments) at_moments.x = *s.x_moments;
+      if (s.u_moments) at_moments.u = *s.u_moments;
       moment_rows.push_back(regressors(at_moments, known));
     } else {
       moment_rows.push_back(rows.back());

@@ -196,6 +196,9 @@ struct TwoStepSample {
   /// The state the moment coefficients belong to, when it differs from x (see
   /// two_step_sample(x18, x18_previous, u)).
   std::optional<aircraft::StateVector<double>> x_moments;
+  /// The input the moment coefficients belong to, when it differs from u (the smoothed
+  /// samples: the input over the step that follows x).
+  std::optional<aircraft::InputVector<double>> u_moments;
 };
 
 /// A sample from an 18-state estimate and the input applied at it, all six equations at x18.
