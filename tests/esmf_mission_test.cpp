@@ -8,6 +8,7 @@
 #include "components/sr_esmf/ellipsoid.hpp"
 #include "sim/aircraft/aircraft_model.hpp"
 
+#include <array>
 #include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
@@ -194,9 +195,14 @@ TEST(EsmfMission, TrueStateInsideTheSetAtEveryStepOfTheWaypointFlight) {
               att(2) * kDeg);
   EXPECT_EQ(inside, checks);
   EXPECT_EQ(invalid, 0);
-  // Not a useless set (docs/results.md).
+  // Not a useless set (docs/results.md): each axis within about 1.4x (position, psi) to 3x of
+  // the measured 28.9 28.8 6.8 m and 4.42 2.29 2.28 deg.
   EXPECT_LT(pos(0), 40.0);
+  EXPECT_LT(pos(1), 40.0);
+  EXPECT_LT(pos(2), 20.0);
   EXPECT_LT(att(0) * kDeg, 6.0);
+  EXPECT_LT(att(1) * kDeg, 6.0);
+  EXPECT_LT(att(2) * kDeg, 6.0);
 }
 
 TEST(EsmfMission, ASensorFaultOutsideTheBoundsIsFlaggedInHealthAndTheFilterRecovers) {
@@ -246,6 +252,9 @@ struct Condition {
   const char* name;
   std::string mission;
   std::vector<std::string> sets;
+  // The mean semi-axes measured over 2 seeds (docs/results.md), in the printed units: V m/s;
+  // alpha, beta deg; p q r deg/s; phi theta psi deg; x y h m. Each is bounded at 3x.
+  std::array<double, 12> measured_axes;
 };
 
 // The conditions of experiment 5 and their parts, each with the turbulence in the simulator's
@@ -261,11 +270,11 @@ TEST(EsmfConditions, EveryUnflaggedSetHoldsTheTruthInWindGustsAndBoundedTurbulen
                                     "components.esmf.params.sequential_blocks=false"};
   };
   const std::vector<Condition> conditions = {
-      {"calm", kMission, {}},
-      {"wind 12 m/s, gusts to 20 m/s", kGusty, calm_gusty},
-      {"light bounded turbulence", kMission, turbulence("light")},
-      {"moderate bounded turbulence", kMission, turbulence("moderate")},
-      {"all three (experiment 5)", kGusty, {}},
+      {"calm", kMission, {}, {1.49, 1.57, 1.79, 2.35, 2.46, 1.97, 2.29, 2.28, 4.42, 28.6, 28.6, 6.8}},
+      {"wind 12 m/s, gusts to 20 m/s", kGusty, calm_gusty, {2.28, 3.98, 3.94, 2.52, 2.53, 2.36, 3.70, 3.70, 7.32, 37.5, 37.4, 9.6}},
+      {"light bounded turbulence", kMission, turbulence("light"), {2.91, 4.97, 4.97, 2.86, 2.86, 2.84, 4.26, 4.34, 8.33, 46.2, 46.2, 10.9}},
+      {"moderate bounded turbulence", kMission, turbulence("moderate"), {3.07, 5.17, 5.16, 2.96, 2.97, 2.95, 4.49, 4.66, 8.60, 50.1, 50.0, 11.5}},
+      {"all three (experiment 5)", kGusty, {}, {2.95, 5.00, 5.00, 2.88, 2.88, 2.85, 4.29, 4.37, 8.39, 49.5, 49.5, 11.2}},
   };
   const int seeds = env_condition_seeds();
   int domain = 60;
@@ -297,6 +306,12 @@ TEST(EsmfConditions, EveryUnflaggedSetHoldsTheTruthInWindGustsAndBoundedTurbulen
                 axes(kTheta) * kDeg, axes(kPsi) * kDeg, axes(kX), axes(kY), axes(kH));
     EXPECT_EQ(inside, unflagged) << c.name;
     EXPECT_GT(unflagged, 0) << c.name;
+    const std::array<double, 12> shown{axes(kV), axes(kAlpha) * kDeg, axes(kBeta) * kDeg, axes(kP) * kDeg,
+                                       axes(kQ) * kDeg, axes(kR) * kDeg, axes(kPhi) * kDeg, axes(kTheta) * kDeg,
+                                       axes(kPsi) * kDeg, axes(kX), axes(kY), axes(kH)};
+    static const char* kAxis[12] = {"V", "alpha", "beta", "p", "q", "r", "phi", "theta", "psi", "x", "y", "h"};
+    for (std::size_t i = 0; i < 12; ++i) EXPECT_LT(shown[i], 3.0 * c.measured_axes[i]) << c.name << ": " << kAxis[i];
+    EXPECT_LT(static_cast<double>(flagged) / std::max(1, sets), 0.01) << c.name;  // measured 0 %
   }
 }
 

@@ -96,8 +96,13 @@ TEST(WaypointFlight, CalmAirBowTieWithinTenMetresAndOnePointFiveMetresPerSecond)
               e.airspeed_max_error_mps);
   EXPECT_GT(e.samples, 5000u);
   EXPECT_GE(e.legs_completed, 12u);  // 3 laps of 4 legs in 5 minutes
+  // The design's 10 m and 1.5 m/s, and regression bounds at about 3x the measured 0.19 m rms,
+  // 0.98 m max and 0.239 m/s.
   EXPECT_LT(e.rms_m, 10.0);
   EXPECT_LT(e.airspeed_max_error_mps, 1.5);
+  EXPECT_LT(e.rms_m, 0.6);
+  EXPECT_LT(e.max_m, 3.0);
+  EXPECT_LT(e.airspeed_max_error_mps, 0.75);
   EXPECT_GT(e.min_altitude_m, 80.0);
 }
 
@@ -130,7 +135,8 @@ TEST(WaypointFlight, StrongWindWithGustsStillCompletesThePattern) {
               e.legs_completed, e.airspeed_max_error_mps);
   EXPECT_GT(peak_wind, 19.0);
   EXPECT_GE(e.legs_completed, 8u);  // two laps at least
-  EXPECT_LT(e.max_m, 150.0);
+  EXPECT_LT(e.rms_m, 60.0);   // measured 19.7 m
+  EXPECT_LT(e.max_m, 150.0);  // measured 95 m
   EXPECT_LT(e.airspeed_max_error_mps, 8.0);
   EXPECT_GT(e.min_altitude_m, 50.0);
 }
