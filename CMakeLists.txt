@@ -37,6 +37,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Boost REQUIRED)
+find_package(NLopt REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 
 if(OCP_BUILD_TESTS)
