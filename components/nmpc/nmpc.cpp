@@ -64,6 +64,8 @@ void validate(const NmpcOptions& o, int nx, int nu) {
   demand(o.contraction_weights.size() == 0 || (o.contraction_weights.size() == nx && (o.contraction_weights.array() >= 0.0).all()),
          "contraction_weights", "expected empty or " + std::to_string(nx) + " values >= 0");
   demand(o.contraction_floor > 0.0 && std::isfinite(o.contraction_floor), "contraction_floor", "a finite value > 0");
+  demand(o.input_scale.size() == 0 || (o.input_scale.size() == nu && (o.input_scale.array() > 0.0).all() && o.input_scale.allFinite()),
+         "input_scale", "expected empty or " + std::to_string(nu) + " finite values > 0");
   demand(o.feasibility_tol > 0.0, "feasibility_tol", "> 0");
   demand(o.max_time_s > 0.0 && o.max_evaluations >= 1, "max_time_s/max_evaluations", "> 0 and >= 1");
 }
@@ -72,6 +74,7 @@ NmpcSolver::NmpcSolver(const DiscreteModel& model, NmpcOptions options)
     : model_(model), o_(std::move(options)), nx_(model.nx()), nu_(model.nu()) {
   validate(o_, nx_, nu_);
   if (o_.contraction_weights.size() == 0) o_.contraction_weights = o_.q;
+  if (o_.input_scale.size() == 0) o_.input_scale = Vec::Ones(nu_);
 }
 
 std::vector<Vec> NmpcSolver::shifted(const Plan& plan) {
@@ -248,6 +251,7 @@ struct Callback {
   double least_cost = std::numeric_limits<double>::quiet_NaN();
   double tol = 1e-6;
   Vec lo, hi;
+  Vec scale;  // z = scale .* (NLopt's variables)
 
   void consider(const Vec& z, double J) {
     Vec c = solver->constraints(z, nullptr);
@@ -268,10 +272,10 @@ struct Callback {
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
   auto* cb = static_cast<Callback*>(data);
-  const Vec z = Eigen::Map<const Vec>(x, n);
+  const Vec z = Eigen::Map<const Vec>(x, n).cwiseProduct(cb->scale);
   Vec g;
   const double J = cb->solver->cost(z, grad != nullptr ? &g : nullptr);
-  if (grad != nullptr) Eigen::Map<Vec>(grad, n) = g.allFinite() ? g : Vec::Zero(n);
+  if (grad != nullptr) Eigen::Map<Vec>(grad, n) = g.allFinite() ? Vec(g.cwiseProduct(cb->scale)) : Vec::Zero(n);
   ++cb->evaluations;
   cb->consider(z, J);
   return std::isfinite(J) ? J : 1e300;
@@ -279,13 +283,13 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
 
 void inequalities(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
   auto* cb = static_cast<Callback*>(data);
-  const Vec z = Eigen::Map<const Vec>(x, n);
+  const Vec z = Eigen::Map<const Vec>(x, n).cwiseProduct(cb->scale);
   Mat J;
   const Vec c = cb->solver->constraints(z, grad != nullptr ? &J : nullptr);
   for (unsigned i = 0; i < m; ++i) result[i] = std::isfinite(c(i)) ? c(i) : 1e300;
   if (grad != nullptr)
     for (unsigned i = 0; i < m; ++i)
-      for (unsigned j = 0; j < n; ++j) grad[i * n + j] = std::isfinite(J(i, j)) ? J(i, j) : 0.0;
+      for (unsigned j = 0; j < n; ++j) grad[i * n + j] = std::isfinite(J(i, j)) ? J(i, j) * cb->scale(j) : 0.0;
 }
 
 }  // namespace
@@ -312,9 +316,11 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
   cb.tol = o_.feasibility_tol;
   cb.lo.resize(nz);
   cb.hi.resize(nz);
+  cb.scale.resize(nz);
   for (int k = 0; k < N; ++k) {
     cb.lo.segment(k * nu_, nu_) = o_.u_min;
     cb.hi.segment(k * nu_, nu_) = o_.u_max;
+    cb.scale.segment(k * nu_, nu_) = o_.input_scale;
   }
   // Candidates: the warm start (the shifted previous plan), the reference inputs; clamped into
   // the box, each checked. NLopt starts from the best of them.
@@ -340,8 +346,9 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
   if (o_.algorithm == Algorithm::kMma) alg = nlopt::LD_MMA;
   if (o_.algorithm == Algorithm::kCcsaq) alg = nlopt::LD_CCSAQ;
   nlopt::opt opt(alg, static_cast<unsigned>(nz));
-  opt.set_lower_bounds(std::vector<double>(cb.lo.data(), cb.lo.data() + nz));
-  opt.set_upper_bounds(std::vector<double>(cb.hi.data(), cb.hi.data() + nz));
+  const Vec lo_scaled = cb.lo.cwiseQuotient(cb.scale), hi_scaled = cb.hi.cwiseQuotient(cb.scale);
+  opt.set_lower_bounds(std::vector<double>(lo_scaled.data(), lo_scaled.data() + nz));
+  opt.set_upper_bounds(std::vector<double>(hi_scaled.data(), hi_scaled.data() + nz));
   opt.set_min_objective(objective, &cb);
   const int m = num_constraints();
   if (m > 0) opt.add_inequality_mconstraint(inequalities, &cb, std::vector<double>(static_cast<std::size_t>(m), o_.feasibility_tol * 0.1));
@@ -353,14 +360,15 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
     opt.set_maxeval(evals_left);
     opt.set_xtol_rel(o_.xtol_rel);
     opt.set_ftol_rel(o_.ftol_rel);
-    std::vector<double> x(start.data(), start.data() + nz);
+    const Vec start_scaled = start.cwiseQuotient(cb.scale);
+    std::vector<double> x(start_scaled.data(), start_scaled.data() + nz);
     double f = 0.0;
     try {
       const nlopt::result r = opt.optimize(x, f);
       plan.nlopt_result = static_cast<int>(r);
       budget = r == nlopt::MAXTIME_REACHED || r == nlopt::MAXEVAL_REACHED;
       // NLopt's answer is one more candidate, checked like the others.
-      const Vec z = Eigen::Map<const Vec>(x.data(), nz);
+      const Vec z = Eigen::Map<const Vec>(x.data(), nz).cwiseProduct(cb.scale);
       double J = 0.0, v = 0.0;
       evaluate_candidate(z, J, v);
       cb.consider(z, J);

@@ -95,6 +95,9 @@ struct NmpcOptions {
   double alpha = 0.9;        ///< eq. (25), 0 <= alpha < 1
   Vec contraction_weights;   ///< W's diagonal (nx); empty: Q's
   double contraction_floor = 1.0;  ///< in the W norm
+  /// NLopt works on u / input_scale (nu values > 0; empty: 1): inputs of unlike units (thrust
+  /// in N, surfaces in rad) on one scale, which the quasi-Newton solvers need.
+  Vec input_scale;
   Algorithm algorithm = Algorithm::kSlsqp;
   double feasibility_tol = 1e-6;   ///< max constraint violation of a plan called feasible
   double max_time_s = 0.05;        ///< per solve (NLopt maxtime)

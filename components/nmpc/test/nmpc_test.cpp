@@ -115,6 +115,8 @@ AircraftCase aircraft_case(int N = 20, double step_s = 0.25) {
   o.east_index = aircraft::kY;
   o.alpha = 0.9;
   o.contraction_floor = 5.0;
+  o.input_scale = Vec(5);
+  o.input_scale << 5.0, 0.1, 0.1, 0.1, 0.1;
   return c;
 }
 

@@ -1,0 +1,131 @@
+// NMPC benchmarks (Google Benchmark): one solve of the aircraft problem for N = 10, 20, 40,
+// cold (from the reference inputs) and warm (from the previous cycle's plan shifted), and the
+// cost of one evaluation (rollout with the Jacobians, cost gradient, constraint Jacobian).
+// Results: docs/performance.md and components/nmpc/README.md.
+#include "aircraft_nmpc_model.hpp"
+#include "nmpc.hpp"
+
+#include "sim/aircraft/trim.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <vector>
+
+namespace {
+
+using namespace ocp;
+using namespace ocp::nmpc;
+
+constexpr double kStepS = 0.25;
+
+struct Problem {
+  aircraft::TrimResult trim;
+  AircraftNmpcModel model;
+  NmpcOptions options;
+  Reference ref, next;
+  Vec x0;
+  std::vector<Obstacle> obstacles;
+};
+
+// Straight and level at 25 m/s, 100 m; an obstacle of 30 m radius across the track at 60 % of
+// the horizon's length.
+Problem make_problem(int N, int substeps) {
+  aircraft::TrimRequest req;
+  req.altitude_m = 100.0;
+  const aircraft::AircraftParams params;
+  const aircraft::TrimResult t = aircraft::trim(params, req);
+  Problem p{t, AircraftNmpcModel(params, kStepS, substeps), NmpcOptions{}, {}, {}, Vec(), {}};
+  Vec x = t.state;
+  x(aircraft::kH) = 100.0;
+  p.x0 = x;
+  for (int k = 0; k <= N + 1; ++k) {
+    p.ref.x.push_back(x);
+    if (k < N) p.ref.u.push_back(t.input);
+    x = p.model.step(x, t.input);
+  }
+  p.next.x.assign(p.ref.x.begin() + 1, p.ref.x.end());
+  p.ref.x.pop_back();
+  p.next.u = p.ref.u;
+  NmpcOptions& o = p.options;
+  o.horizon = N;
+  o.q = Vec::Zero(12);
+  o.q(aircraft::kX) = o.q(aircraft::kY) = o.q(aircraft::kH) = 0.01;
+  o.q(aircraft::kV) = 0.1;
+  o.q(aircraft::kPhi) = o.q(aircraft::kTheta) = 1.0;
+  o.q_final = 10.0 * o.q;
+  o.r = Vec::Constant(5, 1.0);
+  o.r(aircraft::kThrust) = 1e-3;
+  o.u_min = Vec(5);
+  o.u_max = Vec(5);
+  o.u_min << 0.0, -0.436, -0.436, -0.436, 0.0;
+  o.u_max << 30.0, 0.436, 0.436, 0.436, 0.0;
+  o.du_max = Vec(5);
+  o.du_max << 10.0, 0.3, 0.3, 0.3, std::numeric_limits<double>::infinity();
+  o.state_bounds = {{aircraft::kPhi, -0.8, 0.8}, {aircraft::kAlpha, -0.2, 0.3}, {aircraft::kV, 18.0, 35.0}};
+  o.north_index = aircraft::kX;
+  o.east_index = aircraft::kY;
+  o.contraction_floor = 5.0;
+  o.input_scale = Vec(5);
+  o.input_scale << 5.0, 0.1, 0.1, 0.1, 0.1;
+  o.max_time_s = 10.0;
+  o.max_evaluations = 5000;
+  p.obstacles = {{0.6 * N * kStepS * 25.0, 10.0, 30.0}};
+  return p;
+}
+
+void BM_Evaluation(benchmark::State& state) {
+  const int N = static_cast<int>(state.range(0)), substeps = static_cast<int>(state.range(1));
+  Problem p = make_problem(N, substeps);
+  NmpcSolver solver(p.model, p.options);
+  solver.set_problem(p.x0, p.ref, p.obstacles, p.trim.input);
+  Vec z(N * 5);
+  for (int k = 0; k < N; ++k) z.segment(5 * k, 5) = p.trim.input;
+  Vec g;
+  Mat J;
+  double bump = 0.0;
+  for (auto _ : state) {
+    z(2) = p.trim.input(2) + (bump += 1e-9);  // a new point: no cached rollout
+    benchmark::DoNotOptimize(solver.cost(z, &g));
+    benchmark::DoNotOptimize(solver.constraints(z, &J));
+  }
+}
+BENCHMARK(BM_Evaluation)->Args({10, 5})->Args({20, 5})->Args({40, 5})->Args({20, 2})->Unit(benchmark::kMicrosecond);
+
+// One solve, cold or warm (arg 1: 1 = warm from the previous cycle's plan shifted).
+void BM_Solve(benchmark::State& state) {
+  const int N = static_cast<int>(state.range(0));
+  const bool warm = state.range(1) != 0;
+  const int substeps = static_cast<int>(state.range(2));
+  Problem p = make_problem(N, substeps);
+  NmpcSolver solver(p.model, p.options);
+  const Plan first = solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+  const std::vector<Vec> shifted = NmpcSolver::shifted(first);
+  std::vector<double> times;
+  int evaluations = 0, feasible = 0, runs = 0;
+  for (auto _ : state) {
+    const Plan q = warm ? solver.solve(first.x[1], p.next, p.obstacles, first.u[0], shifted)
+                        : solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+    times.push_back(q.solve_s);
+    evaluations += q.evaluations;
+    feasible += q.feasible;
+    ++runs;
+  }
+  std::sort(times.begin(), times.end());
+  state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+  state.counters["max_ms"] = 1e3 * times.back();
+  state.counters["evaluations"] = static_cast<double>(evaluations) / runs;
+  state.counters["feasible"] = static_cast<double>(feasible) / runs;
+}
+BENCHMARK(BM_Solve)
+    ->Args({10, 0, 5})->Args({10, 1, 5})
+    ->Args({20, 0, 5})->Args({20, 1, 5})
+    ->Args({40, 0, 5})->Args({40, 1, 5})
+    ->Args({20, 1, 2})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
