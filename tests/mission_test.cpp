@@ -23,6 +23,7 @@
 #include <map>
 #include <optional>
 #include <numbers>
+#include <tuple>
 
 namespace ocp::test {
 namespace {
@@ -394,7 +395,7 @@ TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
 // not over-confident) and a mean of at most 1 in magnitude (no bias); C_L_delta_f, which the
 // flight never excites (the flap does not move), is reported aside. Every seed keeps at least
 // 20 of 22 inside 2 sigma. CI flies 4 seeds; OCP_CONSISTENCY_SEEDS=15 the 15 of docs/results.md
-// (measured there: worst RMS 0.99, worst |mean| 0.60, 22/22 inside in every seed).
+// (measured there: worst RMS 0.99, worst |mean| 0.60, at least 21 of 22 inside in every seed).
 TEST(AeroEstimation, NormalizedErrorsAreUnbiasedAndNotOverconfidentOverSeeds) {
   const char* env = std::getenv("OCP_CONSISTENCY_SEEDS");
   const int n_seeds = env != nullptr ? std::max(2, std::atoi(env)) : 4;
@@ -519,7 +520,7 @@ TEST(AeroEstimation, AFilterThatNeverUpdatesFailsTheSameCriteria) {
   for (const char* sensor : {"gyro", "accel", "air_data", "baro", "gps", "attitude"})
     off.push_back(std::string("components.sim.params.sensors.") + sensor + ".enabled=false");
   const FarGuessResult r = fly_far_guesses("aero_never", 28, off);
-  // Its 2-sigma bounds grow with the random walk until most hold the truth (measured 18 of 22):
+  // Its 2-sigma bounds grow with the random walk until many hold the truth (measured 12 of 22):
   // that criterion alone cannot tell it from a working filter; these can.
   EXPECT_LT(r.nearer, 12);
   EXPECT_EQ(r.smaller_bound, 0);
@@ -626,14 +627,16 @@ TEST(FaultEstimation, AnAileronFailureAtAnyTimeIsLearntAtTheFirstAileronActivity
   int domain = 30;
   for (const bool true_loss : {false, true}) {
     int passed = 0, runs = 0;
-    FaultRun worst{0, 0, 0, true, 2.0, 0.0};
+    FaultRun worst{0, 0, 0, true, 2.0, -1.0};
     for (const double k : {0.3, 0.5, 0.7}) {
       for (const double at : times) {
         const FaultRun r = fly_fault(true_loss, k, at, 30 + (domain++ % 5));
         ++runs;
         const bool ok = r.in_band_3s && r.fraction_in_band >= 0.98;
         if (ok) ++passed;
-        if (r.fraction_in_band < worst.fraction_in_band || (!r.in_band_3s && worst.in_band_3s)) worst = r;
+        // The worst: a missed criterion first, then the least share in band, then the largest error.
+        const auto rank = [](const FaultRun& f) { return std::tuple(f.in_band_3s ? 1 : 0, f.fraction_in_band, -f.error_3s); };
+        if (rank(r) < rank(worst)) worst = r;
         std::printf("%s k=%.1f at %5.1f s: activity %6.2f s, error 3 s after %.3f, in band %.3f %s\n",
                     true_loss ? "true loss" : "signal scaled", k, at, r.activity_s, r.error_3s, r.fraction_in_band,
                     ok ? "" : "(criterion missed)");
