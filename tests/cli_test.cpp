@@ -91,6 +91,29 @@ TEST(BadDescriptors, EachIsRejectedWithItsExactErrorExitStatus2AndNothingStarted
   fs::remove(entity_log);
 }
 
+// Names of 30k or 40k characters, in the file or through --set: a located error, exit 2, the
+// value cut in the message (std::regex's recursion used to overflow the stack here).
+TEST(BadDescriptors, AHugeNameIsALocatedErrorNotACrash) {
+  const fs::path dir = fs::temp_directory_path() / ("ocp_huge_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  {
+    std::ofstream out(dir / "huge.yaml");
+    out << "deployment: " << std::string(30000, 'a') << "\ncomponents:\n"
+        << "  plant: {type: ocp.demo.FirstOrderPlant, ports: {command: /c, measurement: /" << std::string(30000, 'm') << "}}\n";
+  }
+  const Result r = run("validate huge.yaml", dir.string());
+  EXPECT_EQ(r.status, 2) << r.output.substr(0, 400);
+  EXPECT_TRUE(has_line(r.output, "huge.yaml:1:13: error: deployment: expected a lower_snake_case name, found '" +
+                                     std::string(60, 'a') + "...' (30000 characters)"))
+      << r.output.substr(0, 600);
+  EXPECT_LT(r.output.size(), 2000u);
+  const Result s = run("validate " + (fs::path(OCP_SOURCE_DIR) / "deployments/demo_feedback.yaml").string() +
+                       " --set deployment=" + std::string(40000, 'b'));
+  EXPECT_EQ(s.status, 2) << s.output.substr(0, 400);
+  EXPECT_NE(s.output.find("(40000 characters)"), std::string::npos) << s.output.substr(0, 400);
+  fs::remove_all(dir);
+}
+
 TEST(Cli, DescribePrintsPortsTasksAndParametersOfEveryRegisteredType) {
   const Result list = run("list");
   ASSERT_EQ(list.status, 0) << list.output;

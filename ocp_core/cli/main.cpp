@@ -404,12 +404,12 @@ int main(int argc, char** argv) {
   add_load_args(launch, launch_args);
   launch->add_option("--match-timeout", match_timeout,
                      "seconds to wait for every port to match before failing the start")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-3, 1e6));
   launch->add_option("--trace", trace, "write every published sample (CDR, hex) to this file");
   std::string out;
   launch->add_option("--out", out, "directory for the components' artefacts (reports, tables)");
   launch->add_option("--stop-after", stop_after, "stop after this many logical seconds")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-9, 1e9));
   launch->add_flag("-q,--quiet", quiet, "print only the one-line summary and warnings");
   bool single = false;
   launch->add_flag("--single-process", single,

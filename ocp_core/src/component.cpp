@@ -1,17 +1,15 @@
 #include <ocp/component.hpp>
 
+#include "text_checks.hpp"
+
 #include <filesystem>
 
 #include <algorithm>
-#include <regex>
 
 namespace ocp {
 
 namespace {
-bool valid_identifier(const std::string& s) {
-  static const std::regex re("[a-z][a-z0-9_]*");
-  return std::regex_match(s, re);
-}
+bool valid_identifier(const std::string& s) { return detail::is_lower_snake(s); }
 }  // namespace
 
 void ComponentContext::check_port_name(const std::string& port) {

@@ -72,6 +72,8 @@ std::string ConfigNode::describe() const {
     case Kind::kNull:
       return "nothing";
     case Kind::kScalar:
+      // A long value is cut (the error line stays readable), its length said.
+      if (text_.size() > 80) return "'" + text_.substr(0, 60) + "...' (" + std::to_string(text_.size()) + " characters)";
       return "'" + text_ + "'";
     case Kind::kSequence:
       return "a list of " + std::to_string(items_.size());

@@ -2,13 +2,14 @@
 // section, in the order the sections are read. Every problem goes into the Diagnostics with
 // where its text is; a section with problems is parsed as far as it goes.
 #include "deployment_internal.hpp"
+#include "text_checks.hpp"
 
 #include <ocp/deployment.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
-#include <regex>
 
 namespace ocp {
 
@@ -60,8 +61,19 @@ std::optional<double> get_number(const ConfigNode& n, const std::string& key, Di
 
 std::optional<double> get_positive(const ConfigNode& n, const std::string& key, Diagnostics& d) {
   auto v = get_number(n, key, d);
-  if (v && !(*v > 0)) {
+  if (v && !(*v > 0 && std::isfinite(*v))) {
     d.add(n.loc(), key, "a positive number", n.describe());
+    return std::nullopt;
+  }
+  return v;
+}
+
+/// A positive number of at most `max` (e.g. a rate or a duration the executor can count).
+std::optional<double> get_positive_at_most(const ConfigNode& n, const std::string& key, double max, const char* expected,
+                                           Diagnostics& d) {
+  auto v = get_positive(n, key, d);
+  if (v && *v > max) {
+    d.add(n.loc(), key, expected, n.describe());
     return std::nullopt;
   }
   return v;
@@ -75,15 +87,9 @@ std::optional<std::string> get_string(const ConfigNode& n, const std::string& ke
   return n.text();
 }
 
-bool valid_name(const std::string& s) {
-  static const std::regex re("[a-z][a-z0-9_]*");
-  return std::regex_match(s, re);
-}
+bool valid_name(const std::string& s) { return detail::is_lower_snake(s); }
 
-bool valid_topic(const std::string& s) {
-  static const std::regex re("(/[A-Za-z0-9_]+)+");
-  return std::regex_match(s, re);
-}
+bool valid_topic(const std::string& s) { return detail::is_topic_name(s); }
 
 /// deployment (the name), description, domain, seed.
 void parse_identity(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
@@ -129,7 +135,7 @@ void parse_clock(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) 
       }
     }
     if (const auto* t = n->find("tick_hz")) {
-      if (auto v = get_positive(*t, "clock.tick_hz", d)) cfg.clock.tick_hz = *v;
+      if (auto v = get_positive_at_most(*t, "clock.tick_hz", 1e6, "a positive number up to 1e6 (Hz)", d)) cfg.clock.tick_hz = *v;
     }
     if (const auto* s = n->find("speed")) {
       if (s->is_scalar() && s->text() == "max") {
@@ -139,7 +145,7 @@ void parse_clock(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) 
                 s->describe());
       } else {
         auto v = get_number(*s, "clock.speed", d);
-        if (v && *v > 0) {
+        if (v && *v > 0 && std::isfinite(*v)) {
           cfg.clock.speed = *v;
         } else if (v) {
           d.add(s->loc(), "clock.speed", "max or a positive real-time factor", s->describe());
@@ -154,7 +160,8 @@ void parse_stop(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   if (const auto* n = tree.find("stop"); n && expect_map(*n, "stop", d)) {
     check_keys(*n, "stop", {"after_s"}, d);
     if (const auto* a = n->find("after_s")) {
-      if (auto v = get_positive(*a, "stop.after_s", d)) cfg.stop.after_s = *v;
+      // 1e9 s: a run of about 32 years, far below the tick counter's range at any tick rate.
+      if (auto v = get_positive_at_most(*a, "stop.after_s", 1e9, "a positive number up to 1e9 (s)", d)) cfg.stop.after_s = *v;
     }
   }
 }
@@ -183,8 +190,7 @@ void parse_dds(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
         cfg.dds.initial_peers = detail::convert_param<std::vector<std::string>>(*v, "dds.initial_peers", {});
       if (const auto* v = n->find("discovery_server")) {
         cfg.dds.discovery_server = detail::convert_param<std::string>(*v, "dds.discovery_server", {});
-        static const std::regex re("[0-9]+\\.[0-9]+\\.[0-9]+\\.[0-9]+(:[0-9]+)?");
-        if (!std::regex_match(cfg.dds.discovery_server, re))
+        if (!detail::is_ipv4(cfg.dds.discovery_server, true))
           d.add(v->loc(), "dds.discovery_server", "an IPv4 address with an optional port (10.0.0.2:11811)", v->describe());
       }
       if (const auto* v = n->find("match_timeout_s"))
@@ -192,12 +198,11 @@ void parse_dds(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
     } catch (const ConfigError& e) {
       d.add(e.diagnostic());
     }
-    static const std::regex addr("[0-9]+\\.[0-9]+\\.[0-9]+\\.[0-9]+(:[0-9]+)?");
     for (const char* key : {"interfaces", "initial_peers"}) {
       const ConfigNode* v = n->find(key);
       if (v == nullptr || !v->is_sequence()) continue;
       for (const auto& item : v->items())
-        if (!std::regex_match(item.text(), addr))
+        if (!detail::is_ipv4(item.text(), true))
           d.add(item.loc(), std::string("dds.") + key, "an IPv4 address (127.0.0.1)", item.describe());
     }
   }
