@@ -2,6 +2,7 @@
 // error, exit status 2 and nothing started; describe prints every registered type.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -111,6 +112,40 @@ TEST(BadDescriptors, AHugeNameIsALocatedErrorNotACrash) {
                        " --set deployment=" + std::string(40000, 'b'));
   EXPECT_EQ(s.status, 2) << s.output.substr(0, 400);
   EXPECT_NE(s.output.find("(40000 characters)"), std::string::npos) << s.output.substr(0, 400);
+  fs::remove_all(dir);
+}
+
+// Unbounded reads: a FIFO as the descriptor (blocked forever) or as the file it extends (a
+// device there was read until memory ran out) are located errors; 40k keys in one map are checked for
+// duplicates in linear time (the run ends with the unknown key's error, not after minutes).
+TEST(BadDescriptors, FifosDevicesAndHugeMapsEndWithAnError) {
+  const fs::path dir = fs::temp_directory_path() / ("ocp_reads_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  ASSERT_EQ(mkfifo((dir / "fifo.yaml").c_str(), 0600), 0);
+  const Result fifo = run("validate fifo.yaml", dir.string());
+  EXPECT_EQ(fifo.status, 2);
+  EXPECT_TRUE(has_line(fifo.output, "fifo.yaml: error: expected a regular file, found a device, FIFO or socket")) << fifo.output;
+  // extends: a file that is not a regular file (a FIFO here; a device such as a zero source
+  // takes the same path).
+  ASSERT_EQ(mkfifo((dir / "base_fifo.yaml").c_str(), 0600), 0);
+  {
+    std::ofstream out(dir / "zero.yaml");
+    out << "extends: base_fifo.yaml\n";
+  }
+  const Result zero = run("validate zero.yaml", dir.string());
+  EXPECT_EQ(zero.status, 2);
+  EXPECT_NE(zero.output.find("error: expected a regular file, found a device, FIFO or socket"), std::string::npos) << zero.output;
+  {
+    std::ofstream out(dir / "keys.yaml");
+    out << "deployment: many_keys\ncomponents:\n  plant: {type: ocp.demo.FirstOrderPlant, ports: {command: /c, measurement: /m}}\n"
+        << "extra:\n";
+    for (int i = 0; i < 40000; ++i) out << "  k" << i << ": " << i << "\n";
+    out << "  k17: again\n";
+  }
+  const Result keys = run("validate keys.yaml", dir.string());
+  EXPECT_EQ(keys.status, 2);
+  EXPECT_TRUE(has_line(keys.output, "keys.yaml:40005:3: error: k17: expected each key once in a map, found a duplicate key"))
+      << keys.output.substr(0, 400);
   fs::remove_all(dir);
 }
 

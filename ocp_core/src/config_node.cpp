@@ -2,8 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
 
 namespace ocp {
 
@@ -56,6 +58,9 @@ void ConfigNode::set(const std::string& key, SourceLoc key_loc, ConfigNode value
     }
   }
   entries_.push_back(Entry{key, std::move(key_loc), std::move(value)});
+}
+void ConfigNode::append_new(std::string key, SourceLoc key_loc, ConfigNode value) {
+  entries_.push_back(Entry{std::move(key), std::move(key_loc), std::move(value)});
 }
 bool ConfigNode::erase(const std::string& key) {
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
@@ -142,37 +147,50 @@ void emit(YAML::Emitter& out, const ConfigNode& n) {
   }
 }
 
-ConfigNode convert(const YAML::Node& y, const std::shared_ptr<const std::string>& file) {
-  const YAML::Mark m = y.Mark();
-  SourceLoc loc{file, m.line + 1, m.column + 1};
-  switch (y.Type()) {
-    case YAML::NodeType::Undefined:
-    case YAML::NodeType::Null:
-      return ConfigNode::null(loc);
-    case YAML::NodeType::Scalar:
-      // yaml-cpp tags plain scalars "?" and quoted ones "!".
-      return ConfigNode::scalar(y.Scalar(), loc, y.Tag() == "!");
-    case YAML::NodeType::Sequence: {
-      ConfigNode n = ConfigNode::sequence(loc);
-      for (const auto& item : y) n.push_back(convert(item, file));
-      return n;
-    }
-    case YAML::NodeType::Map: {
-      ConfigNode n = ConfigNode::map(loc);
-      for (const auto& kv : y) {
-        const YAML::Mark km = kv.first.Mark();
-        SourceLoc kloc{file, km.line + 1, km.column + 1};
-        const std::string key = kv.first.Scalar();
-        if (n.find(key) != nullptr) {
-          throw ConfigError(Diagnostic{kloc, key, "each key once in a map", "a duplicate key"});
-        }
-        n.set(key, kloc, convert(kv.second, file));
+// A descriptor is small; these bound what a hostile or broken file can cost. An alias expands
+// in full (a "billion laughs" file of 400 bytes would become 10^9 values), so the values are
+// counted as they are converted.
+constexpr std::size_t kMaxValues = 200000;
+constexpr std::uintmax_t kMaxFileBytes = 16u << 20;
+
+struct Converter {
+  std::shared_ptr<const std::string> file;
+  std::size_t values = 0;
+
+  ConfigNode operator()(const YAML::Node& y) {
+    const YAML::Mark m = y.Mark();
+    SourceLoc loc{file, m.line + 1, m.column + 1};
+    if (++values > kMaxValues)
+      throw ConfigError(Diagnostic{loc, "", "a descriptor of at most " + std::to_string(kMaxValues) + " values",
+                                   "more (YAML aliases expand in full)"});
+    switch (y.Type()) {
+      case YAML::NodeType::Undefined:
+      case YAML::NodeType::Null:
+        return ConfigNode::null(loc);
+      case YAML::NodeType::Scalar:
+        // yaml-cpp tags plain scalars "?" and quoted ones "!".
+        return ConfigNode::scalar(y.Scalar(), loc, y.Tag() == "!");
+      case YAML::NodeType::Sequence: {
+        ConfigNode n = ConfigNode::sequence(loc);
+        for (const auto& item : y) n.push_back((*this)(item));
+        return n;
       }
-      return n;
+      case YAML::NodeType::Map: {
+        ConfigNode n = ConfigNode::map(loc);
+        std::unordered_set<std::string> keys;
+        for (const auto& kv : y) {
+          const YAML::Mark km = kv.first.Mark();
+          SourceLoc kloc{file, km.line + 1, km.column + 1};
+          std::string key = kv.first.Scalar();
+          if (!keys.insert(key).second) throw ConfigError(Diagnostic{kloc, key, "each key once in a map", "a duplicate key"});
+          n.append_new(std::move(key), kloc, (*this)(kv.second));
+        }
+        return n;
+      }
     }
+    return ConfigNode::null(loc);
   }
-  return ConfigNode::null(loc);
-}
+};
 
 }  // namespace
 
@@ -185,7 +203,8 @@ std::string ConfigNode::to_yaml() const {
 ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
   auto file = std::make_shared<const std::string>(origin);
   try {
-    return convert(YAML::Load(text), file);
+    Converter convert{file};
+    return convert(YAML::Load(text));
   } catch (const YAML::Exception& e) {
     SourceLoc loc{file, e.mark.line + 1, e.mark.column + 1};
     throw ConfigError(Diagnostic{loc, "", "valid YAML", "a syntax error (" + e.msg + ")"});
@@ -193,10 +212,20 @@ ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
 }
 
 ConfigNode parse_yaml_file(const std::string& path) {
+  const SourceLoc where{std::make_shared<const std::string>(path), 0, 0};
+  // Only a regular file of bounded size is read: a FIFO would block, a device never end.
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw ConfigError(Diagnostic{where, "", "a regular file", std::filesystem::is_directory(status) ? "a directory" : "a device, FIFO or socket"});
+  if (!ec && std::filesystem::is_regular_file(status)) {
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kMaxFileBytes)
+      throw ConfigError(Diagnostic{where, "", "a descriptor of at most 16 MB", std::to_string(size) + " bytes"});
+  }
   std::ifstream in(path);
   if (!in) {
-    throw ConfigError(Diagnostic{SourceLoc{std::make_shared<const std::string>(path), 0, 0}, "",
-                                 "a readable file", "no such file or it cannot be read"});
+    throw ConfigError(Diagnostic{where, "", "a readable file", "no such file or it cannot be read"});
   }
   std::stringstream ss;
   ss << in.rdbuf();

@@ -46,6 +46,9 @@ class ConfigNode {
   const Entry* find_entry(const std::string& key) const;
   /// Inserts or replaces; a replaced entry keeps its position.
   void set(const std::string& key, SourceLoc key_loc, ConfigNode value);
+  /// Appends a key the caller knows is not there yet (the parser, which checks duplicates
+  /// itself in constant time per key).
+  void append_new(std::string key, SourceLoc key_loc, ConfigNode value);
   bool erase(const std::string& key);
 
   /// Human description for "found ...": "the number 5", "a map", "a list", "nothing".
