@@ -116,7 +116,8 @@ TEST(BadDescriptors, AHugeNameIsALocatedErrorNotACrash) {
 }
 
 // Unbounded reads: a FIFO as the descriptor (blocked forever) or as the file it extends (a
-// device there was read until memory ran out) are located errors; 40k keys in one map are checked for
+// device there was read until memory ran out) are located errors, as is a NUL byte (it cut the
+// error line); 40k keys in one map are checked for
 // duplicates in linear time (the run ends with the unknown key's error, not after minutes).
 TEST(BadDescriptors, FifosDevicesAndHugeMapsEndWithAnError) {
   const fs::path dir = fs::temp_directory_path() / ("ocp_reads_" + std::to_string(getpid()));
@@ -142,6 +143,13 @@ TEST(BadDescriptors, FifosDevicesAndHugeMapsEndWithAnError) {
     for (int i = 0; i < 40000; ++i) out << "  k" << i << ": " << i << "\n";
     out << "  k17: again\n";
   }
+  {
+    std::ofstream out(dir / "nul.yaml", std::ios::binary);
+    out << "deployment: ab" << '\0' << "cd\ncomponents: {}\n";
+  }
+  const Result nul = run("validate nul.yaml", dir.string());
+  EXPECT_EQ(nul.status, 2);
+  EXPECT_TRUE(has_line(nul.output, "nul.yaml:1:15: error: expected text without NUL bytes, found a NUL byte")) << nul.output;
   const Result keys = run("validate keys.yaml", dir.string());
   EXPECT_EQ(keys.status, 2);
   EXPECT_TRUE(has_line(keys.output, "keys.yaml:40005:3: error: k17: expected each key once in a map, found a duplicate key"))

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -203,8 +204,22 @@ std::string ConfigNode::to_yaml() const {
 ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
   auto file = std::make_shared<const std::string>(origin);
   try {
+    // A NUL byte ends C strings along the way (and yaml-cpp reports something else): refused
+    // where it is.
+    if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+      const std::size_t line_start = text.rfind('\n', nul);
+      const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
+      const int column = static_cast<int>(nul - (line_start == std::string::npos ? 0 : line_start + 1)) + 1;
+      throw ConfigError(Diagnostic{SourceLoc{file, line, column}, "", "text without NUL bytes", "a NUL byte"});
+    }
+    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
+    if (documents.size() > 1) {
+      // A second document would otherwise be dropped without a word.
+      const YAML::Mark m = documents[1].Mark();
+      throw ConfigError(Diagnostic{SourceLoc{file, m.line + 1, m.column + 1}, "", "one YAML document", "a second one (after ---)"});
+    }
     Converter convert{file};
-    return convert(YAML::Load(text));
+    return convert(documents.empty() ? YAML::Node() : documents.front());
   } catch (const YAML::Exception& e) {
     SourceLoc loc{file, e.mark.line + 1, e.mark.column + 1};
     throw ConfigError(Diagnostic{loc, "", "valid YAML", "a syntax error (" + e.msg + ")"});

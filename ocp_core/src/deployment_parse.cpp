@@ -91,6 +91,10 @@ bool valid_name(const std::string& s) { return detail::is_lower_snake(s); }
 
 bool valid_topic(const std::string& s) { return detail::is_topic_name(s); }
 
+/// /ocp/... is the framework's (its clock: /ocp/clock/tick, /ocp/clock/ack); of it, components
+/// may bind /ocp/health only.
+bool reserved_topic(const std::string& s) { return s.rfind("/ocp/", 0) == 0 && s != "/ocp/health"; }
+
 /// deployment (the name), description, domain, seed.
 void parse_identity(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   if (const auto* n = tree.find("deployment")) {
@@ -211,7 +215,7 @@ void parse_dds(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
 /// control_topic: the ground commands' topic.
 void parse_control_topic(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   if (const auto* n = tree.find("control_topic")) {
-    if (!n->is_scalar() || !valid_topic(n->text()))
+    if (!n->is_scalar() || !valid_topic(n->text()) || reserved_topic(n->text()))
       d.add(n->loc(), "control_topic", "a topic name like /ground/commands", n->describe());
     else
       cfg.control_topic = n->text();
@@ -273,6 +277,9 @@ void parse_ports(const ConfigEntry& e, const std::string& path, ComponentConfig&
       if (topic != nullptr) {
         if (!topic->is_scalar() || !valid_topic(topic->text())) {
           d.add(topic->loc(), ppath, "a topic name like /vehicle/sensors", topic->describe());
+        } else if (reserved_topic(topic->text())) {
+          d.add(topic->loc(), ppath, "a topic outside /ocp/ (the framework's; of it only /ocp/health may be bound)",
+                topic->describe());
         } else {
           b.topic = topic->text();
         }
