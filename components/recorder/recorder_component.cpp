@@ -66,16 +66,34 @@ class Recorder final : public Component {
     options_.chunk_span_ns = static_cast<std::uint64_t>(params_.chunk_span_s * 1e9);
     options_.sync = params_.sync;
     flush_period_ns_ = static_cast<TimeNs>(1e9 * params_.flush_period_s);
+    // The file's directory must exist (the run's --out directory itself is made by the launcher):
+    // found here, before anything starts, not as a warning and a run without its recording.
+    const std::filesystem::path target = resolved_path();
+    const std::filesystem::path dir = target.parent_path();
+    std::error_code ec;
+    if (!dir.empty() && dir != std::filesystem::path(ctx.output_dir()) && !std::filesystem::is_directory(dir, ec))
+      ctx.config_error("file", "a file in an existing directory", "'" + target.string() + "' (no directory '" + dir.string() + "')");
     options_.profile = "ocp";
     options_.library = std::string("ocp ") + ComponentContext::framework_version();
     ctx.periodic("record", this, &Recorder::record,
                  {.default_rate_hz = 10.0, .description = "writes what arrived since the last run"});
   }
 
+  /// Where the recording goes: relative paths under the run's --out directory.
+  std::filesystem::path resolved_path() const {
+    std::filesystem::path path = file_.empty() ? ctx_.name() + ".mcap" : file_;
+    if (path.is_relative() && !ctx_.output_dir().empty()) path = std::filesystem::path(ctx_.output_dir()) / path;
+    return path;
+  }
+
+  static std::string fmt_globs(const std::vector<std::string>& globs) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < globs.size(); ++i) out += (i ? ", " : "") + globs[i];
+    return out + "]";
+  }
+
   void start() override {
-    std::string path = file_.empty() ? ctx_.name() + ".mcap" : file_;
-    if (std::filesystem::path(path).is_relative() && !ctx_.output_dir().empty())
-      path = (std::filesystem::path(ctx_.output_dir()) / path).string();
+    const std::string path = resolved_path().string();
     try {
       writer_.emplace(path, options_);
       std::map<std::string, std::string> meta{
@@ -98,6 +116,9 @@ class Recorder final : public Component {
         channels_[topic] = writer_->add_channel(topic, "cdr", s->second, {{"ocp.type", type}});
       }
       ctx_.log().info("recording {} topics to {}", channels_.size(), path);
+      if (channels_.empty())
+        ctx_.log().warn("record.topics {} matches no topic of this deployment: the recording will be empty",
+                        fmt_globs(params_.topics));
     } catch (const std::exception& e) {
       writer_.reset();
       ctx_.report_anomaly(std::string("recorder: cannot write: ") + e.what());

@@ -79,6 +79,8 @@ bool parse_double(const ConfigNode& n, double& out) {
     out = -INFINITY;
     return true;
   }
+  // Decimal only: strtod also reads hex floats (0x1p3), which integers are not given as.
+  if (t.find_first_of("xX") != std::string::npos) return false;
   errno = 0;
   char* end = nullptr;
   out = std::strtod(t.c_str(), &end);
