@@ -229,6 +229,35 @@ TEST(Distributed, SigintEndsEveryProcessInOrder) {
   }
 }
 
+// Real time across processes: SIGINT ends the run with 130 as in lockstep, and a ground
+// end_mission (the ground process ends by itself) is a requested stop, status 0.
+TEST(Distributed, RealTimeSigintGives130AndAnEndMissionGivesZero) {
+  {
+    const std::string out = tmp("rt_sigint.out");
+    const pid_t launcher = start({"launch", kDemo, "--domain", "57", "--stop-after", "600", "--set", "clock.mode=realtime",
+                                  "--set", "clock.speed=1"}, out);
+    const auto deadline = Clock::now() + std::chrono::seconds(30);
+    while (Clock::now() < deadline && slurp(out).find("; starting") == std::string::npos)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ASSERT_EQ(kill(launcher, SIGINT), 0);
+    const int status = wait_exit(launcher);
+    const std::string text = slurp(out);
+    EXPECT_EQ(status, 130) << text;
+    EXPECT_NE(text.find("across 3 processes; interrupted"), std::string::npos) << text;
+  }
+  {
+    const std::string out = tmp("rt_end_mission.out");
+    const std::string mission = std::string(OCP_SOURCE_DIR) + "/tests/data/ground_and_target.yaml";
+    const pid_t launcher = start({"launch", mission, "--domain", "58", "-q", "--set", "clock.mode=realtime", "--set", "clock.speed=5",
+                                  "--set", "components.ground.params.timeline=[{at_s: 2, command: end_mission}]"}, out);
+    const int status = wait_exit(launcher);
+    const std::string text = slurp(out);
+    EXPECT_EQ(status, 0) << text;
+    EXPECT_NE(text.find("stop requested by a component (process ground ended)"), std::string::npos) << text;
+  }
+}
+
 TEST(Distributed, APortThatCannotMatchFailsTheStartNamingIt) {
   const std::string out = tmp("unmatched.out");
   const int status = run({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml",

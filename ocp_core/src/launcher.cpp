@@ -503,7 +503,17 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     while (true) {
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count() * speed;
       if (stop_s > 0 && elapsed >= stop_s) break;
-      if (!check_children()) break;
+      // In real time a container ends with status 0 only when one of its components asked the
+      // run to stop (ground end_mission, an event-based stop): the others are stopped, not
+      // failed. Any other end is a failure.
+      if (Child* dead = sup.reap()) {
+        if (WIFEXITED(dead->status) && WEXITSTATUS(dead->status) == 0) {
+          reason = "stop requested by a component (process " + dead->name + " ended)";
+        } else {
+          fail("process " + dead->name + " " + describe_status(dead->status));
+        }
+        break;
+      }
       if (opts.interrupted && opts.interrupted->load()) {
         reason = "interrupted";
         break;
@@ -543,6 +553,8 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     std::printf("%s: %.3f s in real time (x%g) across %zu processes; %s\n", cfg.name.c_str(), wall_s,
                 speed, children.size(), failure.empty() ? reason.c_str() : "failed");
     std::fflush(stdout);
+    // Interrupted and shut down cleanly: the conventional status of a SIGINT, as in lockstep.
+    if (exit_code == 0 && reason == "interrupted") return 130;
     return exit_code;
   }
 
