@@ -258,6 +258,43 @@ TEST(Distributed, RealTimeSigintGives130AndAnEndMissionGivesZero) {
   }
 }
 
+// The containers inherit nothing of the launcher's but their stdout and stderr: no DDS socket,
+// no shared-memory lock file.
+TEST(Distributed, ContainersInheritNoSocketOrSharedMemoryFileOfTheLauncher) {
+  const std::string out = tmp("inherit.out");
+  const pid_t launcher = start({"launch", kDemo, "--domain", "59", "--stop-after", "600", "--set", "clock.mode=realtime",
+                                "--set", "clock.speed=1"}, out);
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline && slurp(out).find("; starting") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_NE(slurp(out).find("; starting"), std::string::npos) << slurp(out);
+  auto shared = [](pid_t pid) {  // the sockets and /dev/shm files a process holds
+    std::set<std::string> held;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+      const std::string target = fs::read_symlink(e.path(), ec).string();
+      if (target.rfind("socket:", 0) == 0 || target.find("/dev/shm/") != std::string::npos) held.insert(target);
+    }
+    return held;
+  };
+  const std::set<std::string> mine = shared(launcher);
+  EXPECT_FALSE(mine.empty());
+  int children = 0;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream st(e.path() / "stat");
+    std::string comm, state;
+    int pid = 0, ppid = 0;
+    if (!(st >> pid >> comm >> state >> ppid) || ppid != launcher) continue;
+    ++children;
+    for (const std::string& h : shared(pid)) EXPECT_EQ(mine.count(h), 0u) << "process " << pid << " holds the launcher's " << h;
+  }
+  EXPECT_EQ(children, 3);
+  ASSERT_EQ(kill(launcher, SIGINT), 0);
+  EXPECT_EQ(wait_exit(launcher), 130) << slurp(out);
+}
+
 TEST(Distributed, APortThatCannotMatchFailsTheStartNamingIt) {
   const std::string out = tmp("unmatched.out");
   const int status = run({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml",

@@ -198,7 +198,7 @@ void parse_dds(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
           d.add(v->loc(), "dds.discovery_server", "an IPv4 address with an optional port (10.0.0.2:11811)", v->describe());
       }
       if (const auto* v = n->find("match_timeout_s"))
-        cfg.dds.match_timeout_s = detail::convert_param<double>(*v, "dds.match_timeout_s", {.min = 0.001});
+        cfg.dds.match_timeout_s = detail::convert_param<double>(*v, "dds.match_timeout_s", {.min = 0.001, .max = 3600.0});
     } catch (const ConfigError& e) {
       d.add(e.diagnostic());
     }
