@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
 # Installs the node packages of the MCAP cross-check (tests/mcap_js: @mcap/core and friends,
 # pinned by package-lock.json) into tests/mcap_js/node_modules. Idempotent: does nothing when
-# node_modules already matches the lock file. Without node or npm it says so and succeeds: the
-# cross-check test then skips itself with the same message.
+# node_modules already matches the lock file. Without node or npm it says so and succeeds (the
+# cross-check test then skips itself with the same message), unless OCP_REQUIRE_INDEPENDENT_CHECKS=1
+# (CI): then both fail. install_deps.sh installs Debian's nodejs and npm when node is missing.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 dir="$here/tests/mcap_js"
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  if [ "${OCP_REQUIRE_INDEPENDENT_CHECKS:-0}" = 1 ]; then
+    echo "mcap_js_setup: node/npm not found, and OCP_REQUIRE_INDEPENDENT_CHECKS=1" >&2
+    exit 1
+  fi
   echo "mcap_js_setup: node/npm not found: the MCAP cross-check against @mcap/core will be skipped" >&2
   exit 0
 fi

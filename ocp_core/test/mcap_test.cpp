@@ -24,6 +24,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -1024,9 +1025,15 @@ class McapJsCrossCheck : public ::testing::TestWithParam<McapCompression> {};
 
 TEST_P(McapJsCrossCheck, OfficialReaderOpensSeeksAndDecodesEveryMessageLikeCpp) {
   const std::string node = OCP_NODE_EXECUTABLE;
-  if (node.empty() || ::access(node.c_str(), X_OK) != 0)
+  if (node.empty() || ::access(node.c_str(), X_OK) != 0) {
+    // CI (OCP_REQUIRE_INDEPENDENT_CHECKS=1, .ci/run) does not let the one independent check of
+    // the recordings vanish: there it is a failure.
+    const char* require = std::getenv("OCP_REQUIRE_INDEPENDENT_CHECKS");
+    if (require != nullptr && std::string(require) == "1")
+      FAIL() << "node not found, and OCP_REQUIRE_INDEPENDENT_CHECKS=1: the cross-check against @mcap/core must run";
     GTEST_SKIP() << "node not found: the cross-check against @mcap/core and @foxglove/omgidl-serialization "
                     "is skipped (install Node.js >= 18 to run it)";
+  }
   const std::string js_dir = std::string(OCP_SOURCE_DIR) + "/tests/mcap_js";
   ASSERT_TRUE(fs::exists(js_dir + "/node_modules/@mcap/core"))
       << js_dir << "/node_modules is missing: run scripts/mcap_js_setup.sh (scripts/test.sh does)";
