@@ -316,6 +316,23 @@ TEST(Distributed, APortThatCannotMatchFailsASingleProcessStartToo) {
   EXPECT_NE(text.find("stats.in on /external/sensor (0 of 1 writers)"), std::string::npos) << text;
 }
 
+// SIGINT while the ports match in one process ends the start there, with 130 (it was ignored
+// until the match timeout).
+TEST(Distributed, SigintWhileThePortsMatchEndsTheStart) {
+  const std::string out = tmp("unmatched_sigint.out");
+  const pid_t launcher = start({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml", "--domain", "48",
+                                "--match-timeout", "600", "--single-process"}, out);
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline && slurp(out).find("components in one process") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(kill(launcher, SIGINT), 0);
+  const int status = wait_exit(launcher);  // a 600 s match timeout: only the interrupt ends it
+  const std::string text = slurp(out);
+  EXPECT_EQ(status, 130) << text;
+  EXPECT_NE(text.find("interrupted while the ports matched, before the start"), std::string::npos) << text;
+}
+
 TEST(Distributed, TopicsAndEchoInspectARunningRealTimeDeployment) {
   const std::string out = tmp("rt.out");
   // 10 s of real time: `topics` listens 3 s and `echo` then needs its writer and two samples,

@@ -209,7 +209,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, const std::string& o
   } catch (const std::exception& e) {
     if (tty) std::fputc('\n', stderr);
     std::fprintf(stderr, "%s: error: %s\n", cfg.name.c_str(), e.what());
-    return 1;
+    return g_interrupted ? 130 : 1;
   }
   if (tty) std::fputc('\n', stderr);
   const double logical_s = ocp::to_seconds(sum.logical_ns);

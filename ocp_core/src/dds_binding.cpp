@@ -271,6 +271,9 @@ void Container::Impl::wait_matched() {
                           ")");
     }
     if (missing.empty()) return;
+    // SIGINT/SIGTERM while the ports match: the start ends (it waited until the match timeout).
+    if (opts.interrupted != nullptr && opts.interrupted->load())
+      throw std::runtime_error("interrupted while the ports matched, before the start");
     if (Clock::now() > deadline) {
       char secs[32];
       std::snprintf(secs, sizeof secs, "%g", opts.match_timeout_s);
