@@ -80,6 +80,21 @@ TEST(InputPort, QueueDropsOldestBeyondDepthAndCounts) {
   EXPECT_EQ(f.port.dropped(), 6u);
 }
 
+// Samples stamped far in the future fill a queue; the samples due now still get through (70
+// such ground commands made every real one drop).
+TEST(InputPort, FutureStampedSamplesCannotStarveAQueue) {
+  Fixture f(InputPolicy::kQueue, 8);
+  f.clock.now_ns = 1'000;
+  for (int i = 0; i < 70; ++i) f.backend->waiting.push_back(signal(1'000'000'000'000 + i, i, -1.0));
+  f.port.drain();
+  for (int i = 0; i < 3; ++i) f.backend->waiting.push_back(signal(900 + i, 100 + i, i));
+  f.port.drain();
+  const auto due = f.port.take();
+  ASSERT_EQ(due.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(due[static_cast<std::size_t>(i)].value()[0], i);
+  EXPECT_EQ(f.port.dropped(), 70u - 5u);  // 5 future ones kept beside the 3 due
+}
+
 // A writer whose clock runs ahead (samples never become visible) must not grow the buffer
 // without bound; an earlier benchmark did exactly that by holding time constant.
 TEST(InputPort, LatestBoundsSamplesStampedInTheFuture) {

@@ -244,9 +244,16 @@ class InputPort final : public InputPortBase {
         ++dropped_;
       }
     } else {
+      // Beyond depth, samples not visible yet (stamped in the future) go first, the furthest
+      // first, then the oldest: a writer stamping ahead cannot push out the samples due now.
       while (buffer_.size() > info_.depth) {
-        recycle(std::move(buffer_.front()));
-        buffer_.pop_front();
+        if (buffer_.back()->key.stamp_ns >= clock_->now_ns) {
+          recycle(std::move(buffer_.back()));
+          buffer_.pop_back();
+        } else {
+          recycle(std::move(buffer_.front()));
+          buffer_.pop_front();
+        }
         ++dropped_;
       }
     }
