@@ -236,12 +236,12 @@ void AircraftSimConfig::visit(V& v) {
   v("aircraft", sim.aircraft);
   v("initial", sim.initial);
   auto& w = sim.wind;
-  v("wind.speed_mps", w.steady_speed_mps, {.unit = "m/s", .min = 0.0, .description = "steady wind speed"});
+  v("wind.speed_mps", w.steady_speed_mps, {.unit = "m/s", .min = 0.0, .max = 60.0, .description = "steady wind speed (at most a hurricane's)"});
   v("wind.from_deg", w.steady_from_deg, {.unit = "deg", .description = "direction it blows from, clockwise from north"});
   v("wind.ned_mps", w.steady_ned_mps, {.unit = "m/s", .description = "steady wind added as NED components"});
   v("wind.turbulence", turbulence, {.description = "Dryden (MIL-F-8785C low altitude): W20 15, 30, 45 kt; or set turbulence_w20_mps",
                                     .choices = {"none", "light", "moderate", "severe"}});
-  v("wind.turbulence_w20_mps", turbulence_w20_mps, {.unit = "m/s", .min = 0.0, .description = "wind speed at 20 ft; overrides turbulence"});
+  v("wind.turbulence_w20_mps", turbulence_w20_mps, {.unit = "m/s", .min = 0.0, .max = 60.0, .description = "wind speed at 20 ft; overrides turbulence"});
   v("wind.turbulence_axes", w.turbulence_axes, {.choices = {"flight_path", "mean_wind"}});
   v("wind.turbulence_bounded", w.turbulence_bounded, {.description = "bounded Dryden turbulence (3 sigma; sim/wind README.md): for set-membership filters"});
   v("wind.turbulence_bounded_period_s", w.turbulence_bounded_period_s, {.unit = "s", .min = 1e-3, .max = 1.0, .description = "bounded mode: the forming filters' grid (linear in between)"});
@@ -265,7 +265,7 @@ void AircraftSimConfig::visit(V& v) {
     const std::string unit = c == aircraft::kThrust ? "N" : "rad";
     v(k + "min", ch.position_min, {.unit = unit});
     v(k + "max", ch.position_max, {.unit = unit});
-    v(k + "rate_max", ch.rate_max_per_s, {.unit = unit + "/s", .min = 1e-9});
+    v(k + "rate_max", ch.rate_max_per_s, {.unit = unit + "/s", .min = 1e-9, .allow_infinite = true});
     v(k + "lag_s", ch.lag_time_constant_s, {.unit = "s", .min = 0.0});
   }
   v("failures", failures, {.description = "actuator failures: {at_s, channel, kind: effectiveness|stuck|floating|clear, value, time_constant_s}"});

@@ -52,16 +52,17 @@ bool expect_map(const ConfigNode& n, const std::string& key, Diagnostics& d) {
 
 std::optional<double> get_number(const ConfigNode& n, const std::string& key, Diagnostics& d) {
   try {
-    return detail::convert_param<double>(n, key, ParamSpec<double>{});
+    return detail::convert_param<double>(n, key, ParamSpec<double>{.allow_infinite = true});
   } catch (const ConfigError& e) {
     d.add(e.diagnostic());
     return std::nullopt;
   }
 }
 
-std::optional<double> get_positive(const ConfigNode& n, const std::string& key, Diagnostics& d) {
+std::optional<double> get_positive(const ConfigNode& n, const std::string& key, Diagnostics& d,
+                                   bool allow_infinite = false) {
   auto v = get_number(n, key, d);
-  if (v && !(*v > 0 && std::isfinite(*v))) {
+  if (v && !(*v > 0 && (allow_infinite || std::isfinite(*v)))) {
     d.add(n.loc(), key, "a positive number", n.describe());
     return std::nullopt;
   }
@@ -268,7 +269,7 @@ void parse_ports(const ConfigEntry& e, const std::string& path, ComponentConfig&
         topic = pe.value.find("topic");
         if (topic == nullptr) d.add(pe.value.loc(), ppath + ".topic", "a topic", "nothing");
         if (const auto* a = pe.value.find("max_age_s")) {
-          if (auto v = get_positive(*a, ppath + ".max_age_s", d)) b.max_age_s = *v;
+          if (auto v = get_positive(*a, ppath + ".max_age_s", d, true)) b.max_age_s = *v;  // .inf: never stale
         }
       } else {
         d.add(pe.value.loc(), ppath, "a topic name or {topic: ..., max_age_s: ...}",

@@ -100,9 +100,10 @@ bool parse_int(const ConfigNode& n, std::int64_t& out) {
 }
 
 double number(const ConfigNode& n, const std::string& key, const std::optional<double>& lo,
-              const std::optional<double>& hi) {
+              const std::optional<double>& hi, bool allow_infinite) {
   double v = 0;
   if (!parse_double(n, v)) fail(n, key, "a number");
+  if (!allow_infinite && !std::isfinite(v)) fail(n, key, "a finite number");
   if ((lo && v < *lo) || (hi && v > *hi)) fail(n, key, "a number " + range_text(lo, hi));
   return v;
 }
@@ -151,7 +152,7 @@ std::int64_t convert_param<std::int64_t>(const ConfigNode& n, const std::string&
 template <>
 double convert_param<double>(const ConfigNode& n, const std::string& key,
                              const ParamSpec<double>& spec) {
-  return number(n, key, spec.min, spec.max);
+  return number(n, key, spec.min, spec.max, spec.allow_infinite);
 }
 
 template <>
@@ -166,7 +167,7 @@ std::vector<double> convert_param<std::vector<double>>(const ConfigNode& n, cons
   check_size(n, key, spec.size);
   std::vector<double> out;
   for (std::size_t i = 0; i < n.items().size(); ++i)
-    out.push_back(number(n.items()[i], key + "[" + std::to_string(i) + "]", spec.min, spec.max));
+    out.push_back(number(n.items()[i], key + "[" + std::to_string(i) + "]", spec.min, spec.max, spec.allow_infinite));
   return out;
 }
 

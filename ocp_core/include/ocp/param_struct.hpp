@@ -288,6 +288,7 @@ class FieldReader {
     s.description = f.description;
     s.size = f.size;
     s.choices = f.choices;
+    s.allow_infinite = f.allow_infinite;
     return s;
   }
 

@@ -27,6 +27,7 @@ struct ParamSpec {
   std::optional<std::size_t> size;         ///< lists: required number of elements
   std::vector<std::string> choices;        ///< strings: the allowed values
   std::string default_text;                ///< what `ocp describe` shows instead of the default
+  bool allow_infinite = false;             ///< numbers: .inf / -.inf accepted (e.g. "no limit")
 };
 
 /// What a parameter struct's visit() says about one field (ComponentContext::params): the same
@@ -53,6 +54,8 @@ struct FieldSpec {
   /// member = scale * descriptor value (a field in rad the descriptor gives in degrees); the
   /// default shown is member / scale. A value the descriptor does not set is left as it is.
   double scale = 1.0;
+  /// Numbers are finite unless this says otherwise (.inf / -.inf then mean "no limit").
+  bool allow_infinite = false;
 };
 
 /// What `ocp describe` prints about one parameter.
