@@ -27,6 +27,7 @@ using ocp::test::run;
 using ocp::test::slurp;
 using ocp::test::start;
 using ocp::test::wait_exit;
+using ocp::test::wait_for_text;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -207,9 +208,7 @@ TEST(Distributed, SigintEndsEveryProcessInOrder) {
   const std::string out = tmp("sigint.out");
   const pid_t launcher = start({"launch", kDemo, "--domain", "50", "--stop-after", "600",
                                 "--set", "clock.speed=1"}, out);
-  const auto deadline = Clock::now() + std::chrono::seconds(30);
-  while (Clock::now() < deadline && slurp(out).find("; ticking") == std::string::npos)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  wait_for_text(out, "; ticking");
   ASSERT_NE(slurp(out).find("; ticking"), std::string::npos) << slurp(out);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(kill(launcher, SIGINT), 0);
@@ -236,9 +235,7 @@ TEST(Distributed, RealTimeSigintGives130AndAnEndMissionGivesZero) {
     const std::string out = tmp("rt_sigint.out");
     const pid_t launcher = start({"launch", kDemo, "--domain", "57", "--stop-after", "600", "--set", "clock.mode=realtime",
                                   "--set", "clock.speed=1"}, out);
-    const auto deadline = Clock::now() + std::chrono::seconds(30);
-    while (Clock::now() < deadline && slurp(out).find("; starting") == std::string::npos)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    wait_for_text(out, "; starting");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     ASSERT_EQ(kill(launcher, SIGINT), 0);
     const int status = wait_exit(launcher);
@@ -264,9 +261,7 @@ TEST(Distributed, ContainersInheritNoSocketOrSharedMemoryFileOfTheLauncher) {
   const std::string out = tmp("inherit.out");
   const pid_t launcher = start({"launch", kDemo, "--domain", "59", "--stop-after", "600", "--set", "clock.mode=realtime",
                                 "--set", "clock.speed=1"}, out);
-  const auto deadline = Clock::now() + std::chrono::seconds(30);
-  while (Clock::now() < deadline && slurp(out).find("; starting") == std::string::npos)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  wait_for_text(out, "; starting");
   ASSERT_NE(slurp(out).find("; starting"), std::string::npos) << slurp(out);
   auto shared = [](pid_t pid) {  // the sockets and /dev/shm files a process holds
     std::set<std::string> held;
@@ -322,9 +317,7 @@ TEST(Distributed, SigintWhileThePortsMatchEndsTheStart) {
   const std::string out = tmp("unmatched_sigint.out");
   const pid_t launcher = start({"launch", std::string(OCP_SOURCE_DIR) + "/tests/data/unmatched_required.yaml", "--domain", "48",
                                 "--match-timeout", "600", "--single-process"}, out);
-  const auto deadline = Clock::now() + std::chrono::seconds(30);
-  while (Clock::now() < deadline && slurp(out).find("components in one process") == std::string::npos)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  wait_for_text(out, "components in one process");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(kill(launcher, SIGINT), 0);
   const int status = wait_exit(launcher);  // a 600 s match timeout: only the interrupt ends it

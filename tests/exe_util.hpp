@@ -5,10 +5,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace ocp::test {
@@ -45,5 +47,17 @@ inline int wait_exit(pid_t pid) {
 }
 
 inline int run(const std::vector<std::string>& args, const std::string& out) { return wait_exit(start(args, out)); }
+
+/// Waits up to timeout for `text` to appear in the file `path` (a started process's output);
+/// true when it did.
+inline bool wait_for_text(const std::string& path, const std::string& text,
+                          std::chrono::seconds timeout = std::chrono::seconds(30)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (slurp(path).find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
 
 }  // namespace ocp::test

@@ -227,17 +227,16 @@ Vec NmpcSolver::constraints(const Vec& z, Mat* jacobian) {
   return c;
 }
 
-void NmpcSolver::evaluate_candidate(const Vec& z, double& J, double& violation) {
-  J = cost(z, nullptr);
-  const Vec c = constraints(z, nullptr);
-  violation = c.size() > 0 ? std::max(0.0, c.maxCoeff()) : 0.0;
+double NmpcSolver::violation(const Vec& z, const Vec& c) const {
+  if (!c.allFinite()) return std::numeric_limits<double>::infinity();
+  double v = c.size() > 0 ? std::max(0.0, c.maxCoeff()) : 0.0;
   // Input bounds are NLopt's box; a candidate from outside is checked here too.
   for (int k = 0; k < o_.horizon; ++k)
     for (int j = 0; j < nu_; ++j) {
       const double u = z(k * nu_ + j);
-      violation = std::max({violation, o_.u_min(j) - u, u - o_.u_max(j)});
+      v = std::max({v, o_.u_min(j) - u, u - o_.u_max(j)});
     }
-  if (!std::isfinite(J) || !c.allFinite()) violation = std::numeric_limits<double>::infinity();
+  return v;
 }
 
 namespace {
@@ -248,16 +247,14 @@ struct Callback {
   Vec best_z, least_z;
   double best_cost = std::numeric_limits<double>::infinity();
   double least_violation = std::numeric_limits<double>::infinity();
-  double least_cost = std::numeric_limits<double>::quiet_NaN();
   double tol = 1e-6;
   Vec lo, hi;
   Vec scale;  // z = scale .* (NLopt's variables)
 
+  // Every point evaluated is a candidate: the best feasible one and the least violating one kept.
   void consider(const Vec& z, double J) {
-    Vec c = solver->constraints(z, nullptr);
-    double v = c.size() > 0 ? std::max(0.0, c.maxCoeff()) : 0.0;
-    v = std::max({v, (lo - z).maxCoeff(), (z - hi).maxCoeff()});
-    if (!std::isfinite(J) || !c.allFinite()) return;
+    const double v = solver->violation(z, solver->constraints(z, nullptr));
+    if (!std::isfinite(J) || !std::isfinite(v)) return;
     if (v <= tol && J < best_cost) {
       best_cost = J;
       best_z = z;
@@ -265,7 +262,6 @@ struct Callback {
     if (v < least_violation) {
       least_violation = v;
       least_z = z;
-      least_cost = J;
     }
   }
 };
@@ -335,10 +331,8 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
     candidates.push_back(stack(warm_start));
   candidates.push_back(stack(ref.u));
   for (const Vec& z : candidates) {
-    double J = 0.0, v = 0.0;
-    evaluate_candidate(z, J, v);
     ++cb.evaluations;
-    cb.consider(z, J);
+    cb.consider(z, cost(z, nullptr));
   }
   Vec start = cb.best_z.size() == nz ? cb.best_z : (cb.least_z.size() == nz ? cb.least_z : candidates.back());
 
@@ -369,9 +363,7 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
       budget = r == nlopt::MAXTIME_REACHED || r == nlopt::MAXEVAL_REACHED;
       // NLopt's answer is one more candidate, checked like the others.
       const Vec z = Eigen::Map<const Vec>(x.data(), nz).cwiseProduct(cb.scale);
-      double J = 0.0, v = 0.0;
-      evaluate_candidate(z, J, v);
-      cb.consider(z, J);
+      cb.consider(z, cost(z, nullptr));
     } catch (const std::exception& e) {
       plan.nlopt_result = -1;
       plan.message = std::string("nlopt: ") + e.what();
@@ -384,20 +376,12 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
   plan.u.resize(static_cast<std::size_t>(N));
   for (int k = 0; k < N; ++k) plan.u[static_cast<std::size_t>(k)] = z.segment(k * nu_, nu_);
   plan.x = xs_;
-  double J = 0.0, v = 0.0;
-  evaluate_candidate(z, J, v);
-  plan.cost = J;
-  plan.max_violation = v;
-  plan.feasible = feasible && v <= o_.feasibility_tol;
-  if (o_.contraction) {
-    const Vec& W = o_.contraction_weights;
-    const Vec e0 = x0 - ref.x[0];
-    const Vec eN = plan.x.back() - ref.x.back();
-    const double rhs = std::max(e0.dot(W.cwiseProduct(e0)), o_.contraction_floor * o_.contraction_floor);
-    plan.contraction_met = eN.dot(W.cwiseProduct(eN)) <= (o_.alpha * o_.alpha + o_.feasibility_tol) * rhs;
-  } else {
-    plan.contraction_met = true;
-  }
+  plan.cost = cost(z, nullptr);
+  const Vec c = constraints(z, nullptr);
+  plan.max_violation = violation(z, c);
+  plan.feasible = feasible && plan.max_violation <= o_.feasibility_tol;
+  // The contraction row is the last constraint (eq. 25, normalised).
+  plan.contraction_met = !o_.contraction || (c.size() > 0 && c(c.size() - 1) <= o_.feasibility_tol);
   if (!plan.feasible) plan.status = Status::kNoFeasiblePlan;
   else if (budget) plan.status = Status::kBudgetHit;
   else if (plan.nlopt_result > 0 && plan.nlopt_result != static_cast<int>(nlopt::MAXTIME_REACHED) &&

@@ -161,10 +161,12 @@ class NmpcSolver {
   Vec constraints(const Vec& z, Mat* jacobian);
   int num_constraints() const;
   const NmpcOptions& options() const { return o_; }
+  /// The largest violation at z of the constraints c = constraints(z) and of the input box
+  /// (+inf when anything is not finite).
+  double violation(const Vec& z, const Vec& c) const;
 
  private:
   void rollout(const Vec& z, bool linearize);
-  void evaluate_candidate(const Vec& z, double& cost, double& violation);
 
   const DiscreteModel& model_;
   NmpcOptions o_;

@@ -98,7 +98,7 @@ bool GoAround::update(const UavState& u, const Vec2& target, const Vec2& target_
   return active_;
 }
 
-Vec2 GoAround::direction(const UavState& u, const Vec2& target, const Vec2& target_velocity) const {
+Vec2 GoAround::direction(const UavState& u, const Vec2& target_velocity) const {
   const Vec2 course(std::cos(u.heading_rad), std::sin(u.heading_rad));
   const double vt = target_velocity.norm();
   const Vec2 along = vt > 0.5 ? Vec2(target_velocity / vt) : course;
@@ -106,7 +106,6 @@ Vec2 GoAround::direction(const UavState& u, const Vec2& target, const Vec2& targ
   const double speed = std::max(u.speed_mps, 1.0);
   // Keep pace along the target's course; the rest of the ground speed sideways.
   const double a = vt > 0.5 ? std::min(vt / speed, 0.9) : 0.0;
-  (void)target;
   return (a * along + std::sqrt(1.0 - a * a) * side_ * right).normalized();
 }
 

@@ -120,7 +120,7 @@ class GoAround {
   bool active() const { return active_; }
   int count() const { return count_; }
   /// The go-around's ground course now (valid while active()).
-  Vec2 direction(const UavState& uav, const Vec2& target_ne_m, const Vec2& target_velocity_ne_mps) const;
+  Vec2 direction(const UavState& uav, const Vec2& target_velocity_ne_mps) const;
 
  private:
   bool active_ = false;

@@ -116,7 +116,7 @@ class SppComponent final : public Component {
       go_arounds_.increment();
       terminal_active_ = false;
     }
-    publish_list(go_around_waypoints(u, go_around_.direction(u, track->first, track->second), range, tick.time_s()), 1);
+    publish_list(go_around_waypoints(u, go_around_.direction(u, track->second), range, tick.time_s()), 1);
     return true;
   }
 

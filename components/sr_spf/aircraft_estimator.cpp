@@ -203,6 +203,13 @@ StepReport AircraftEstimator::filter_step(const StepInput& in) {
   return report;
 }
 
+void AircraftEstimator::pair_smoothed(const Vec& x, const StepInputs& u, SmoothedEnd& end,
+                                      std::vector<TwoStepSample>& out) {
+  if (end.x.size() == x.size() && end.u.at_report.size() > 0 && u.average.size() > 0)
+    out.push_back(smoothed_sample(end.x, end.u.at_report, x, u.average));
+  end = {x, u};
+}
+
 void AircraftEstimator::take_smoothed(const std::vector<Vec>& estimates) {
   for (const Vec& x : estimates) {
     StepInputs u;
@@ -210,10 +217,7 @@ void AircraftEstimator::take_smoothed(const std::vector<Vec>& estimates) {
       u = smoother_inputs_.front();
       smoother_inputs_.pop_front();
     }
-    if (last_smoothed_.size() == x.size() && last_input_.at_report.size() > 0 && u.average.size() > 0)
-      samples_.push_back(smoothed_sample(last_smoothed_, last_input_.at_report, x, u.average));
-    last_smoothed_ = x;
-    last_input_ = u;
+    pair_smoothed(x, u, smoothed_end_, samples_);
   }
 }
 
@@ -313,15 +317,9 @@ std::string AircraftEstimator::report() const {
     std::vector<TwoStepSample> samples = samples_;
     if (smoother_) {
       const std::vector<Vec> rest = smoother_->window();
-      Vec previous = last_smoothed_;
-      StepInputs previous_u = last_input_;
-      for (std::size_t i = 0; i < rest.size() && i < smoother_inputs_.size(); ++i) {
-        const StepInputs& u = smoother_inputs_[i];
-        if (u.average.size() > 0 && previous_u.at_report.size() > 0 && previous.size() == rest[i].size())
-          samples.push_back(smoothed_sample(previous, previous_u.at_report, rest[i], u.average));
-        previous = rest[i];
-        previous_u = u;
-      }
+      SmoothedEnd end = smoothed_end_;
+      for (std::size_t i = 0; i < rest.size() && i < smoother_inputs_.size(); ++i)
+        pair_smoothed(rest[i], smoother_inputs_[i], end, samples);
     }
     const TwoStepFit fit = fit_derivatives(samples, cfg_.known);
     out += "| derivative | two-step | 2 SE |\n|---|---|---|\n";

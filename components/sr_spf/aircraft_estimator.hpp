@@ -225,8 +225,14 @@ class AircraftEstimator {
     Vec average;    // over the step
   };
   std::deque<StepInputs> smoother_inputs_;  // of the step that gave each window entry (empty: none)
-  Vec last_smoothed_;
-  StepInputs last_input_;
+  struct SmoothedEnd {
+    Vec x;         // the last smoothed estimate paired so far
+    StepInputs u;  // its step's inputs
+  };
+  SmoothedEnd smoothed_end_;
+  /// The sample of `end` and the next smoothed estimate x (with its step's inputs u), if both
+  /// are complete; x becomes the end.
+  static void pair_smoothed(const Vec& x, const StepInputs& u, SmoothedEnd& end, std::vector<TwoStepSample>& out);
   ChangeDetectorParams detector_;
   std::array<double, 3> cusum_{};
   std::array<double, 3> rest_until_s_{-1.0, -1.0, -1.0};

@@ -4,6 +4,7 @@
 // Results: docs/performance.md and components/nmpc/README.md.
 #include "aircraft_nmpc_model.hpp"
 #include "nmpc.hpp"
+#include "test/aircraft_problem.hpp"
 
 #include "sim/aircraft/trim.hpp"
 
@@ -49,27 +50,8 @@ Problem make_problem(int N, int substeps) {
   p.next.x.assign(p.ref.x.begin() + 1, p.ref.x.end());
   p.ref.x.pop_back();
   p.next.u = p.ref.u;
+  p.options = test::aircraft_options(N);
   NmpcOptions& o = p.options;
-  o.horizon = N;
-  o.q = Vec::Zero(12);
-  o.q(aircraft::kX) = o.q(aircraft::kY) = o.q(aircraft::kH) = 0.01;
-  o.q(aircraft::kV) = 0.1;
-  o.q(aircraft::kPhi) = o.q(aircraft::kTheta) = 1.0;
-  o.q_final = 10.0 * o.q;
-  o.r = Vec::Constant(5, 1.0);
-  o.r(aircraft::kThrust) = 1e-3;
-  o.u_min = Vec(5);
-  o.u_max = Vec(5);
-  o.u_min << 0.0, -0.436, -0.436, -0.436, 0.0;
-  o.u_max << 30.0, 0.436, 0.436, 0.436, 0.0;
-  o.du_max = Vec(5);
-  o.du_max << 10.0, 0.3, 0.3, 0.3, std::numeric_limits<double>::infinity();
-  o.state_bounds = {{aircraft::kPhi, -0.8, 0.8}, {aircraft::kAlpha, -0.2, 0.3}, {aircraft::kV, 18.0, 35.0}};
-  o.north_index = aircraft::kX;
-  o.east_index = aircraft::kY;
-  o.contraction_floor = 5.0;
-  o.input_scale = Vec(5);
-  o.input_scale << 5.0, 0.1, 0.1, 0.1, 0.1;
   o.max_time_s = 10.0;
   o.max_evaluations = 5000;
   p.obstacles = {{0.6 * N * kStepS * 25.0, 10.0, 30.0}};

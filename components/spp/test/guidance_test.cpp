@@ -132,7 +132,7 @@ TEST(Guidance, AfterAPassTheGoAroundOpensTheRangeSidewaysThenHandsBack) {
   EXPECT_EQ(g.count(), 1);
   // The UAV is east of the target's southbound track (on its left): the go-around keeps pace
   // with the target along its course and opens the range eastwards.
-  const Vec2 d = g.direction(u, Vec2(-50, -10), vt);
+  const Vec2 d = g.direction(u, vt);
   EXPECT_NEAR(d.norm(), 1.0, 1e-12);
   EXPECT_NEAR(d.dot(vt.normalized()) * u.speed_mps, 15.0, 1e-9);  // pace along the target's course
   EXPECT_GT(d.y(), 0.0);                                           // away from it: east
