@@ -45,3 +45,11 @@ add_test(NAME Layering.CheckFailsOnMiddlewareInACoreAndOnAHiddenInclude
          COMMAND ${CMAKE_COMMAND} -DFIXTURE=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layering_work -DOCP_CMAKE_DIR=${PROJECT_SOURCE_DIR}/cmake
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check.cmake)
+
+# The pop-up obstacle missions (NMPC + SR-ESMF + SPP) in this process.
+add_executable(popup_mission_test popup_mission_test.cpp)
+target_link_libraries(popup_mission_test PRIVATE ocp_core GTest::gtest_main)
+ocp_link_components(popup_mission_test)
+target_compile_definitions(popup_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ocp_set_warnings(popup_mission_test)
+gtest_discover_tests(popup_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600)

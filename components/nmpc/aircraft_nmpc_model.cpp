@@ -3,6 +3,8 @@
 
 #include <unsupported/Eigen/AutoDiff>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace ocp::nmpc {
@@ -26,6 +28,15 @@ Vec AircraftNmpcModel::step(const Vec& x, const Vec& u) const {
   const double h = step_s_ / substeps_;
   for (int i = 0; i < substeps_; ++i)
     s = aircraft::rk4_step(s, in, wind_, Eigen::Vector3d::Zero().eval(), params_, h);
+  return s;
+}
+
+Vec AircraftNmpcModel::advance(const Vec& x, const Vec& u, double dt) const {
+  if (!(dt > 0.0)) return x;
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / (step_s_ / substeps_) - 1e-9)));
+  aircraft::StateVector<double> s = x;
+  const aircraft::InputVector<double> in = u;
+  for (int i = 0; i < n; ++i) s = aircraft::rk4_step(s, in, wind_, Eigen::Vector3d::Zero().eval(), params_, dt / n);
   return s;
 }
 

@@ -23,6 +23,10 @@ class AircraftNmpcModel final : public DiscreteModel {
   Vec step(const Vec& x, const Vec& u) const override;
   Linearization linearize(const Vec& x, const Vec& u) const override;
 
+  /// x advanced by dt >= 0 with u held (RK4 steps of at most step_s / substeps): a state of
+  /// an earlier time brought to the solve's.
+  Vec advance(const Vec& x, const Vec& u, double dt) const;
+
   /// The model adapts (the failure variant: the SR-SPF's derivative estimates).
   aircraft::AircraftParams& params() { return params_; }
   const aircraft::AircraftParams& params() const { return params_; }

@@ -66,6 +66,15 @@ void validate(const NmpcOptions& o, int nx, int nu) {
   demand(o.contraction_floor > 0.0 && std::isfinite(o.contraction_floor), "contraction_floor", "a finite value > 0");
   demand(o.input_scale.size() == 0 || (o.input_scale.size() == nu && (o.input_scale.array() > 0.0).all() && o.input_scale.allFinite()),
          "input_scale", "expected empty or " + std::to_string(nu) + " finite values > 0");
+  if (!o.move_blocks.empty()) {
+    long sum = 0;
+    for (const int b : o.move_blocks) {
+      demand(b >= 1 && b <= 1000, "move_blocks", "blocks of 1 to 1000 steps, found " + std::to_string(b));
+      sum += b;
+    }
+    demand(sum == o.horizon, "move_blocks",
+           "blocks summing to the horizon " + std::to_string(o.horizon) + ", found " + std::to_string(sum));
+  }
   demand(o.feasibility_tol > 0.0, "feasibility_tol", "> 0");
   demand(o.max_time_s > 0.0 && o.max_evaluations >= 1, "max_time_s/max_evaluations", "> 0 and >= 1");
 }
@@ -75,6 +84,38 @@ NmpcSolver::NmpcSolver(const DiscreteModel& model, NmpcOptions options)
   validate(o_, nx_, nu_);
   if (o_.contraction_weights.size() == 0) o_.contraction_weights = o_.q;
   if (o_.input_scale.size() == 0) o_.input_scale = Vec::Ones(nu_);
+  if (o_.move_blocks.empty()) o_.move_blocks.assign(static_cast<std::size_t>(o_.horizon), 1);
+  for (int j = 0; j < nu_; ++j)
+    if (o_.u_min(j) < o_.u_max(j)) free_.push_back(j);
+  nb_ = static_cast<int>(o_.move_blocks.size());
+  nf_ = static_cast<int>(free_.size());
+  nz_ = nb_ * nf_;
+  demand(nf_ > 0, "u_min/u_max", "at least one input with u_min < u_max (a free input)");
+  for (int b = 0; b < nb_; ++b) block_of_.insert(block_of_.end(), static_cast<std::size_t>(o_.move_blocks[static_cast<std::size_t>(b)]), b);
+  lo_.resize(nz_);
+  hi_.resize(nz_);
+  scale_.resize(nz_);
+  for (int b = 0; b < nb_; ++b)
+    for (int f = 0; f < nf_; ++f) {
+      const int j = free_[static_cast<std::size_t>(f)];
+      lo_(b * nf_ + f) = o_.u_min(j);
+      hi_(b * nf_ + f) = o_.u_max(j);
+      scale_(b * nf_ + f) = o_.input_scale(j);
+    }
+}
+
+Vec NmpcSolver::decision(const std::vector<Vec>& u) const {
+  Vec z(nz_);
+  for (int k = o_.horizon - 1; k >= 0; --k)  // backwards: each block keeps its first step's values
+    for (int f = 0; f < nf_; ++f) z(block_of_[static_cast<std::size_t>(k)] * nf_ + f) = u[static_cast<std::size_t>(k)](free_[static_cast<std::size_t>(f)]);
+  return z;
+}
+
+std::vector<Vec> NmpcSolver::inputs(const Vec& z) const {
+  std::vector<Vec> u(static_cast<std::size_t>(o_.horizon), o_.u_min);
+  for (int k = 0; k < o_.horizon; ++k)
+    for (int f = 0; f < nf_; ++f) u[static_cast<std::size_t>(k)](free_[static_cast<std::size_t>(f)]) = z(block_of_[static_cast<std::size_t>(k)] * nf_ + f);
+  return u;
 }
 
 std::vector<Vec> NmpcSolver::shifted(const Plan& plan) {
@@ -96,8 +137,8 @@ void NmpcSolver::set_problem(const Vec& x0, const Reference& ref, const std::vec
 int NmpcSolver::num_constraints() const {
   int m = 0;
   if (o_.du_max.size() == nu_) {
-    for (int j = 0; j < nu_; ++j)
-      if (std::isfinite(o_.du_max(j))) m += 2 * (o_.horizon - 1 + (u_applied_.size() == nu_ ? 1 : 0));
+    for (const int j : free_)
+      if (std::isfinite(o_.du_max(j))) m += 2 * (nb_ - 1 + (u_applied_.size() == nu_ ? 1 : 0));
   }
   for (const StateBound& b : o_.state_bounds) m += o_.horizon * ((std::isfinite(b.max) ? 1 : 0) + (std::isfinite(b.min) ? 1 : 0));
   if (o_.north_index >= 0) m += o_.horizon * static_cast<int>(obstacles_.size());
@@ -112,15 +153,17 @@ void NmpcSolver::rollout(const Vec& z, bool linearize) {
   xs_[0] = x0_;
   A_.resize(static_cast<std::size_t>(N));
   B_.resize(static_cast<std::size_t>(N));
+  const std::vector<Vec> u = inputs(z);
   for (int k = 0; k < N; ++k) {
-    const Vec u = z.segment(k * nu_, nu_);
+    const auto K = static_cast<std::size_t>(k);
     if (linearize) {
-      Linearization l = model_.linearize(xs_[static_cast<std::size_t>(k)], u);
-      xs_[static_cast<std::size_t>(k) + 1] = std::move(l.x_next);
-      A_[static_cast<std::size_t>(k)] = std::move(l.A);
-      B_[static_cast<std::size_t>(k)] = std::move(l.B);
+      Linearization l = model_.linearize(xs_[K], u[K]);
+      xs_[K + 1] = std::move(l.x_next);
+      A_[K] = std::move(l.A);
+      B_[K].resize(nx_, nf_);
+      for (int f = 0; f < nf_; ++f) B_[K].col(f) = l.B.col(free_[static_cast<std::size_t>(f)]);
     } else {
-      xs_[static_cast<std::size_t>(k) + 1] = model_.step(xs_[static_cast<std::size_t>(k)], u);
+      xs_[K + 1] = model_.step(xs_[K], u[K]);
     }
   }
   z_cached_ = z;
@@ -130,30 +173,39 @@ void NmpcSolver::rollout(const Vec& z, bool linearize) {
 double NmpcSolver::cost(const Vec& z, Vec* gradient) {
   const int N = o_.horizon;
   rollout(z, gradient != nullptr);
+  const std::vector<Vec> u = inputs(z);
   double J = 0.0;
   for (int k = 0; k < N; ++k) {
-    const Vec e = xs_[static_cast<std::size_t>(k)] - ref_.x[static_cast<std::size_t>(k)];
-    const Vec du = z.segment(k * nu_, nu_) - ref_.u[static_cast<std::size_t>(k)];
+    const auto K = static_cast<std::size_t>(k);
+    const Vec e = xs_[K] - ref_.x[K];
+    const Vec du = u[K] - ref_.u[K];
     J += e.dot(o_.q.cwiseProduct(e)) + du.dot(o_.r.cwiseProduct(du));
   }
   const Vec eN = xs_[static_cast<std::size_t>(N)] - ref_.x[static_cast<std::size_t>(N)];
   J += eN.dot(o_.q_final.cwiseProduct(eN));
   if (gradient != nullptr) {
-    gradient->resize(N * nu_);
-    // The adjoint: lambda_N = 2 Q_F e_N; lambda_k = 2 Q e_k + A_k^T lambda_{k+1}.
+    gradient->setZero(nz_);
+    // The adjoint: lambda_N = 2 Q_F e_N; lambda_k = 2 Q e_k + A_k^T lambda_{k+1};
+    // dJ/du_k = 2 R (u_k - u_ref,k) + B_k^T lambda_{k+1}, summed over each block's steps.
     Vec lambda = 2.0 * o_.q_final.cwiseProduct(eN);
     for (int k = N - 1; k >= 0; --k) {
-      const Vec du = z.segment(k * nu_, nu_) - ref_.u[static_cast<std::size_t>(k)];
-      gradient->segment(k * nu_, nu_) = 2.0 * o_.r.cwiseProduct(du) + B_[static_cast<std::size_t>(k)].transpose() * lambda;
-      const Vec e = xs_[static_cast<std::size_t>(k)] - ref_.x[static_cast<std::size_t>(k)];
-      lambda = 2.0 * o_.q.cwiseProduct(e) + A_[static_cast<std::size_t>(k)].transpose() * lambda;
+      const auto K = static_cast<std::size_t>(k);
+      const Vec du = u[K] - ref_.u[K];
+      const Vec g = B_[K].transpose() * lambda;
+      const int b = block_of_[K];
+      for (int f = 0; f < nf_; ++f) {
+        const int j = free_[static_cast<std::size_t>(f)];
+        (*gradient)(b * nf_ + f) += 2.0 * o_.r(j) * du(j) + g(f);
+      }
+      const Vec e = xs_[K] - ref_.x[K];
+      lambda = 2.0 * o_.q.cwiseProduct(e) + A_[K].transpose() * lambda;
     }
   }
   return J;
 }
 
 Vec NmpcSolver::constraints(const Vec& z, Mat* jacobian) {
-  const int N = o_.horizon, nz = N * nu_;
+  const int N = o_.horizon, nz = nz_;
   rollout(z, jacobian != nullptr);
   const int m = num_constraints();
   Vec c(m);
@@ -164,23 +216,25 @@ Vec NmpcSolver::constraints(const Vec& z, Mat* jacobian) {
     S.assign(static_cast<std::size_t>(N) + 1, Mat::Zero(nx_, nz));
     for (int k = 0; k < N; ++k) {
       S[static_cast<std::size_t>(k) + 1] = A_[static_cast<std::size_t>(k)] * S[static_cast<std::size_t>(k)];
-      S[static_cast<std::size_t>(k) + 1].middleCols(k * nu_, nu_) += B_[static_cast<std::size_t>(k)];
+      S[static_cast<std::size_t>(k) + 1].middleCols(block_of_[static_cast<std::size_t>(k)] * nf_, nf_) += B_[static_cast<std::size_t>(k)];
     }
   }
   int row = 0;
-  // Input rates: +-(u_k - u_{k-1}) - du_max <= 0.
+  // Input rates at the blocks' first steps: +-(u_b - u_{b-1}) - du_max <= 0 (u_{-1}: the input
+  // in force; inside a block the input does not change).
   if (o_.du_max.size() == nu_) {
     const bool first = u_applied_.size() == nu_;
-    for (int k = first ? 0 : 1; k < N; ++k)
-      for (int j = 0; j < nu_; ++j) {
+    for (int b = first ? 0 : 1; b < nb_; ++b)
+      for (int f = 0; f < nf_; ++f) {
+        const int j = free_[static_cast<std::size_t>(f)];
         if (!std::isfinite(o_.du_max(j))) continue;
-        const double previous = k == 0 ? u_applied_(j) : z((k - 1) * nu_ + j);
-        const double d = z(k * nu_ + j) - previous;
+        const double previous = b == 0 ? u_applied_(j) : z((b - 1) * nf_ + f);
+        const double d = z(b * nf_ + f) - previous;
         for (const double sign : {1.0, -1.0}) {
           c(row) = sign * d - o_.du_max(j);
           if (jacobian != nullptr) {
-            (*jacobian)(row, k * nu_ + j) = sign;
-            if (k > 0) (*jacobian)(row, (k - 1) * nu_ + j) = -sign;
+            (*jacobian)(row, b * nf_ + f) = sign;
+            if (b > 0) (*jacobian)(row, (b - 1) * nf_ + f) = -sign;
           }
           ++row;
         }
@@ -231,11 +285,8 @@ double NmpcSolver::violation(const Vec& z, const Vec& c) const {
   if (!c.allFinite()) return std::numeric_limits<double>::infinity();
   double v = c.size() > 0 ? std::max(0.0, c.maxCoeff()) : 0.0;
   // Input bounds are NLopt's box; a candidate from outside is checked here too.
-  for (int k = 0; k < o_.horizon; ++k)
-    for (int j = 0; j < nu_; ++j) {
-      const double u = z(k * nu_ + j);
-      v = std::max({v, o_.u_min(j) - u, u - o_.u_max(j)});
-    }
+  if (z.size() != nz_ || !z.allFinite()) return std::numeric_limits<double>::infinity();
+  for (int i = 0; i < nz_; ++i) v = std::max({v, lo_(i) - z(i), z(i) - hi_(i)});
   return v;
 }
 
@@ -293,7 +344,7 @@ void inequalities(unsigned m, double* result, unsigned n, const double* x, doubl
 Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Obstacle>& obstacles, const Vec& u_applied,
                        const std::vector<Vec>& warm_start) {
   const auto t0 = std::chrono::steady_clock::now();
-  const int N = o_.horizon, nz = N * nu_;
+  const int N = o_.horizon, nz = nz_;
   Plan plan;
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   const bool sizes = x0.size() == nx_ && ref.x.size() == static_cast<std::size_t>(N) + 1 &&
@@ -310,22 +361,13 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
   Callback cb;
   cb.solver = this;
   cb.tol = o_.feasibility_tol;
-  cb.lo.resize(nz);
-  cb.hi.resize(nz);
-  cb.scale.resize(nz);
-  for (int k = 0; k < N; ++k) {
-    cb.lo.segment(k * nu_, nu_) = o_.u_min;
-    cb.hi.segment(k * nu_, nu_) = o_.u_max;
-    cb.scale.segment(k * nu_, nu_) = o_.input_scale;
-  }
+  cb.lo = lo_;
+  cb.hi = hi_;
+  cb.scale = scale_;
   // Candidates: the warm start (the shifted previous plan), the reference inputs; clamped into
   // the box, each checked. NLopt starts from the best of them.
   std::vector<Vec> candidates;
-  auto stack = [&](const std::vector<Vec>& u) {
-    Vec z(nz);
-    for (int k = 0; k < N; ++k) z.segment(k * nu_, nu_) = u[static_cast<std::size_t>(k)];
-    return Vec(z.cwiseMax(cb.lo).cwiseMin(cb.hi));
-  };
+  auto stack = [&](const std::vector<Vec>& u) { return Vec(decision(u).cwiseMax(cb.lo).cwiseMin(cb.hi)); };
   if (warm_start.size() == static_cast<std::size_t>(N) && finite_all(warm_start) &&
       std::all_of(warm_start.begin(), warm_start.end(), [&](const Vec& v) { return v.size() == nu_; }))
     candidates.push_back(stack(warm_start));
@@ -373,8 +415,7 @@ Plan NmpcSolver::solve(const Vec& x0, const Reference& ref, const std::vector<Ob
   const bool feasible = cb.best_z.size() == nz;
   const Vec z = feasible ? cb.best_z : (cb.least_z.size() == nz ? cb.least_z : start);
   rollout(z, false);
-  plan.u.resize(static_cast<std::size_t>(N));
-  for (int k = 0; k < N; ++k) plan.u[static_cast<std::size_t>(k)] = z.segment(k * nu_, nu_);
+  plan.u = inputs(z);
   plan.x = xs_;
   plan.cost = cost(z, nullptr);
   const Vec c = constraints(z, nullptr);

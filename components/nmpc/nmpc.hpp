@@ -95,6 +95,11 @@ struct NmpcOptions {
   double alpha = 0.9;        ///< eq. (25), 0 <= alpha < 1
   Vec contraction_weights;   ///< W's diagonal (nx); empty: Q's
   double contraction_floor = 1.0;  ///< in the W norm
+  /// Move blocking: the inputs are held over blocks of these many steps (each >= 1, summing to
+  /// the horizon; empty: one block per step). Inputs with u_min == u_max are fixed at that
+  /// value and are not decision variables. Fewer variables make SLSQP's dense subproblem (its
+  /// cost grows with the cube of their number) cheap enough for a 20 Hz loop.
+  std::vector<int> move_blocks;
   /// NLopt works on u / input_scale (nu values > 0; empty: 1): inputs of unlike units (thrust
   /// in N, surfaces in rad) on one scale, which the quasi-Newton solvers need.
   Vec input_scale;
@@ -153,8 +158,16 @@ class NmpcSolver {
   /// certified fallback's candidate.
   static std::vector<Vec> shifted(const Plan& plan);
 
-  // The problem's functions at z (N nu inputs), for tests and benchmarks; set by set_problem()
-  // (solve() calls it).
+  /// The decision vector z: for each block b and each free input j (u_min(j) < u_max(j)),
+  /// z(b nf + f) is u_k(j) for every step k of block b.
+  int decision_size() const { return nz_; }
+  /// z from per-step inputs (each block takes its first step's values; N inputs of nu).
+  Vec decision(const std::vector<Vec>& u) const;
+  /// The per-step inputs z holds (fixed inputs at their value).
+  std::vector<Vec> inputs(const Vec& z) const;
+
+  // The problem's functions at z (decision_size() values), for tests and benchmarks; set by
+  // set_problem() (solve() calls it).
   void set_problem(const Vec& x0, const Reference& ref, const std::vector<Obstacle>& obstacles, const Vec& u_applied);
   double cost(const Vec& z, Vec* gradient);
   /// Constraint values (all <= 0 when feasible) and, when asked, their Jacobian (rows: m).
@@ -171,6 +184,11 @@ class NmpcSolver {
   const DiscreteModel& model_;
   NmpcOptions o_;
   int nx_, nu_;
+  // The decision vector's layout.
+  std::vector<int> free_;         // the free inputs' indices
+  std::vector<int> block_of_;     // step -> block
+  int nb_ = 0, nf_ = 0, nz_ = 0;
+  Vec lo_, hi_, scale_;           // z's box and NLopt's scale
   // The problem of the present solve.
   Vec x0_, u_applied_;
   Reference ref_;
@@ -179,7 +197,7 @@ class NmpcSolver {
   Vec z_cached_;
   bool cached_linearized_ = false;
   std::vector<Vec> xs_;
-  std::vector<Mat> A_, B_;
+  std::vector<Mat> A_, B_;        // B_: the free inputs' columns only
 };
 
 }  // namespace ocp::nmpc

@@ -33,12 +33,12 @@ struct Problem {
 
 // Straight and level at 25 m/s, 100 m; an obstacle of 30 m radius across the track at 60 % of
 // the horizon's length.
-Problem make_problem(int N, int substeps) {
+Problem make_problem(int N, int substeps, double step_s = kStepS) {
   aircraft::TrimRequest req;
   req.altitude_m = 100.0;
   const aircraft::AircraftParams params;
   const aircraft::TrimResult t = aircraft::trim(params, req);
-  Problem p{t, AircraftNmpcModel(params, kStepS, substeps), NmpcOptions{}, {}, {}, Vec(), {}};
+  Problem p{t, AircraftNmpcModel(params, step_s, substeps), NmpcOptions{}, {}, {}, Vec(), {}};
   Vec x = t.state;
   x(aircraft::kH) = 100.0;
   p.x0 = x;
@@ -54,7 +54,7 @@ Problem make_problem(int N, int substeps) {
   NmpcOptions& o = p.options;
   o.max_time_s = 10.0;
   o.max_evaluations = 5000;
-  p.obstacles = {{0.6 * N * kStepS * 25.0, 10.0, 30.0}};
+  p.obstacles = {{0.6 * N * step_s * 25.0, 10.0, 30.0}};
   return p;
 }
 
@@ -63,13 +63,12 @@ void BM_Evaluation(benchmark::State& state) {
   Problem p = make_problem(N, substeps);
   NmpcSolver solver(p.model, p.options);
   solver.set_problem(p.x0, p.ref, p.obstacles, p.trim.input);
-  Vec z(N * 5);
-  for (int k = 0; k < N; ++k) z.segment(5 * k, 5) = p.trim.input;
+  Vec z = solver.decision(std::vector<Vec>(static_cast<std::size_t>(N), p.trim.input));
   Vec g;
   Mat J;
   double bump = 0.0;
   for (auto _ : state) {
-    z(2) = p.trim.input(2) + (bump += 1e-9);  // a new point: no cached rollout
+    z(1) = p.trim.input(2) + (bump += 1e-9);  // a new point: no cached rollout
     benchmark::DoNotOptimize(solver.cost(z, &g));
     benchmark::DoNotOptimize(solver.constraints(z, &J));
   }
@@ -107,6 +106,36 @@ BENCHMARK(BM_Solve)
     ->Args({40, 0, 5})->Args({40, 1, 5})
     ->Args({20, 1, 2})
     ->Unit(benchmark::kMillisecond);
+
+// The pop-up missions' configuration (components/nmpc/README.md, "Horizon and step"): N = 20
+// steps of 0.4 s, 2 RK4 sub-steps, the inputs in 8 blocks (1 1 2 2 2 4 4 4), tolerances 1e-4,
+// the 30 m obstacle at 60 % of the 200 m horizon. Arg 0: 1 = warm.
+void BM_SolveMission(benchmark::State& state) {
+  const bool warm = state.range(0) != 0;
+  Problem p = make_problem(20, 2, 0.4);
+  p.options.move_blocks = {1, 1, 2, 2, 2, 4, 4, 4};
+  p.options.xtol_rel = 1e-4;
+  p.options.ftol_rel = 1e-4;
+  NmpcSolver solver(p.model, p.options);
+  const Plan first = solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+  const std::vector<Vec> shifted = NmpcSolver::shifted(first);
+  std::vector<double> times;
+  int evaluations = 0, feasible = 0, runs = 0;
+  for (auto _ : state) {
+    const Plan q = warm ? solver.solve(first.x[1], p.next, p.obstacles, first.u[0], shifted)
+                        : solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+    times.push_back(q.solve_s);
+    evaluations += q.evaluations;
+    feasible += q.feasible;
+    ++runs;
+  }
+  std::sort(times.begin(), times.end());
+  state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+  state.counters["max_ms"] = 1e3 * times.back();
+  state.counters["evaluations"] = static_cast<double>(evaluations) / runs;
+  state.counters["feasible"] = static_cast<double>(feasible) / runs;
+}
+BENCHMARK(BM_SolveMission)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -99,22 +99,22 @@ AircraftCase aircraft_case(int N = 20, double step_s = 0.25) {
   return c;
 }
 
-TEST(Nmpc, AircraftGradientsAreExactAgainstCentralDifferences) {
-  AircraftCase c = aircraft_case(10);
-  NmpcSolver solver(c.model, c.options);
+void expect_exact_gradients(const NmpcOptions& options, const AircraftCase& c) {
+  NmpcSolver solver(c.model, options);
   const std::vector<Obstacle> obstacles{{150.0, 30.0, 25.0}};
   Vec x0 = c.x0;
   x0(aircraft::kY) += 8.0;  // off the reference: the contraction row is active-ish
   solver.set_problem(x0, c.ref, obstacles, c.trim.input);
-  const int nz = c.options.horizon * 5;
-  Vec z(nz);
-  for (int k = 0; k < c.options.horizon; ++k) {
-    Vec u = c.trim.input;
-    u(aircraft::kAileron) += 0.05 * std::sin(0.7 * k);
-    u(aircraft::kElevator) += 0.02 * std::cos(0.3 * k);
-    u(aircraft::kThrust) += 1.0;
-    z.segment(5 * k, 5) = u;
+  std::vector<Vec> u(static_cast<std::size_t>(options.horizon), c.trim.input);
+  for (int k = 0; k < options.horizon; ++k) {
+    Vec& uk = u[static_cast<std::size_t>(k)];
+    uk(aircraft::kAileron) += 0.05 * std::sin(0.7 * k);
+    uk(aircraft::kElevator) += 0.02 * std::cos(0.3 * k);
+    uk(aircraft::kThrust) += 1.0;
   }
+  const Vec z = solver.decision(u);
+  const int nz = solver.decision_size();
+  ASSERT_EQ(z.size(), nz);
   Vec g;
   const double J = solver.cost(z, &g);
   Mat Jc;
@@ -136,6 +136,37 @@ TEST(Nmpc, AircraftGradientsAreExactAgainstCentralDifferences) {
   EXPECT_LT(worst_c, 1e-5);
 }
 
+TEST(Nmpc, AircraftGradientsAreExactAgainstCentralDifferences) {
+  const AircraftCase c = aircraft_case(10);
+  // One block per step: the flap (u_min = u_max) is fixed, so 4 free inputs per step.
+  expect_exact_gradients(c.options, c);
+  NmpcOptions blocked = c.options;
+  blocked.move_blocks = {1, 2, 3, 4};
+  expect_exact_gradients(blocked, c);
+}
+
+TEST(Nmpc, MoveBlocksHoldTheInputsAndFixedInputsStayAtTheirValue) {
+  AircraftCase c = aircraft_case();
+  NmpcOptions o = c.options;
+  o.move_blocks = {1, 1, 2, 4, 4, 8};
+  o.max_time_s = 5.0;
+  o.max_evaluations = 2000;
+  NmpcSolver solver(c.model, o);
+  EXPECT_EQ(solver.decision_size(), 6 * 4);
+  const std::vector<Obstacle> obstacles{{90.0, 12.0, 30.0}};
+  const Plan p = solver.solve(c.x0, c.ref, obstacles, c.trim.input);
+  ASSERT_TRUE(p.feasible) << to_string(p.status) << " " << p.max_violation;
+  int k = 0;
+  for (const int len : o.move_blocks) {
+    for (int i = 1; i < len; ++i) EXPECT_EQ(p.u[static_cast<std::size_t>(k + i)], p.u[static_cast<std::size_t>(k)]);
+    k += len;
+  }
+  for (const Vec& u : p.u) EXPECT_EQ(u(aircraft::kFlap), 0.0);
+  double closest = kInf;
+  for (const Vec& x : p.x) closest = std::min(closest, std::hypot(x(aircraft::kX) - 90.0, x(aircraft::kY) - 12.0));
+  EXPECT_GE(closest, 30.0 - 1e-3);
+}
+
 TEST(Nmpc, EveryPlanCutOffByTheBudgetIsFeasible) {
   AircraftCase c = aircraft_case();
   const std::vector<Obstacle> obstacles{{90.0, 12.0, 30.0}};  // across the reference track
@@ -149,9 +180,7 @@ TEST(Nmpc, EveryPlanCutOffByTheBudgetIsFeasible) {
     // feasible, an independent check agrees.
     if (p.feasible) {
       solver.set_problem(c.x0, c.ref, obstacles, c.trim.input);
-      Vec z(o.horizon * 5);
-      for (int k = 0; k < o.horizon; ++k) z.segment(5 * k, 5) = p.u[static_cast<std::size_t>(k)];
-      const Vec g = solver.constraints(z, nullptr);
+      const Vec g = solver.constraints(solver.decision(p.u), nullptr);
       EXPECT_LE(g.maxCoeff(), o.feasibility_tol) << evaluations;
       EXPECT_TRUE(p.contraction_met) << evaluations;
       for (int k = 0; k < o.horizon; ++k) {
@@ -260,6 +289,9 @@ TEST(Nmpc, OptionsThatDefineNoProblemAreRejectedByName) {
   rejects([](NmpcOptions& o) { o.q.resize(3); }, "q");
   rejects([](NmpcOptions& o) { o.state_bounds.push_back({aircraft::kV, 30.0, 20.0}); }, "state_bounds");
   rejects([](NmpcOptions& o) { o.du_max(0) = 0.0; }, "du_max");
+  rejects([](NmpcOptions& o) { o.move_blocks = {5, 5, 5}; }, "move_blocks");
+  rejects([](NmpcOptions& o) { o.move_blocks = {20, 0}; }, "move_blocks");
+  rejects([](NmpcOptions& o) { o.u_min = o.u_max; }, "u_min/u_max");
   EXPECT_THROW(AircraftNmpcModel(aircraft::AircraftParams{}, 0.0, 1), std::invalid_argument);
 }
 

@@ -1,0 +1,212 @@
+// The pop-up obstacle missions (deployments/popup_avoidance*.yaml; the paper, DOI 10.2514/1.29719,
+// "Pop-Up Obstacle Avoidance Using NMPC + SR-ESMF + SPP"), in this process (lockstep, real Fast
+// DDS): NMPC + SR-ESMF + SPP round a 30 m cylinder placed 200 m ahead of the UAV.
+//
+// Per run, from the trace: the true aircraft's and the whole SR-ESMF position set's clearance
+// from the obstacle cylinder (radius + half span) at every simulated step / set, the set's
+// containment of the truth, the peak aileron command against its limit, the time from the
+// pop-up until the track is recovered (within 5 m of the original line, heading within 10 deg,
+// for 5 s), and the NMPC's status: every plan that says feasible meets eq. (25).
+//
+// Seeds: OCP_POPUP_SEEDS (default 3; the 20: OCP_POPUP_SEEDS=20), from
+// OCP_POPUP_FIRST_SEED (default 1).
+#include "../ocp_core/test/test_util.hpp"
+
+#include "sim/aircraft/aircraft_model.hpp"
+
+#include <ocp/msg/control_traits.hpp>
+#include <ocp/msg/estimation_traits.hpp>
+#include <ocp/msg/ground_traits.hpp>
+#include <ocp/msg/planning_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace ocp::test {
+namespace {
+
+using namespace ocp::aircraft;
+using Vec = Eigen::VectorXd;
+constexpr double kHalfSpan = 1.52;  // Table 1: 3.04 m span
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr ? std::atoi(v) : fallback;
+}
+
+struct PopupRun {
+  bool obstacle_seen = false;
+  double obstacle_n = 0.0, obstacle_e = 0.0, obstacle_r = 0.0, popup_s = 0.0;
+  double track_heading = 0.0;                    // the original track: north through x = y = 0
+  double min_clearance_m = 1e300;                // truth: distance to the axis - radius - half span
+  double min_set_clearance_m = 1e300;            // the ESMF position set at each GPS fix (the NMPC's): its nearest point, the same
+  double min_any_set_clearance_m = 1e300;        // every set, between fixes too
+  int sets = 0, sets_holding = 0, sets_flagged = 0, unflagged = 0, unflagged_holding = 0;
+  double peak_aileron_rad = 0.0;
+  double recovery_s = -1.0;                      // from the pop-up
+  double max_offset_m = 0.0;                     // largest distance from the original track
+  int statuses = 0, feasible = 0, fallback = 0, contraction_violated = 0, budget = 0;
+  double max_solve_ms = 0.0, median_solve_ms = 0.0;
+  std::vector<Eigen::Vector2d> track;            // the truth's positions at 10 Hz
+};
+
+double aileron_limit_rad() { return 0.35; }
+
+PopupRun popup_run(const RunResult& r) {
+  PopupRun run;
+  std::vector<std::pair<double, Vec>> truth;
+  std::vector<double> solve_ms;
+  for (const auto& l : r.trace) {
+    if (l.topic == "/ground/commands") {
+      const auto c = decode<msg::GroundCommand>(l);
+      if (c.command() == msg::kCmdPopupObstacle) {
+        run.obstacle_seen = true;
+        run.obstacle_n = c.args()[0], run.obstacle_e = c.args()[1], run.obstacle_r = c.args()[2];
+        run.popup_s = to_seconds(c.header().stamp_ns());
+      }
+    } else if (l.topic == "/sim/state") {
+      const auto s = decode<msg::VehicleState>(l);
+      Vec x(12);
+      x(kV) = s.airspeed_mps(), x(kAlpha) = s.alpha_rad(), x(kQ) = s.q_radps(), x(kTheta) = s.theta_rad();
+      x(kP) = s.p_radps(), x(kPhi) = s.phi_rad(), x(kR) = s.r_radps(), x(kPsi) = s.psi_rad();
+      x(kBeta) = s.beta_rad(), x(kX) = s.x_m(), x(kY) = s.y_m(), x(kH) = s.h_m();
+      truth.emplace_back(to_seconds(s.header().stamp_ns()), x);
+    } else if (l.topic == "/nmpc/command" || l.topic == "/ap/surfaces") {
+      if (l.topic == "/nmpc/command") {
+        const auto c = decode<msg::ControlSurfaces>(l);
+        run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
+      }
+    } else if (l.topic == "/nmpc/status") {
+      const auto s = decode<msg::NmpcStatus>(l);
+      ++run.statuses;
+      const bool feasible = (s.flags() & msg::kNmpcFeasible) != 0;
+      run.feasible += feasible;
+      run.fallback += (s.flags() & msg::kNmpcFallback) != 0;
+      run.budget += (s.flags() & msg::kNmpcBudget) != 0;
+      if (feasible && (s.flags() & msg::kNmpcContractionMet) == 0) ++run.contraction_violated;
+      solve_ms.push_back(1e3 * s.solve_time_s());
+    }
+  }
+  // The ESMF sets: each against the truth at its state time, and its position ellipse's
+  // nearest point to the obstacle axis.
+  std::set<std::int64_t> fixes;  // report times with a GPS fix
+  for (const auto& l : r.trace)
+    if (l.topic == "/sim/sensors") {
+      const auto m = decode<msg::SensorReport>(l);
+      if ((m.valid_mask() & msg::kSensorGps) != 0) fixes.insert(m.header().stamp_ns());
+    }
+  std::size_t ti = 0;
+  for (const auto& l : r.trace) {
+    if (l.topic != "/esmf/set") continue;
+    const auto m = decode<msg::EllipsoidalSet>(l);
+    ++run.sets;
+    if (m.status() != 0) {
+      ++run.sets_flagged;
+      if (m.status() & msg::kSetInvalid) continue;
+    }
+    const double t = to_seconds(m.state_time_ns());
+    while (ti + 1 < truth.size() && truth[ti].first < t - 1e-9) ++ti;
+    if (ti >= truth.size() || std::abs(truth[ti].first - t) > 1e-6) continue;
+    Vec c(12);
+    for (int i = 0; i < 12; ++i) c(i) = m.center()[static_cast<std::size_t>(i)];
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(12, 12);
+    std::size_t k = 0;
+    for (int i = 0; i < 12; ++i)
+      for (int j = 0; j <= i; ++j) L(i, j) = m.sqrt_shape()[k++];
+    Vec e = truth[ti].second - c;
+    e(kPsi) = std::remainder(e(kPsi), 2.0 * std::numbers::pi);
+    const double level = L.triangularView<Eigen::Lower>().solve(e).squaredNorm();
+    run.sets_holding += level <= 1.0 + 1e-9;
+    if (m.status() == 0) {
+      ++run.unflagged;
+      run.unflagged_holding += level <= 1.0 + 1e-9;
+    }
+    if (run.obstacle_seen && t >= run.popup_s) {
+      Eigen::Vector2d d(run.obstacle_n - c(kX), run.obstacle_e - c(kY));
+      const double dist = d.norm();
+      d /= dist;
+      const double support = (L.row(kX) * d.x() + L.row(kY) * d.y()).norm();
+      const double clearance = dist - support - run.obstacle_r - kHalfSpan;
+      run.min_any_set_clearance_m = std::min(run.min_any_set_clearance_m, clearance);
+      if (fixes.count(m.state_time_ns())) run.min_set_clearance_m = std::min(run.min_set_clearance_m, clearance);
+      if (std::getenv("OCP_POPUP_DEBUG") && (support > 20 || std::fmod(t, 5.0) < 0.05)) std::printf("t %.2f support %.2f dist %.1f status %u\n", t, support, dist, m.status());
+    }
+  }
+  std::sort(solve_ms.begin(), solve_ms.end());
+  if (!solve_ms.empty()) {
+    run.median_solve_ms = solve_ms[solve_ms.size() / 2];
+    run.max_solve_ms = solve_ms.back();
+  }
+  // Truth: clearance at every simulated step after the pop-up, offset from the track, recovery.
+  double good_since = -1.0;
+  bool passed = false;
+  for (const auto& [t, x] : truth) {
+    if (std::fmod(t + 1e-9, 0.1) < 0.01) run.track.emplace_back(x(kX), x(kY));
+    if (!run.obstacle_seen || t < run.popup_s) continue;
+    run.min_clearance_m = std::min(run.min_clearance_m, std::hypot(x(kX) - run.obstacle_n, x(kY) - run.obstacle_e) - run.obstacle_r - kHalfSpan);
+    const double offset = std::abs(x(kY));
+    run.max_offset_m = std::max(run.max_offset_m, offset);
+    passed = passed || x(kX) > run.obstacle_n;
+    const bool on_track = passed && offset < 5.0 && std::abs(std::remainder(x(kPsi), 2.0 * std::numbers::pi)) < 10.0 * kDeg;
+    if (!on_track) {
+      good_since = -1.0;
+    } else if (good_since < 0.0) {
+      good_since = t;
+    } else if (t - good_since >= 5.0 && run.recovery_s < 0.0) {
+      run.recovery_s = good_since - run.popup_s;
+    }
+  }
+  return run;
+}
+
+void print(const char* name, int seed, const PopupRun& p) {
+  std::printf("%s seed %d: clearance %.2f m (set at the fixes %.2f m, any set %.2f m), sets holding %d/%d (flagged %d), peak aileron %.3f rad (%.0f %% of limit), "
+              "max offset %.1f m, recovered %.1f s after the pop-up; NMPC %d solves, %d feasible, %d fallback, %d budget, "
+              "solve median %.2f ms max %.2f ms\n",
+              name, seed, p.min_clearance_m, p.min_set_clearance_m, p.min_any_set_clearance_m, p.sets_holding, p.sets, p.sets_flagged, p.peak_aileron_rad,
+              100.0 * p.peak_aileron_rad / aileron_limit_rad(), p.max_offset_m, p.recovery_s, p.statuses, p.feasible, p.fallback,
+              p.budget, p.median_solve_ms, p.max_solve_ms);
+}
+
+TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrack) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance.yaml";
+  const int n = env_int("OCP_POPUP_SEEDS", 3), first = env_int("OCP_POPUP_FIRST_SEED", 1);
+  double worst = 1e300, worst_set = 1e300, worst_recovery = 0.0, peak = 0.0;
+  int avoided = 0;
+  for (int seed = first; seed < first + n; ++seed) {
+    std::vector<std::string> sets{"seed=" + std::to_string(seed)};
+    if (const char* extra = std::getenv("OCP_POPUP_SET")) sets.push_back(extra);  // exploring
+    const RunResult r = run_deployment(file, 31, sets, "popup.txt");
+    const PopupRun p = popup_run(r);
+    print("popup_avoidance", seed, p);
+    ASSERT_TRUE(p.obstacle_seen);
+    EXPECT_GT(p.min_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_GT(p.min_set_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_EQ(p.unflagged_holding, p.unflagged) << "seed " << seed;
+    EXPECT_EQ(p.contraction_violated, 0) << "seed " << seed;
+    EXPECT_GE(p.recovery_s, 0.0) << "seed " << seed << ": the track is not recovered";
+    avoided += p.min_clearance_m > 0.0 && p.min_set_clearance_m > 0.0;
+    worst = std::min(worst, p.min_clearance_m);
+    worst_set = std::min(worst_set, p.min_set_clearance_m);
+    worst_recovery = std::max(worst_recovery, p.recovery_s);
+    peak = std::max(peak, p.peak_aileron_rad);
+  }
+  std::printf("[ popup ] %d/%d avoided (aircraft and set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
+              "(%.0f %% of the limit); longest recovery %.1f s\n",
+              avoided, n, worst, worst_set, peak, 100.0 * peak / aileron_limit_rad(), worst_recovery);
+}
+
+}  // namespace
+}  // namespace ocp::test
