@@ -134,15 +134,24 @@ std::vector<Vec> NmpcController::reference(const aircraft::StateVector<double>& 
   std::vector<Eigen::Vector2d> pos(static_cast<std::size_t>(N) + 1);
   std::vector<double> up(pos.size()), course(pos.size());
   for (int k = 0; k <= N; ++k) at(s0 + speed * h * k, &pos[static_cast<std::size_t>(k)], &up[static_cast<std::size_t>(k)], &course[static_cast<std::size_t>(k)]);
+  // Course and turn rate from the chords between the samples (exact on a circle).
+  std::vector<double> chord(static_cast<std::size_t>(N));
+  for (int k = 0; k < N; ++k) {
+    const Eigen::Vector2d d = pos[static_cast<std::size_t>(k) + 1] - pos[static_cast<std::size_t>(k)];
+    chord[static_cast<std::size_t>(k)] = d.norm() > 1e-9 ? std::atan2(d.y(), d.x()) : course[static_cast<std::size_t>(k)];
+  }
   std::vector<Vec> ref(pos.size());
   double psi = x0(kPsi);
   for (int k = 0; k <= N; ++k) {
     const auto K = static_cast<std::size_t>(k);
-    const std::size_t a = k == 0 ? 0 : K - 1, b = k == N ? K : K + 1;
-    const double rate = b > a ? wrap_pi(course[b] - course[a]) / (h * static_cast<double>(b - a)) : 0.0;
+    const std::size_t before = k == 0 ? 0 : K - 1, after = k == N ? K - 1 : K;
+    // Over up to four chords: a polyline's corners do not fall evenly between the samples.
+    const int lo = std::max(0, k - 2), hi = std::min(N - 1, k + 1);
+    const double rate = hi > lo ? wrap_pi(chord[static_cast<std::size_t>(hi)] - chord[static_cast<std::size_t>(lo)]) / (h * (hi - lo)) : 0.0;
+    const double chi = chord[before] + 0.5 * wrap_pi(chord[after] - chord[before]);
     Vec x = trim_.state;
     x(kPhi) = std::clamp(std::atan(speed * rate / kGravity), -p_.bank_max_rad, p_.bank_max_rad);
-    psi += wrap_pi(course[K] - psi);  // unwrapped near the aircraft's heading
+    psi += wrap_pi(chi - psi);  // unwrapped near the aircraft's heading
     x(kPsi) = psi;
     x(kX) = pos[K].x();
     x(kY) = pos[K].y();
