@@ -131,6 +131,31 @@ TEST(Distributed, SrEsmfMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   EXPECT_EQ(a, b);
 }
 
+// The pop-up mission (SR-ESMF, SPP, NMPC on NLopt with its per-solve evaluation cap): every
+// topic the same bytes in three processes and in one, through the pop-up at 20 s and 10 s of
+// the avoidance. The NMPC's status is left out: its solve time is a wall-clock measurement, as
+// the health topic's timings are; the rest of it is compared field by field.
+TEST(Distributed, PopupMissionInThreeProcessesIsBitIdenticalToOneProcess) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance.yaml";
+  const std::string single = tmp("popup_single.trace");
+  const std::string multi = tmp("popup_multi.trace");
+  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--single-process", "--trace", single, "-q"},
+                tmp("popup_single.out")), 0)
+      << slurp(tmp("popup_single.out"));
+  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--trace", multi, "-q"}, tmp("popup_multi.out")), 0)
+      << slurp(tmp("popup_multi.out"));
+  auto a = topics_of({single});
+  auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".payload"});
+  ASSERT_EQ(a.count("/nmpc/command"), 1u);
+  EXPECT_EQ(a.at("/nmpc/command").size(), 598u);  // 20 Hz from the first set, at 0.05 s
+  ASSERT_EQ(a.count("/nmpc/status"), 1u);
+  ASSERT_EQ(b.count("/nmpc/status"), 1u);
+  ASSERT_EQ(a.at("/nmpc/status").size(), b.at("/nmpc/status").size());
+  a.erase("/nmpc/status");
+  b.erase("/nmpc/status");
+  EXPECT_EQ(a, b);
+}
+
 TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   const auto before = segments();
   const std::string out = tmp("kill.out");

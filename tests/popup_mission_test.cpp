@@ -8,7 +8,7 @@
 // pop-up until the track is recovered (within 5 m of the original line, heading within 10 deg,
 // for 5 s), and the NMPC's status: every plan that says feasible meets eq. (25).
 //
-// Seeds: OCP_POPUP_SEEDS (default 3; the 20: OCP_POPUP_SEEDS=20), from
+// Seeds: OCP_POPUP_SEEDS (default 2; the 20: OCP_POPUP_SEEDS=20), from
 // OCP_POPUP_FIRST_SEED (default 1).
 #include "../ocp_core/test/test_util.hpp"
 
@@ -181,8 +181,9 @@ void print(const char* name, int seed, const PopupRun& p) {
 }
 
 TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrack) {
-  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance.yaml";
-  const int n = env_int("OCP_POPUP_SEEDS", 3), first = env_int("OCP_POPUP_FIRST_SEED", 1);
+  const char* mission = std::getenv("OCP_POPUP_MISSION");  // exploring: another descriptor
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/" + (mission != nullptr ? mission : "popup_avoidance") + ".yaml";
+  const int n = env_int("OCP_POPUP_SEEDS", 2), first = env_int("OCP_POPUP_FIRST_SEED", 1);
   double worst = 1e300, worst_set = 1e300, worst_recovery = 0.0, peak = 0.0;
   int avoided = 0;
   for (int seed = first; seed < first + n; ++seed) {

@@ -62,8 +62,9 @@ struct ControllerParams {
   bool contraction = true;
   double alpha = 0.9;
   double contraction_floor = 5.0;
-  // Budget and tolerances.
-  double max_time_s = 0.03;
+  // Budget and tolerances. The evaluation cap is the budget that keeps lockstep runs
+  // bit-identical; max_time_s is a wall-clock guard (a solve it cuts off depends on the machine).
+  double max_time_s = 0.5;
   int max_evaluations = 30;
   double tolerance = 1e-4;
   double feasibility_tol = 1e-6;
