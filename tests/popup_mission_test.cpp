@@ -60,6 +60,7 @@ struct PopupRun {
   int statuses = 0, feasible = 0, fallback = 0, contraction_violated = 0, budget = 0;
   double max_solve_ms = 0.0, median_solve_ms = 0.0;
   std::vector<Eigen::Vector2d> track;            // the truth's positions at 10 Hz
+  double c_l_delta_a_at_popup = std::nan("");    // the SR-SPF's estimate, when it runs (Table 2: 0.411)
 };
 
 double aileron_limit_rad() { return 0.35; }
@@ -88,6 +89,9 @@ PopupRun popup_run(const RunResult& r) {
         const auto c = decode<msg::ControlSurfaces>(l);
         run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
       }
+    } else if (l.topic == "/spf/estimate") {
+      const auto e = decode<msg::StateEstimate>(l);
+      if (!run.obstacle_seen && e.mean().size() >= 34) run.c_l_delta_a_at_popup = e.mean()[12 + 13];
     } else if (l.topic == "/nmpc/status") {
       const auto s = decode<msg::NmpcStatus>(l);
       ++run.statuses;
@@ -207,6 +211,49 @@ TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrac
   std::printf("[ popup ] %d/%d avoided (aircraft and set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
               "(%.0f %% of the limit); longest recovery %.1f s\n",
               avoided, n, worst, worst_set, peak, 100.0 * peak / aileron_limit_rad(), worst_recovery);
+}
+
+// The failure variant (deployments/popup_avoidance_failure.yaml): a true 50 % aileron loss 60 s
+// before the pop-up; the NMPC's model takes the SR-SPF's C_l_delta_a and C_n_delta_a. Each seed
+// flies twice, adapted and not, and the difference of the two trajectories after the pop-up is
+// reported. Seeds: OCP_POPUP_FAILURE_SEEDS (default 1).
+TEST(PopupAvoidance, AfterAnAileronFailureTheAdaptedNmpcAvoidsTheObstacle) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance_failure.yaml";
+  const int n = env_int("OCP_POPUP_FAILURE_SEEDS", 1), first = env_int("OCP_POPUP_FIRST_SEED", 1);
+  int avoided = 0;
+  for (int seed = first; seed < first + n; ++seed) {
+    const RunResult ra = run_deployment(file, 32, {"seed=" + std::to_string(seed)}, "popup_failure.txt");
+    const PopupRun a = popup_run(ra);
+    const RunResult rb = run_deployment(file, 32, {"seed=" + std::to_string(seed), "components.nmpc.params.adapt_derivatives=[]"},
+                                        "popup_failure_fixed.txt");
+    const PopupRun b = popup_run(rb);
+    print("failure, adapted", seed, a);
+    print("failure, not adapted", seed, b);
+    ASSERT_TRUE(a.obstacle_seen && b.obstacle_seen);
+    const std::int64_t adaptations = ra.counters.count("nmpc") && ra.counters.at("nmpc").count("adaptations") ? ra.counters.at("nmpc").at("adaptations") : -1;
+    EXPECT_GT(adaptations, 0) << "seed " << seed << ": the model never took the SR-SPF's estimate";
+    EXPECT_GT(a.min_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_GT(a.min_set_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_EQ(a.unflagged_holding, a.unflagged) << "seed " << seed;
+    EXPECT_EQ(a.contraction_violated, 0) << "seed " << seed;
+    avoided += a.min_clearance_m > 0.0 && a.min_set_clearance_m > 0.0;
+    // The trajectories' difference after the pop-up (the truth at 10 Hz, same times).
+    double worst = 0.0, sum = 0.0;
+    int count = 0;
+    const std::size_t from = static_cast<std::size_t>(std::max(0.0, 10.0 * a.popup_s));
+    for (std::size_t i = from; i < std::min(a.track.size(), b.track.size()); ++i) {
+      const double d = (a.track[i] - b.track[i]).norm();
+      worst = std::max(worst, d);
+      sum += d;
+      ++count;
+    }
+    EXPECT_NEAR(a.c_l_delta_a_at_popup, 0.5 * 0.411, 0.1 * 0.5 * 0.411) << "seed " << seed << ": the SR-SPF's C_l_delta_a at the pop-up";
+    std::printf("[ popup failure ] seed %d: C_l_delta_a at the pop-up %.4f (failed truth 0.2055); %lld adaptations; adapted vs not after the pop-up: largest difference %.1f m, "
+                "mean %.1f m; largest offset %.1f vs %.1f m; peak aileron %.3f vs %.3f rad\n",
+                seed, a.c_l_delta_a_at_popup, static_cast<long long>(adaptations), worst, count > 0 ? sum / count : 0.0, a.max_offset_m, b.max_offset_m,
+                a.peak_aileron_rad, b.peak_aileron_rad);
+  }
+  std::printf("[ popup failure ] %d/%d avoided with the adapted model (aircraft and set)\n", avoided, n);
 }
 
 }  // namespace

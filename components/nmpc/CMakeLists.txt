@@ -10,5 +10,5 @@ ocp_add_core(ocp_nmpc_core
 
 ocp_add_component(ocp_nmpc
   ADAPTER nmpc_component.cpp
-  LIBS ocp_nmpc_core ocp_aircraft_io
+  LIBS ocp_nmpc_core ocp_aircraft_io ocp_sr_spf_core
   TESTS test/nmpc_component_test.cpp)

@@ -87,6 +87,11 @@ struct ControllerParams {
   // Output.
   Output output = Output::kSurfaces;
   int waypoint_stride = 2;  ///< way points every this many plan steps
+  /// Model adaptation (the failure variant): the Table 2 derivatives (C_l_delta_a, ...) the
+  /// model takes from the SR-SPF's estimate, each only while its 1-sigma is below
+  /// adapt_max_relative_sigma of its value.
+  std::vector<std::string> adapt_derivatives;
+  double adapt_max_relative_sigma = 0.2;
   // Fallback: wings-level roll law.
   double fallback_roll_kp = 0.45, fallback_roll_rate_kd_s = 0.03;
 
@@ -134,6 +139,8 @@ struct ControllerParams {
     v("track.heading_deg", track_heading_rad, {.unit = "deg", .description = "the original track's heading; NaN: none (the planner's path always)", .scale = kDeg});
     v("output", output, {.description = "surfaces: the first input to the flight computer's pass-through; waypoints: the predicted positions", .choices = {"surfaces", "waypoints"}});
     v("waypoint_stride", waypoint_stride, {.min = 1.0, .max = 100.0});
+    v("adapt_derivatives", adapt_derivatives, {.description = "Table 2 names (C_l_delta_a, C_n_delta_a, ...) the model takes from the `derivatives` estimate; empty: no adaptation"});
+    v("adapt_max_relative_sigma", adapt_max_relative_sigma, {.min = 0.0, .max = 10.0, .description = "an estimate is taken only while its 1-sigma is below this fraction of its value"});
     v("fallback_roll_kp", fallback_roll_kp, {.min = 0.0, .max = 10.0});
     v("fallback_roll_rate_kd_s", fallback_roll_rate_kd_s, {.unit = "s", .min = 0.0, .max = 10.0});
   }

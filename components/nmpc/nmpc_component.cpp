@@ -7,6 +7,7 @@
 #include "controller.hpp"
 
 #include "components/aircraft_io/aircraft_io.hpp"
+#include "components/sr_spf/aero_model.hpp"
 
 #include <Eigen/LU>
 
@@ -16,6 +17,7 @@
 #include <ocp/msg/planning_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -34,6 +36,7 @@ class NmpcComponent final : public Component {
         state_(ctx.input<msg::VehicleState>("state", {.max_age_s = 0.5, .required = false, .description = "a state estimate, x_0 when no fresh set is wired or received"})),
         path_(ctx.input<msg::Path>("path", {.max_age_s = 5.0, .required = false, .description = "the SPP's reference x_pla,k (eq. 30, for eq. 31)"})),
         obstacles_(ctx.input<msg::Obstacles>("obstacles", {.max_age_s = 2.0, .required = false, .description = "the obstacle cylinders (ground station)"})),
+        derivatives_(ctx.input<msg::StateEstimate>("derivatives", {.max_age_s = 2.0, .required = false, .description = "the SR-SPF's estimate (12 states + the 22 derivatives of Table 2): adapt_derivatives are taken into the model"})),
         applied_(ctx.input<msg::ControlSurfaces>("applied", {.max_age_s = 0.5, .required = false, .description = "the input in force (the simulator's achieved surfaces): the rate bound's u_{-1}"})),
         command_(ctx.output<msg::ControlSurfaces>("command", {.required = false, .description = "the plan's first input (output: surfaces), for the flight computer's pass-through"})),
         waypoints_(ctx.output<msg::Waypoints>("waypoints", {.required = false, .description = "the plan's predicted positions (output: waypoints), for the flight computer's external mode"})),
@@ -43,7 +46,8 @@ class NmpcComponent final : public Component {
         infeasible_(ctx.counter("infeasible_solves")),
         budget_hits_(ctx.counter("budget_hits")),
         fallbacks_(ctx.counter("fallback_cycles")),
-        no_state_(ctx.counter("cycles_without_state")) {
+        no_state_(ctx.counter("cycles_without_state")),
+        adaptations_(ctx.counter("adaptations")) {
     ControllerParams params;
     ctx.params("", params);
     const double rate = ctx.task_rate_hz("control", 20.0);
@@ -52,6 +56,15 @@ class NmpcComponent final : public Component {
     if (!(std::abs(ratio - std::round(ratio)) < 1e-9 && std::round(ratio) >= 1.0)) {
       ctx.config_error("step_s", "a whole multiple of the control task's period (" + std::to_string(1.0 / rate) + " s)", std::to_string(params.step_s));
       return;
+    }
+    const std::vector<std::string>& keys = spf::table2_keys();
+    for (const std::string& name : params.adapt_derivatives) {
+      const auto it = std::find(keys.begin(), keys.end(), name);
+      if (it == keys.end()) {
+        ctx.config_error("adapt_derivatives", "names of Table 2 (C_D_alpha ... C_n_delta_a)", name);
+        return;
+      }
+      adapt_.push_back(static_cast<int>(it - keys.begin()));
     }
     try {
       controller_.emplace(params);
@@ -90,7 +103,6 @@ class NmpcComponent final : public Component {
         best = &w;
       }
     }
-    received_ = received_ || !sets_.empty();
     if (best != nullptr) {
       in.x0 = best->x;
       in.x0_time_s = best->t_s;
@@ -100,8 +112,9 @@ class NmpcComponent final : public Component {
       in.x0 = aircraft_io::to_state(*state_.latest());
       have_state = true;
     }
+    received_ = received_ || have_state;
     if (!have_state) {
-      if (!received_ && state_.latest() == nullptr) return;  // nothing received yet
+      if (!received_) return;  // no state yet (the start, or the first cycle after a start command)
       no_state_.increment();
       ctx_.report_anomaly("nmpc: no fresh set or state: the fallback flies");
       in.x0.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -121,6 +134,7 @@ class NmpcComponent final : public Component {
     if (applied_.bound() && applied_.fresh()) in.u_applied = aircraft_io::to_input(*applied_.latest());
     else if (last_command_) in.u_applied = *last_command_;
 
+    adapt();
     const CycleOutput out = controller_->cycle(in);
     solves_.increment();
     const Plan& plan = out.plan;
@@ -166,6 +180,30 @@ class NmpcComponent final : public Component {
     if (status_.bound()) {
       msg::NmpcStatus s = status_message(out);
       status_.publish(s);
+    }
+  }
+
+  /// The model takes the adapted derivatives of a fresh, confident SR-SPF estimate.
+  void adapt() {
+    if (adapt_.empty() || !derivatives_.bound() || !derivatives_.fresh()) return;
+    const msg::StateEstimate& e = *derivatives_.latest();
+    const int n = e.dim();  // 12 states, the 22 derivatives, then any wind states
+    if (e.model() != msg::kModelAircraftAero || n < spf::kAeroNumStates || e.mean().size() != static_cast<std::size_t>(n) ||
+        e.sqrt_covariance().size() != static_cast<std::size_t>(n * (n + 1) / 2))
+      return;
+    const auto members = spf::derivative_members<double>();
+    aircraft::AircraftParams& model = controller_->model().params();
+    for (const int i : adapt_) {
+      const int row = spf::derivative_state(i);
+      const double value = e.mean()[static_cast<std::size_t>(row)];
+      double var = 0.0;  // row `row` of the packed lower-triangular square root
+      const std::size_t start = static_cast<std::size_t>(row) * (static_cast<std::size_t>(row) + 1) / 2;
+      for (int c = 0; c <= row; ++c) var += e.sqrt_covariance()[start + static_cast<std::size_t>(c)] * e.sqrt_covariance()[start + static_cast<std::size_t>(c)];
+      if (!std::isfinite(value) || !std::isfinite(var) || !(std::sqrt(var) <= controller_->params().adapt_max_relative_sigma * std::abs(value))) continue;
+      if (model.aero.*members[static_cast<std::size_t>(i)] != value) {
+        model.aero.*members[static_cast<std::size_t>(i)] = value;
+        adaptations_.increment();
+      }
     }
   }
 
@@ -215,12 +253,14 @@ class NmpcComponent final : public Component {
   Input<msg::VehicleState> state_;
   Input<msg::Path> path_;
   Input<msg::Obstacles> obstacles_;
+  Input<msg::StateEstimate> derivatives_;
   Input<msg::ControlSurfaces> applied_;
   Output<msg::ControlSurfaces> command_;
   Output<msg::Waypoints> waypoints_;
   Output<msg::Path> predicted_;
   Output<msg::NmpcStatus> status_;
-  Counter solves_, infeasible_, budget_hits_, fallbacks_, no_state_;
+  Counter solves_, infeasible_, budget_hits_, fallbacks_, no_state_, adaptations_;
+  std::vector<int> adapt_;  // derivative indices (Table 2 order) the model takes
   std::optional<NmpcController> controller_;
   struct WindowSet {
     double t_s;

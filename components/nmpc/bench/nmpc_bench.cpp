@@ -107,18 +107,29 @@ BENCHMARK(BM_Solve)
     ->Args({20, 1, 2})
     ->Unit(benchmark::kMillisecond);
 
-// The pop-up missions' configuration (components/nmpc/README.md, "Horizon and step"): N = 20
-// steps of 0.4 s, 2 RK4 sub-steps, the inputs in 8 blocks (1 1 2 2 2 4 4 4), tolerances 1e-4,
-// the 30 m obstacle at 60 % of the 200 m horizon. Arg 0: 1 = warm.
+// The pop-up missions' configuration (components/nmpc/README.md, "Horizon and step"): steps of
+// 0.4 s, 2 RK4 sub-steps, the inputs in blocks (N = 20: 1 1 2 2 2 4 4 4), tolerances 1e-4, the
+// 30 m obstacle at 60 % of the horizon. Args: N, 1 = warm (from the previous cycle's plan
+// shifted), the evaluation cap (0: none; the mission's is 30).
+std::vector<int> mission_blocks(int N) {
+  if (N == 10) return {1, 1, 2, 2, 4};
+  if (N == 40) return {1, 1, 2, 2, 2, 4, 4, 8, 8, 8};
+  return {1, 1, 2, 2, 2, 4, 4, 4};
+}
+
 void BM_SolveMission(benchmark::State& state) {
-  const bool warm = state.range(0) != 0;
-  Problem p = make_problem(20, 2, 0.4);
-  p.options.move_blocks = {1, 1, 2, 2, 2, 4, 4, 4};
+  const int N = static_cast<int>(state.range(0));
+  const bool warm = state.range(1) != 0;
+  const int cap = static_cast<int>(state.range(2));
+  Problem p = make_problem(N, 2, 0.4);
+  p.options.move_blocks = mission_blocks(N);
   p.options.xtol_rel = 1e-4;
   p.options.ftol_rel = 1e-4;
-  NmpcSolver solver(p.model, p.options);
-  const Plan first = solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+  NmpcSolver first_solver(p.model, p.options);
+  const Plan first = first_solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
   const std::vector<Vec> shifted = NmpcSolver::shifted(first);
+  if (cap > 0) p.options.max_evaluations = cap;
+  NmpcSolver solver(p.model, p.options);
   std::vector<double> times;
   int evaluations = 0, feasible = 0, runs = 0;
   for (auto _ : state) {
@@ -131,11 +142,38 @@ void BM_SolveMission(benchmark::State& state) {
   }
   std::sort(times.begin(), times.end());
   state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+  state.counters["p99_ms"] = 1e3 * times[std::min(times.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(times.size())))];
   state.counters["max_ms"] = 1e3 * times.back();
   state.counters["evaluations"] = static_cast<double>(evaluations) / runs;
   state.counters["feasible"] = static_cast<double>(feasible) / runs;
 }
-BENCHMARK(BM_SolveMission)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveMission)
+    ->Args({10, 0, 0})->Args({10, 1, 0})
+    ->Args({20, 0, 0})->Args({20, 1, 0})
+    ->Args({40, 0, 0})->Args({40, 1, 0})
+    ->Args({20, 1, 30})->Args({20, 1, 8})
+    ->Unit(benchmark::kMillisecond);
+
+// The time budget's cut-off: a cold N = 20 solve (which needs about 90 ms) with max_time_s of
+// 2, 5 or 10 ms and no evaluation cap; overshoot_ms is the largest solve time beyond the budget.
+void BM_BudgetCutOff(benchmark::State& state) {
+  const double budget_s = 1e-3 * static_cast<double>(state.range(0));
+  Problem p = make_problem(20, 2, 0.4);
+  p.options.move_blocks = mission_blocks(20);
+  p.options.max_time_s = budget_s;
+  NmpcSolver solver(p.model, p.options);
+  double overshoot = 0.0;
+  int feasible = 0, runs = 0;
+  for (auto _ : state) {
+    const Plan q = solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
+    overshoot = std::max(overshoot, q.solve_s - budget_s);
+    feasible += q.feasible;
+    ++runs;
+  }
+  state.counters["overshoot_ms"] = 1e3 * overshoot;
+  state.counters["feasible"] = static_cast<double>(feasible) / runs;
+}
+BENCHMARK(BM_BudgetCutOff)->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
