@@ -17,6 +17,9 @@ components:
         gusts:
           - {start_s: 22, duration_s: 6, amplitude_ned_mps: [5.6, -5.6, 0]}
           - {start_s: 34, duration_s: 5, amplitude_ned_mps: [0, 8, 0]}
+  ground:
+    params:
+      placement_direction: course    # 200 m ahead along the track (the heading crabs in the wind)
   autopilot:
     params:
       mode: external
@@ -29,6 +32,8 @@ components:
   nmpc:
     params:
       output: waypoints
+      extra_margin_m: 25             # the flight computer's tracking error of the plan in the gusts (tailwind: 37 m/s over ground)
+      waypoint_stride: 10            # way points 4 s apart: beyond the flight computer's 30 m acceptance radius
       wind_ned_mps: [6.0, 10.392304845413264, 0]
     ports:
       waypoints: /nmpc/waypoints

@@ -5,8 +5,8 @@
 // Per run, from the trace: the true aircraft's and the whole SR-ESMF position set's clearance
 // from the obstacle cylinder (radius + half span) at every simulated step / set, the set's
 // containment of the truth, the peak aileron command against its limit, the time from the
-// pop-up until the track is recovered (within 5 m of the original line, heading within 10 deg,
-// for 5 s), and the NMPC's status: every plan that says feasible meets eq. (25).
+// pop-up until the track is recovered (within 5 m of the original line, course over ground
+// within 10 deg, for 5 s), and the NMPC's status: every plan that says feasible meets eq. (25).
 //
 // Seeds: OCP_POPUP_SEEDS (default 2; the 20: OCP_POPUP_SEEDS=20), from
 // OCP_POPUP_FIRST_SEED (default 1).
@@ -84,11 +84,9 @@ PopupRun popup_run(const RunResult& r) {
       x(kP) = s.p_radps(), x(kPhi) = s.phi_rad(), x(kR) = s.r_radps(), x(kPsi) = s.psi_rad();
       x(kBeta) = s.beta_rad(), x(kX) = s.x_m(), x(kY) = s.y_m(), x(kH) = s.h_m();
       truth.emplace_back(to_seconds(s.header().stamp_ns()), x);
-    } else if (l.topic == "/nmpc/command" || l.topic == "/ap/surfaces") {
-      if (l.topic == "/nmpc/command") {
-        const auto c = decode<msg::ControlSurfaces>(l);
-        run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
-      }
+    } else if (l.topic == "/ap/surfaces") {  // what the plant is commanded (the NMPC's, passed through, or the flight computer's)
+      const auto c = decode<msg::ControlSurfaces>(l);
+      if (run.obstacle_seen) run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
     } else if (l.topic == "/spf/estimate") {
       const auto e = decode<msg::StateEstimate>(l);
       if (!run.obstacle_seen && e.mean().size() >= 34) run.c_l_delta_a_at_popup = e.mean()[12 + 13];
@@ -156,14 +154,23 @@ PopupRun popup_run(const RunResult& r) {
   // Truth: clearance at every simulated step after the pop-up, offset from the track, recovery.
   double good_since = -1.0;
   bool passed = false;
+  std::vector<std::pair<double, Eigen::Vector2d>> course_from;
   for (const auto& [t, x] : truth) {
     if (std::fmod(t + 1e-9, 0.1) < 0.01) run.track.emplace_back(x(kX), x(kY));
     if (!run.obstacle_seen || t < run.popup_s) continue;
+    if (std::getenv("OCP_POPUP_DEBUG") && std::fmod(t + 1e-9, 2.0) < 0.01) std::printf("truth t %.1f x %.1f y %.1f psi %.1f deg V %.1f\n", t, x(kX), x(kY), x(kPsi) / kDeg, x(kV));
     run.min_clearance_m = std::min(run.min_clearance_m, std::hypot(x(kX) - run.obstacle_n, x(kY) - run.obstacle_e) - run.obstacle_r - kHalfSpan);
     const double offset = std::abs(x(kY));
     run.max_offset_m = std::max(run.max_offset_m, offset);
     passed = passed || x(kX) > run.obstacle_n;
-    const bool on_track = passed && offset < 5.0 && std::abs(std::remainder(x(kPsi), 2.0 * std::numbers::pi)) < 10.0 * kDeg;
+    // The course over ground (in wind the heading crabs), from the position 0.1 s before.
+    if (course_from.empty() || t - course_from.back().first >= 0.1 - 1e-9) course_from.emplace_back(t, Eigen::Vector2d(x(kX), x(kY)));
+    double course = 0.0;
+    if (course_from.size() >= 2) {
+      const Eigen::Vector2d d = course_from.back().second - course_from[course_from.size() - 2].second;
+      course = std::atan2(d.y(), d.x());
+    }
+    const bool on_track = passed && offset < 5.0 && std::abs(course) < 10.0 * kDeg;
     if (!on_track) {
       good_since = -1.0;
     } else if (good_since < 0.0) {
@@ -211,6 +218,46 @@ TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrac
   std::printf("[ popup ] %d/%d avoided (aircraft and set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
               "(%.0f %% of the limit); longest recovery %.1f s\n",
               avoided, n, worst, worst_set, peak, 100.0 * peak / aileron_limit_rad(), worst_recovery);
+}
+
+// The way-point variant (deployments/popup_avoidance_waypoints.yaml, experiment 5): the NMPC's
+// positions as way points to the flight computer in a 12 m/s wind with gusts to 20 m/s, the
+// approach (north) at five headings to the wind: the simulator's wind and the wind the SR-ESMF
+// and the NMPC are told, set together from one angle. Seeds per heading: OCP_POPUP_HEADING_SEEDS
+// (default 1; the 4: OCP_POPUP_HEADING_SEEDS=4).
+TEST(PopupAvoidance, WayPointsThroughTheFlightComputerAvoidAtFiveHeadingsToTheWind) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance_waypoints.yaml";
+  const int n = env_int("OCP_POPUP_HEADING_SEEDS", 1), first = env_int("OCP_POPUP_FIRST_SEED", 1);
+  int runs = 0, avoided = 0, set_avoided = 0;
+  double worst = 1e300, worst_set = 1e300, worst_recovery = 0.0;
+  for (const double from_deg : {240.0, 0.0, 90.0, 180.0, 300.0}) {
+    const double to = (from_deg + 180.0) * kDeg;  // the wind blows towards
+    char wind[96];
+    std::snprintf(wind, sizeof wind, "[%.12g, %.12g, 0]", 12.0 * std::cos(to), 12.0 * std::sin(to));
+    for (int seed = first; seed < first + n; ++seed) {
+      const RunResult r = run_deployment(file, 33,
+                                         {"seed=" + std::to_string(seed), "components.sim.params.wind.from_deg=" + std::to_string(from_deg),
+                                          std::string("components.esmf.params.wind_ned_mps=") + wind,
+                                          std::string("components.nmpc.params.wind_ned_mps=") + wind},
+                                         "popup_waypoints.txt");
+      const PopupRun p = popup_run(r);
+      char name[64];
+      std::snprintf(name, sizeof name, "way points, wind from %.0f deg,", from_deg);
+      print(name, seed, p);
+      ASSERT_TRUE(p.obstacle_seen);
+      ++runs;
+      EXPECT_GT(p.min_clearance_m, 0.0) << "wind from " << from_deg << " seed " << seed;
+      EXPECT_EQ(p.unflagged_holding, p.unflagged) << "wind from " << from_deg << " seed " << seed;
+      avoided += p.min_clearance_m > 0.0;
+      set_avoided += p.min_set_clearance_m > 0.0;
+      worst = std::min(worst, p.min_clearance_m);
+      worst_set = std::min(worst_set, p.min_set_clearance_m);
+      worst_recovery = std::max(worst_recovery, p.recovery_s < 0.0 ? 1e9 : p.recovery_s);
+    }
+  }
+  std::printf("[ popup way points ] %d/%d avoided by the aircraft (least clearance %.2f m), %d/%d by the set at the fixes "
+              "(least %.2f m); longest recovery %.1f s\n",
+              avoided, runs, worst, set_avoided, runs, worst_set, worst_recovery);
 }
 
 // The failure variant (deployments/popup_avoidance_failure.yaml): a true 50 % aileron loss 60 s

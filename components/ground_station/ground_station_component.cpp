@@ -9,6 +9,7 @@
 #include <ocp/param_struct.hpp>
 
 #include <cmath>
+#include <optional>
 #include <limits>
 
 namespace ocp::gs {
@@ -144,6 +145,10 @@ class GroundStationComponent final : public Component {
       ++id;
     }
     timeline_ = Timeline(std::move(events));
+    along_course_ = ctx.param<std::string>("placement_direction",
+                                           {.default_value = "heading",
+                                            .description = "distance_ahead_m along the UAV's heading, or its course over ground (from successive states: in wind the track)",
+                                            .choices = {"heading", "course"}}) == "course";
     ctx.periodic("step", this, &GroundStationComponent::step, {.default_rate_hz = 10.0});
   }
 
@@ -151,8 +156,17 @@ class GroundStationComponent final : public Component {
   void step(const Tick& tick) {
     std::optional<UavPose> pose;
     if (const auto* s = uav_.latest()) {
-      if (std::isfinite(s->x_m()) && std::isfinite(s->y_m()) && std::isfinite(s->psi_rad()))
+      if (std::isfinite(s->x_m()) && std::isfinite(s->y_m()) && std::isfinite(s->psi_rad())) {
         pose = UavPose{s->x_m(), s->y_m(), s->h_m(), s->psi_rad()};
+        // The course over ground from the UAV's displacement since the last step (its heading
+        // until it has moved half a metre).
+        if (along_course_ && previous_ && std::hypot(s->x_m() - previous_->north_m, s->y_m() - previous_->east_m) > 0.5)
+          pose->heading_rad = std::atan2(s->y_m() - previous_->east_m, s->x_m() - previous_->north_m);
+        if (!previous_ || s->header().stamp_ns() != previous_stamp_) {
+          previous_ = UavPose{s->x_m(), s->y_m(), s->h_m(), s->psi_rad()};
+          previous_stamp_ = s->header().stamp_ns();
+        }
+      }
     }
     for (const Event& e : timeline_.due(tick.time_s(), pose)) issue(e, tick);
     if (timeline_.waiting_for_uav() && !warned_) {
@@ -201,6 +215,9 @@ class GroundStationComponent final : public Component {
 
   ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
   Input<msg::VehicleState> uav_;
+  bool along_course_ = false;
+  std::optional<UavPose> previous_;
+  std::int64_t previous_stamp_ = -1;
   Output<msg::GroundCommand> commands_;
   Output<msg::Obstacles> obstacles_;
   Counter issued_;

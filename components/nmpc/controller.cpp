@@ -207,8 +207,12 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
         const Eigen::Vector2d p0(x0(kX), x0(kY));
         const Eigen::Vector2d a = o + (p0 - o).dot(dir) * dir;  // the foot of the aircraft on the line
         const double up = std::isfinite(p_.altitude_m) ? p_.altitude_m : x0(kH);
-        line = {{in.t_s, Eigen::Vector3d(a.x(), a.y(), up), p_.airspeed_mps},
-                {in.t_s + 100.0, Eigen::Vector3d(a.x() + 2500.0 * dir.x(), a.y() + 2500.0 * dir.y(), up), p_.airspeed_mps}};
+        // Along the line at the ground speed the reference airspeed gives in the model's wind.
+        const Eigen::Vector2d w(p_.wind_ned_mps[0], p_.wind_ned_mps[1]);
+        const double cross = w.dot(Eigen::Vector2d(-dir.y(), dir.x()));
+        const double ground = std::max(5.0, std::sqrt(std::max(0.0, p_.airspeed_mps * p_.airspeed_mps - cross * cross)) + w.dot(dir));
+        line = {{in.t_s, Eigen::Vector3d(a.x(), a.y(), up), ground},
+                {in.t_s + 100.0, Eigen::Vector3d(a.x() + 2500.0 * dir.x(), a.y() + 2500.0 * dir.y(), up), ground}};
         path = &line;
         out.on_track = true;
       }
@@ -240,8 +244,11 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
       warm.push_back(last_->u[static_cast<std::size_t>(idx)]);
     }
   }
+  // The rate bound's u_{-1}: the input in force, or (way points: the flight computer flies)
+  // the previous command.
   Vec applied;
-  if (in.u_applied && in.u_applied->allFinite()) applied = *in.u_applied;
+  if (in.u_previous && in.u_previous->allFinite()) applied = *in.u_previous;
+  else if (in.u_applied && in.u_applied->allFinite()) applied = *in.u_applied;
   Plan plan;
   if (x0_ok) plan = solver_.solve(x0, ref, obstacles, applied, warm);
   if (plan.feasible) {

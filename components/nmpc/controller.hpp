@@ -65,7 +65,7 @@ struct ControllerParams {
   // Budget and tolerances. The evaluation cap is the budget that keeps lockstep runs
   // bit-identical; max_time_s is a wall-clock guard (a solve it cuts off depends on the machine).
   double max_time_s = 0.5;
-  int max_evaluations = 30;
+  int max_evaluations = 10;
   double tolerance = 1e-4;
   double feasibility_tol = 1e-6;
   // Collision avoidance (integration 3).
@@ -181,7 +181,9 @@ struct CycleInput {
   Eigen::MatrixXd set_sqrt_shape;
   std::vector<PathSample> path;          ///< empty: a straight line along the present course
   std::vector<ObstacleCircle> obstacles;
-  std::optional<aircraft::InputVector<double>> u_applied;  ///< the input in force (rate bound)
+  std::optional<aircraft::InputVector<double>> u_applied;  ///< the input in force (x0's advance; the rate bound)
+  /// The rate bound's u_{-1} when it is not the input in force (way points: the previous command).
+  std::optional<aircraft::InputVector<double>> u_previous;
 };
 
 struct CycleOutput {

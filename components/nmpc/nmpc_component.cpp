@@ -133,6 +133,7 @@ class NmpcComponent final : public Component {
     }
     if (applied_.bound() && applied_.fresh()) in.u_applied = aircraft_io::to_input(*applied_.latest());
     else if (last_command_) in.u_applied = *last_command_;
+    if (controller_->params().output == ControllerParams::Output::kWaypoints && last_command_) in.u_previous = *last_command_;
 
     adapt();
     const CycleOutput out = controller_->cycle(in);

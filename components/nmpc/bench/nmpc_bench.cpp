@@ -109,8 +109,8 @@ BENCHMARK(BM_Solve)
 
 // The pop-up missions' configuration (components/nmpc/README.md, "Horizon and step"): steps of
 // 0.4 s, 2 RK4 sub-steps, the inputs in blocks (N = 20: 1 1 2 2 2 4 4 4), tolerances 1e-4, the
-// 30 m obstacle at 60 % of the horizon. Args: N, 1 = warm (from the previous cycle's plan
-// shifted), the evaluation cap (0: none; the mission's is 30).
+// 30 m obstacle at 60 % of the horizon. Args: N, 1 = warm (the next 20 Hz cycle, 0.05 s on,
+// from the previous plan), the evaluation cap (0: none; the mission's is 30).
 std::vector<int> mission_blocks(int N) {
   if (N == 10) return {1, 1, 2, 2, 4};
   if (N == 40) return {1, 1, 2, 2, 2, 4, 4, 8, 8, 8};
@@ -127,13 +127,18 @@ void BM_SolveMission(benchmark::State& state) {
   p.options.ftol_rel = 1e-4;
   NmpcSolver first_solver(p.model, p.options);
   const Plan first = first_solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
-  const std::vector<Vec> shifted = NmpcSolver::shifted(first);
+  // The next 20 Hz cycle: everything 0.05 s on, the previous plan as the warm start (its held
+  // inputs cover the new times), as the component does.
+  const double dt = 0.05;
+  const Vec x1 = p.model.advance(p.x0, first.u[0], dt);
+  Reference next = p.ref;
+  for (Vec& x : next.x) x = p.model.advance(x, p.trim.input, dt);
   if (cap > 0) p.options.max_evaluations = cap;
   NmpcSolver solver(p.model, p.options);
   std::vector<double> times;
   int evaluations = 0, feasible = 0, runs = 0;
   for (auto _ : state) {
-    const Plan q = warm ? solver.solve(first.x[1], p.next, p.obstacles, first.u[0], shifted)
+    const Plan q = warm ? solver.solve(x1, next, p.obstacles, first.u[0], first.u)
                         : solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
     times.push_back(q.solve_s);
     evaluations += q.evaluations;
@@ -151,7 +156,7 @@ BENCHMARK(BM_SolveMission)
     ->Args({10, 0, 0})->Args({10, 1, 0})
     ->Args({20, 0, 0})->Args({20, 1, 0})
     ->Args({40, 0, 0})->Args({40, 1, 0})
-    ->Args({20, 1, 30})->Args({20, 1, 8})
+    ->Args({20, 1, 30})->Args({20, 1, 8})->Args({20, 1, 4})
     ->Unit(benchmark::kMillisecond);
 
 // The time budget's cut-off: a cold N = 20 solve (which needs about 90 ms) with max_time_s of
