@@ -156,6 +156,33 @@ TEST(Distributed, PopupMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   EXPECT_EQ(a, b);
 }
 
+// The pop-up variants: the failure mission (the SR-SPF beside the SR-ESMF, the NMPC started by
+// the ground station, its model adapted) to 10 s after the pop-up, and the way-point mission
+// (the NMPC's way points to the flight computer) to 10 s after it: every topic but the NMPC's
+// status the same bytes in three processes and in one.
+TEST(Distributed, PopupVariantsInThreeProcessesAreBitIdenticalToOneProcess) {
+  for (const auto& [name, stop] : {std::pair{std::string("popup_avoidance_failure"), std::string("90")},
+                                   std::pair{std::string("popup_avoidance_waypoints"), std::string("30")}}) {
+    const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/" + name + ".yaml";
+    const std::string single = tmp(name + "_single.trace");
+    const std::string multi = tmp(name + "_multi.trace");
+    ASSERT_EQ(run({"launch", file, "--domain", "58", "--stop-after", stop, "--single-process", "--trace", single, "-q"},
+                  tmp(name + "_single.out")), 0)
+        << slurp(tmp(name + "_single.out"));
+    ASSERT_EQ(run({"launch", file, "--domain", "58", "--stop-after", stop, "--trace", multi, "-q"}, tmp(name + "_multi.out")), 0)
+        << slurp(tmp(name + "_multi.out"));
+    auto a = topics_of({single});
+    auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".payload"});
+    ASSERT_EQ(a.count("/nmpc/status"), 1u) << name;
+    ASSERT_EQ(b.count("/nmpc/status"), 1u) << name;
+    EXPECT_EQ(a.at("/nmpc/status").size(), b.at("/nmpc/status").size()) << name;
+    a.erase("/nmpc/status");
+    b.erase("/nmpc/status");
+    EXPECT_GT(a.size(), 10u) << name;
+    EXPECT_TRUE(a == b) << name << ": the placements' topics differ";
+  }
+}
+
 TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   const auto before = segments();
   const std::string out = tmp("kill.out");
