@@ -161,6 +161,18 @@ std::vector<Vec> NmpcController::reference(const aircraft::StateVector<double>& 
   return ref;
 }
 
+bool NmpcController::previous_plan_clears(const std::vector<Obstacle>& obstacles, double t_s) const {
+  const int N = p_.horizon;
+  const double h = p_.step_s;
+  if (!last_feasible_ || !(t_s - last_feasible_t_s_ + h <= N * h)) return false;
+  // Its positions from now on against the obstacles of this cycle (one may have appeared).
+  const auto from = static_cast<std::size_t>(std::clamp(static_cast<int>(std::floor((t_s - last_feasible_t_s_) / h + 1e-9)), 0, N - 1)) + 1;
+  for (const Obstacle& ob : obstacles)
+    for (std::size_t k = from; k < last_feasible_->x.size(); ++k)
+      if (std::hypot(last_feasible_->x[k](aircraft::kX) - ob.north_m, last_feasible_->x[k](aircraft::kY) - ob.east_m) < ob.radius_m) return false;
+  return true;
+}
+
 aircraft::InputVector<double> NmpcController::wings_level(const aircraft::StateVector<double>& x) const {
   using namespace aircraft;
   InputVector<double> u = trim_.input;
@@ -264,10 +276,17 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
     out.command = plan.u.front();
     last_feasible_ = plan;
     last_feasible_t_s_ = in.t_s;
-  } else if (last_feasible_ && in.t_s - last_feasible_t_s_ + h <= N * h && x0_ok) {
+  } else if (previous_plan_clears(obstacles, in.t_s) && x0_ok) {
     const int idx = std::clamp(static_cast<int>(std::floor((in.t_s - last_feasible_t_s_) / h + 1e-9)), 0, N - 1);
     out.command = last_feasible_->u[static_cast<std::size_t>(idx)];
     out.fallback = CycleOutput::Fallback::kPreviousPlan;
+  } else if (x0_ok && plan.u.size() == static_cast<std::size_t>(N) && plan.x.size() == static_cast<std::size_t>(N) + 1 &&
+             std::isfinite(plan.max_violation)) {
+    // The previous plan is stale or runs into an obstacle that appeared since: this solve's
+    // least violating plan is the best effort (a pop-up obstacle nearer than the aircraft can
+    // turn away from).
+    out.command = plan.u.front();
+    out.fallback = CycleOutput::Fallback::kLeastViolation;
   } else {
     out.command = wings_level(x0);
     out.fallback = CycleOutput::Fallback::kWingsLevel;
@@ -278,7 +297,9 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
   }
   for (int j = 0; j < kNumInputs; ++j) out.command(j) = std::clamp(out.command(j), o.u_min(j), o.u_max(j));
   // Way points: the plan's predicted positions (the fallback plan's when it flies).
-  const Plan* shown = plan.feasible ? &plan : (out.fallback == CycleOutput::Fallback::kPreviousPlan ? &*last_feasible_ : nullptr);
+  const Plan* shown = plan.feasible || out.fallback == CycleOutput::Fallback::kLeastViolation
+                          ? &plan
+                          : (out.fallback == CycleOutput::Fallback::kPreviousPlan ? &*last_feasible_ : nullptr);
   if (shown != nullptr && x0_ok) {
     out.waypoints_neu_m.push_back(Eigen::Vector3d(x0(kX), x0(kY), x0(kH)));
     for (int k = p_.waypoint_stride; k <= N; k += p_.waypoint_stride) {

@@ -14,8 +14,9 @@
 //  - the solve, warm-started from the previous plan moved to t (held inputs: the step that
 //    covers t + k step_s);
 //  - the command: the plan's first input (surfaces) or its predicted positions as way points;
-//    no feasible plan: the fallback (the last feasible plan at t while it covers t + step_s,
-//    else wings-level at the trim thrust and elevator), flagged.
+//    no feasible plan: the fallback (the last feasible plan at t while it covers t + step_s
+//    and clears this cycle's obstacles; else this solve's least violating plan; wings level at
+//    the trim thrust and elevator when there is none), flagged.
 #pragma once
 
 #include "aircraft_nmpc_model.hpp"
@@ -190,7 +191,7 @@ struct CycleOutput {
   Plan plan;                          ///< this cycle's solve (or the fallback's when none ran)
   aircraft::InputVector<double> command = aircraft::InputVector<double>::Zero();
   std::vector<Eigen::Vector3d> waypoints_neu_m;   ///< output kWaypoints: the plan's positions
-  enum class Fallback { kNone, kPreviousPlan, kWingsLevel } fallback = Fallback::kNone;
+  enum class Fallback { kNone, kPreviousPlan, kWingsLevel, kLeastViolation } fallback = Fallback::kNone;
   bool no_set = false, no_path = false;
   bool on_track = false;              ///< the reference was the original track, not the path
   double contraction_ratio = std::numeric_limits<double>::quiet_NaN();
@@ -217,6 +218,9 @@ class NmpcController {
 
  private:
   aircraft::InputVector<double> wings_level(const aircraft::StateVector<double>& x) const;
+  /// The last feasible plan still covers the next step and its positions from now on clear
+  /// this cycle's (enlarged) obstacles.
+  bool previous_plan_clears(const std::vector<Obstacle>& obstacles, double t_s) const;
 
   ControllerParams p_;
   AircraftNmpcModel model_;

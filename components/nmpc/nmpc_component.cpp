@@ -144,7 +144,9 @@ class NmpcComponent final : public Component {
     if (out.fallback != CycleOutput::Fallback::kNone) {
       fallbacks_.increment();
       ctx_.report_anomaly(std::string("nmpc: ") + to_string(plan.status) + ": fallback " +
-                          (out.fallback == CycleOutput::Fallback::kPreviousPlan ? "previous plan" : "wings level"));
+                          (out.fallback == CycleOutput::Fallback::kPreviousPlan     ? "previous plan"
+                           : out.fallback == CycleOutput::Fallback::kLeastViolation ? "least violating plan"
+                                                                                     : "wings level"));
     }
     const bool waypoints = controller_->params().output == ControllerParams::Output::kWaypoints;
     if (!waypoints && command_.bound()) {
@@ -228,7 +230,8 @@ class NmpcComponent final : public Component {
     s.flags(flags);
     s.fallback(out.fallback == CycleOutput::Fallback::kNone ? msg::kNmpcFallbackNone
                : out.fallback == CycleOutput::Fallback::kPreviousPlan ? msg::kNmpcFallbackPreviousPlan
-                                                                       : msg::kNmpcFallbackWingsLevel);
+               : out.fallback == CycleOutput::Fallback::kLeastViolation ? msg::kNmpcFallbackLeastViolation
+                                                                         : msg::kNmpcFallbackWingsLevel);
     s.cost(plan.cost);
     s.max_violation(plan.max_violation);
     s.contraction_ratio(out.contraction_ratio);

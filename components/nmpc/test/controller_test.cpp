@@ -1,7 +1,7 @@
 // Tests of the NMPC controller's cycle (controller.hpp): the reference x_pla,k from a path and
 // from the original track, the obstacles enlarged by the set's support and half the span, the
-// fallbacks (previous feasible plan, wings level), and that no input, however bad, gives a
-// non-finite command.
+// fallbacks (previous feasible plan, least violating plan, wings level), and that no input,
+// however bad, gives a non-finite command.
 #include "controller.hpp"
 
 #include <gtest/gtest.h>
@@ -108,28 +108,37 @@ TEST(NmpcController, AfterTheObstacleTheReferenceIsTheOriginalTrack) {
   EXPECT_NEAR(ahead.reference_x.back()(kY), 40.0, 1e-9);
 }
 
-TEST(NmpcController, AnInfeasibleProblemFliesThePreviousPlanThenWingsLevel) {
+TEST(NmpcController, AnInfeasibleProblemFliesThePreviousPlanOrTheLeastViolatingOne) {
   ControllerParams p = params();
   p.max_evaluations = 60;
   NmpcController c(p);
   CycleInput in = level_flight(c);
   const CycleOutput first = c.cycle(in);
   ASSERT_TRUE(first.plan.feasible);
-  // An obstacle round the aircraft: nothing is feasible; the last plan at this time flies.
+  // 16 m/s, below the 18 m/s bound and too slow to regain it in one step: nothing is feasible,
+  // and the last plan (which clears every obstacle) flies at this time.
   in.t_s += 0.05;
-  in.obstacles = {{in.x0(kX), in.x0(kY), 40.0}};
+  in.x0(kV) = 16.0;
   const CycleOutput second = c.cycle(in);
   EXPECT_FALSE(second.plan.feasible);
   EXPECT_EQ(second.plan.status, Status::kNoFeasiblePlan);
   EXPECT_EQ(second.fallback, CycleOutput::Fallback::kPreviousPlan);
   EXPECT_EQ(second.command, first.plan.u[0]);  // 0.05 s on: still the plan's first step
-  // Past the previous plan's horizon: wings level at the trim thrust and elevator.
+  // An obstacle appears round the aircraft: the last plan runs into it, so this solve's least
+  // violating plan flies.
+  in.x0(kV) = c.trim().state(kV);
+  in.obstacles = {{in.x0(kX) + 20.0, in.x0(kY), 40.0}};
+  const CycleOutput third = c.cycle(in);
+  EXPECT_FALSE(third.plan.feasible);
+  EXPECT_EQ(third.fallback, CycleOutput::Fallback::kLeastViolation);
+  EXPECT_EQ(third.command, third.plan.u[0]);
+  // Past the last plan's horizon, nothing feasible and no obstacle: the least violating plan.
   in.t_s += 20.0;
-  in.x0(kPhi) = 0.3;
+  in.obstacles.clear();
+  in.x0(kV) = 16.0;
   const CycleOutput late = c.cycle(in);
-  EXPECT_EQ(late.fallback, CycleOutput::Fallback::kWingsLevel);
-  EXPECT_LT(late.command(kAileron), 0.0);  // rolls back towards wings level
-  EXPECT_EQ(late.command(kThrust), c.trim().input(kThrust));
+  EXPECT_EQ(late.fallback, CycleOutput::Fallback::kLeastViolation);
+  EXPECT_TRUE(late.command.allFinite());
 }
 
 TEST(NmpcController, NonFiniteInputsGiveAFlaggedFallbackNeverANonFiniteCommand) {
