@@ -7,7 +7,7 @@ packages=(
   cmake g++ ccache make
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libnlopt-cxx-dev libyaml-cpp-dev libboost-dev
-  libcli11-dev libspdlog-dev libzstd-dev
+  libcli11-dev libspdlog-dev libzstd-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

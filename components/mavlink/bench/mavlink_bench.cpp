@@ -1,0 +1,61 @@
+// MAVLink codec benchmarks (Google Benchmark): encoding and parsing one HIL_SENSOR frame (the
+// HIL link's most frequent message, 65 bytes of payload), unsigned and signed. Results:
+// docs/performance.md, "MAVLink codec".
+#include "mavlink.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+namespace {
+
+using namespace ocp::mavlink;
+
+Message sensor() {
+  Message m(*find("HIL_SENSOR"));
+  m.set_uint("time_usec", 123456789);
+  m.set("xacc", 0.1), m.set("yacc", -0.2), m.set("zacc", -9.8);
+  m.set("xgyro", 0.01), m.set("ygyro", 0.02), m.set("zgyro", -0.03);
+  m.set("abs_pressure", 1001.3), m.set("pressure_alt", 100.2), m.set("temperature", 15.0);
+  m.set_uint("fields_updated", 0x1fff);
+  return m;
+}
+
+SigningKey key() {
+  SigningKey k;
+  k.secret.fill(7);
+  return k;
+}
+
+void BM_Encode(benchmark::State& state) {
+  const Message m = sensor();
+  const SigningKey k = key();
+  const bool sign = state.range(0) != 0;
+  std::uint64_t ts = 1;
+  for (auto _ : state) benchmark::DoNotOptimize(encode(m, {}, sign ? &k : nullptr, ++ts));
+}
+BENCHMARK(BM_Encode)->Arg(0)->Arg(1);
+
+// Parsing a stream of 1000 frames (a fresh parser each time: the replay window), per frame.
+void BM_Parse(benchmark::State& state) {
+  const Message m = sensor();
+  const SigningKey k = key();
+  const bool sign = state.range(0) != 0;
+  std::vector<std::uint8_t> stream;
+  for (std::uint64_t ts = 1; ts <= 1000; ++ts) {
+    const auto f = encode(m, {}, sign ? &k : nullptr, ts);
+    stream.insert(stream.end(), f.begin(), f.end());
+  }
+  for (auto _ : state) {
+    Parser p(sign ? std::optional<SigningKey>(k) : std::nullopt);
+    const auto frames = p.feed(stream);
+    if (frames.size() != 1000 || p.counts().skipped_bytes != 0) state.SkipWithError("not every frame parsed cleanly");
+    benchmark::DoNotOptimize(frames.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 1000);
+}
+BENCHMARK(BM_Parse)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
