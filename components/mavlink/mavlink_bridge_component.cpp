@@ -1,0 +1,132 @@
+// ocp.io.MavlinkBridge: the payload's MAVLink link to an autopilot (bridge.hpp over udp.hpp).
+// Each `io` cycle reads every datagram waiting, parses it (mavlink.hpp), gives the frames to the
+// bridge, publishes the vehicle state when the telemetry moved on, takes the newest way point
+// stream's active way point as the position target, and sends what is due (heartbeat,
+// setpoint, mode request). Real time: the link's timing is the wall clock's (lockstep runs
+// work, but what arrives when is not deterministic). README.md has ports, parameters, health.
+#include "bridge.hpp"
+#include "udp.hpp"
+
+#include <ocp/component.hpp>
+#include <ocp/msg/planning_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace ocp::mavlink {
+
+/// The UDP endpoint's parameters (`udp.*`).
+struct UdpParams {
+  std::string bind_address = "127.0.0.1";
+  int bind_port = 14540;
+  std::string remote_address = "127.0.0.1";
+  int remote_port = 14580;
+  template <class V>
+  void visit(V& v) {
+    v("bind_address", bind_address, {.description = "the local IPv4 address the link listens on (loopback by default)"});
+    v("bind_port", bind_port, {.min = 0.0, .max = 65535.0, .description = "0: any free port"});
+    v("remote_address", remote_address, {.description = "the autopilot's IPv4 address"});
+    v("remote_port", remote_port, {.min = 1.0, .max = 65535.0});
+  }
+};
+
+class MavlinkBridgeComponent final : public Component {
+ public:
+  explicit MavlinkBridgeComponent(ComponentContext& ctx)
+      : ctx_(ctx),
+        waypoints_(ctx.input<msg::Waypoints>("waypoints", {.policy = InputPolicy::kQueue, .depth = 8, .required = false, .description = "the payload's way points: the active one is the position target streamed to the autopilot"})),
+        state_(ctx.output<msg::VehicleState>("state", {.required = false, .description = "the vehicle from the autopilot's ATTITUDE and LOCAL_POSITION_NED (airspeed: the ground speed; no flow angles in that telemetry)"})),
+        sent_(ctx.counter("sent")), received_(ctx.counter("received")), setpoints_(ctx.counter("setpoints")),
+        mode_requests_(ctx.counter("mode_requests")), stale_(ctx.counter("stale_targets")), bad_crc_(ctx.counter("bad_crc")),
+        unknown_(ctx.counter("unknown_messages")), link_losses_(ctx.counter("link_losses")) {
+    BridgeParams bp;
+    ctx.params("", bp);
+    UdpParams up;
+    ctx.params("udp", up);
+    ctx.periodic("io", this, &MavlinkBridgeComponent::io, {.default_rate_hz = 50.0, .description = "datagrams in, state out, setpoints and heartbeats out"});
+    bridge_.emplace(bp);
+    udp_params_ = up;
+    try {  // checked here; bound at the first cycle (`ocp validate` binds nothing)
+      UdpEndpoint::check(up.bind_address, up.bind_port, "bind");
+      UdpEndpoint::check(up.remote_address, up.remote_port, "remote");
+    } catch (const std::invalid_argument& e) {
+      ctx.config_error("udp", "IPv4 addresses and ports", e.what());
+    }
+  }
+
+ private:
+  void io(const Tick& tick) {
+    if (!udp_ && !bind_failed_) {
+      try {
+        udp_ = std::make_unique<UdpEndpoint>(udp_params_.bind_address, udp_params_.bind_port, udp_params_.remote_address, udp_params_.remote_port);
+      } catch (const std::exception& e) {
+        bind_failed_ = true;
+        ctx_.report_anomaly(std::string("mavlink: no link: ") + e.what());
+      }
+    }
+    if (!udp_) return;
+    const double t = tick.time_s();
+    for (const auto& d : udp_->receive())
+      for (const Frame& f : parser_.feed(d)) bridge_->receive(f, t);
+    for (const msg::Waypoints& w : waypoints_.take()) {
+      if (w.waypoints().empty()) continue;
+      const std::size_t i = std::min<std::size_t>(w.current(), w.waypoints().size() - 1);
+      const auto& p = w.waypoints()[i].position_m();
+      bridge_->set_target(p[0], p[1], p[2], t);
+    }
+    publish_state();
+    for (const auto& f : bridge_->frames_due(t)) udp_->send(f);
+    const bool alive = bridge_->link_alive(t);
+    if (was_alive_ && !alive) {
+      link_losses_.increment();
+      ctx_.report_anomaly("mavlink: link lost: nothing from the autopilot for " + std::to_string(bridge_->params().link_timeout_s) + " s");
+    }
+    was_alive_ = alive;
+    const BridgeCounts& c = bridge_->counts();
+    sent_.set(static_cast<std::int64_t>(c.sent));
+    received_.set(static_cast<std::int64_t>(c.received));
+    setpoints_.set(static_cast<std::int64_t>(c.setpoints));
+    mode_requests_.set(static_cast<std::int64_t>(c.mode_requests));
+    stale_.set(static_cast<std::int64_t>(c.stale_targets));
+    bad_crc_.set(static_cast<std::int64_t>(parser_.counts().bad_crc));
+    unknown_.set(static_cast<std::int64_t>(parser_.counts().unknown_message));
+  }
+
+  void publish_state() {
+    const Telemetry& m = bridge_->telemetry();
+    if (!state_.bound() || !std::isfinite(m.attitude_t_s) || !std::isfinite(m.position_t_s)) return;
+    if (m.attitude_t_s == published_attitude_s_ && m.position_t_s == published_position_s_) return;
+    published_attitude_s_ = m.attitude_t_s;
+    published_position_s_ = m.position_t_s;
+    msg::VehicleState s;
+    s.airspeed_mps(std::sqrt(m.v_north * m.v_north + m.v_east * m.v_east + m.v_down * m.v_down));
+    s.alpha_rad(0.0);
+    s.beta_rad(0.0);
+    s.phi_rad(m.roll), s.theta_rad(m.pitch), s.psi_rad(m.yaw);
+    s.p_radps(m.p), s.q_radps(m.q), s.r_radps(m.r);
+    s.x_m(m.north), s.y_m(m.east), s.h_m(-m.down);
+    state_.publish(s);
+  }
+
+  ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
+  Input<msg::Waypoints> waypoints_;
+  Output<msg::VehicleState> state_;
+  Counter sent_, received_, setpoints_, mode_requests_, stale_, bad_crc_, unknown_, link_losses_;
+  std::optional<Bridge> bridge_;
+  std::unique_ptr<UdpEndpoint> udp_;
+  UdpParams udp_params_;
+  bool bind_failed_ = false;
+  Parser parser_;
+  bool was_alive_ = false;
+  double published_attitude_s_ = std::nan(""), published_position_s_ = std::nan("");
+};
+
+}  // namespace ocp::mavlink
+
+OCP_REGISTER_COMPONENT("ocp.io.MavlinkBridge", ocp::mavlink::MavlinkBridgeComponent,
+                       "the payload's MAVLink v2 link to an autopilot over UDP: telemetry in, position "
+                       "setpoints (PX4 offboard or ArduPlane guided) and heartbeats out");
