@@ -65,6 +65,10 @@ Layout layout_of(const MessageDef& def) {
     if (!def.fields[static_cast<std::size_t>(i)].extension) l.base_length = at;
   }
   l.length = at;
+  for (const FieldDef& f : def.fields) {
+    l.first_element.push_back(l.elements);
+    l.elements += f.count();
+  }
   auto text = [](const std::string& s, std::uint16_t crc) {
     for (const char c : s) crc = crc_accumulate(static_cast<std::uint8_t>(c), crc);
     return crc;
@@ -186,8 +190,12 @@ const Layout* find(const std::string& name) {
 
 // --- Message ----------------------------------------------------------------------------------
 
-Message::Message(const Layout& layout) : layout_(&layout) {
-  for (const FieldDef& f : layout.def->fields) values_.emplace_back(static_cast<std::size_t>(f.count()), 0);
+Message::Message(const Layout& layout) : layout_(&layout), values_(static_cast<std::size_t>(layout.elements), 0) {}
+
+std::size_t Message::element(int field, int index) const {
+  const FieldDef& f = layout_->def->fields.at(static_cast<std::size_t>(field));
+  if (index < 0 || index >= f.count()) throw std::out_of_range("mavlink: " + layout_->def->name + "." + f.name + "[" + std::to_string(index) + "]");
+  return static_cast<std::size_t>(layout_->first_element[static_cast<std::size_t>(field)] + index);
 }
 
 int Message::index_of(const std::string& field) const {
@@ -208,7 +216,7 @@ std::uint64_t mask_of(Type t) {
 
 void Message::set_raw(int field, int index, std::uint64_t bits) {
   const FieldDef& f = layout_->def->fields.at(static_cast<std::size_t>(field));
-  values_.at(static_cast<std::size_t>(field)).at(static_cast<std::size_t>(index)) = bits & mask_of(f.type);
+  values_[element(field, index)] = bits & mask_of(f.type);
 }
 
 void Message::set(const std::string& field, double value, int index) {
@@ -237,13 +245,13 @@ void Message::set_int(const std::string& field, std::int64_t value, int index) {
 void Message::set_uint(const std::string& field, std::uint64_t value, int index) { set_raw(index_of(field), index, value); }
 
 std::uint64_t Message::get_uint(const std::string& field, int index) const {
-  return values_[static_cast<std::size_t>(index_of(field))].at(static_cast<std::size_t>(index));
+  return values_[element(index_of(field), index)];
 }
 
 std::int64_t Message::get_int(const std::string& field, int index) const {
   const int i = index_of(field);
   const int bits = 8 * type_size(layout_->def->fields[static_cast<std::size_t>(i)].type);
-  const std::uint64_t raw = values_[static_cast<std::size_t>(i)].at(static_cast<std::size_t>(index));
+  const std::uint64_t raw = values_[element(i, index)];
   if (bits == 64) return static_cast<std::int64_t>(raw);
   const std::uint64_t sign = 1ull << (bits - 1);
   return static_cast<std::int64_t>((raw ^ sign)) - static_cast<std::int64_t>(sign);
@@ -252,7 +260,7 @@ std::int64_t Message::get_int(const std::string& field, int index) const {
 double Message::get(const std::string& field, int index) const {
   const int i = index_of(field);
   const Type t = layout_->def->fields[static_cast<std::size_t>(i)].type;
-  const std::uint64_t raw = values_[static_cast<std::size_t>(i)].at(static_cast<std::size_t>(index));
+  const std::uint64_t raw = values_[element(i, index)];
   if (t == kFloat) {
     const auto b = static_cast<std::uint32_t>(raw);
     float v;
@@ -274,7 +282,7 @@ std::vector<std::uint8_t> Message::payload() const {
   for (std::size_t i = 0; i < fs.size(); ++i) {
     const int size = type_size(fs[i].type);
     for (int e = 0; e < fs[i].count(); ++e) {
-      const std::uint64_t v = values_[i][static_cast<std::size_t>(e)];
+      const std::uint64_t v = values_[static_cast<std::size_t>(layout_->first_element[i] + e)];
       for (int b = 0; b < size; ++b)  // little-endian
         out[static_cast<std::size_t>(layout_->offset[i] + e * size + b)] = static_cast<std::uint8_t>(v >> (8 * b));
     }
@@ -293,7 +301,7 @@ Message Message::from_payload(const Layout& layout, std::span<const std::uint8_t
         const auto at = static_cast<std::size_t>(layout.offset[i] + e * size + b);
         if (at < bytes.size()) v |= static_cast<std::uint64_t>(bytes[at]) << (8 * b);  // beyond: zero-filled
       }
-      m.values_[i][static_cast<std::size_t>(e)] = v;
+      m.values_[static_cast<std::size_t>(layout.first_element[i] + e)] = v;
     }
   }
   return m;

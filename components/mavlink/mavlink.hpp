@@ -59,6 +59,8 @@ struct Layout {
   int base_length = 0;           ///< bytes of the non-extension fields (MAVLink 1 length)
   int length = 0;                ///< with the extensions
   std::uint8_t crc_extra = 0;
+  std::vector<int> first_element; ///< each field's first element in Message's flat value list
+  int elements = 0;
 };
 
 /// The protocol's CRC_EXTRA: CRC over "NAME ", then per non-extension field in wire order its
@@ -87,7 +89,7 @@ class Message {
   std::int64_t get_int(const std::string& field, int index = 0) const;
   std::uint64_t get_uint(const std::string& field, int index = 0) const;
   /// Raw access by definition index (tests, generic tools).
-  std::uint64_t raw(int field, int index) const { return values_[static_cast<std::size_t>(field)][static_cast<std::size_t>(index)]; }
+  std::uint64_t raw(int field, int index) const { return values_[element(field, index)]; }
   void set_raw(int field, int index, std::uint64_t bits);
 
   /// The payload in wire order, every field (before truncation).
@@ -98,8 +100,9 @@ class Message {
 
  private:
   int index_of(const std::string& field) const;
+  std::size_t element(int field, int index) const;
   const Layout* layout_;
-  std::vector<std::vector<std::uint64_t>> values_;
+  std::vector<std::uint64_t> values_;  // every field's elements, flat (one allocation a message)
 };
 
 constexpr std::uint8_t kStx = 0xFD;
