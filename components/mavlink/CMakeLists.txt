@@ -3,9 +3,9 @@
 # SHA-256 for message signing); adapter ocp.io.MavlinkBridge.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 ocp_add_core(ocp_mavlink_core
-  SOURCES mavlink.cpp bridge.cpp udp.cpp
+  SOURCES mavlink.cpp bridge.cpp vehicle_link.cpp udp.cpp
   LIBS OpenSSL::Crypto
-  TESTS test/mavlink_test.cpp test/bridge_test.cpp
+  TESTS test/mavlink_test.cpp test/bridge_test.cpp test/vehicle_link_test.cpp
   BENCH bench/mavlink_bench.cpp
   BENCH_NAME mavlink_bench)
 if(TARGET mavlink_test)
