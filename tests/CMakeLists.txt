@@ -53,3 +53,14 @@ ocp_link_components(popup_mission_test)
 target_compile_definitions(popup_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(popup_mission_test)
 gtest_discover_tests(popup_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600)
+
+# HIL over MAVLink UDP loopback: the `ocp` executable runs the split missions in real time.
+add_executable(hil_test hil_test.cpp)
+target_link_libraries(hil_test PRIVATE ocp_core GTest::gtest_main)
+ocp_link_components(hil_test)
+target_compile_definitions(hil_test PRIVATE
+  OCP_EXE="$<TARGET_FILE:ocp>"
+  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(hil_test ocp)
+ocp_set_warnings(hil_test)
+gtest_discover_tests(hil_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

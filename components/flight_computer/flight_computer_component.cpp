@@ -148,6 +148,8 @@ class FlightComputerComponent final : public Component {
     } else if (g.command() == msg::kCmdLoiter) {
       ok = fc_->command_orbit({a[0], a[1], std::abs(a[3]), a[2], 0.0, a[3] >= 0 ? 1 : -1});
       external_mode_ = false;
+    } else if (g.command() == msg::kCmdExternal) {
+      external_mode_ = true;  // the next way points of the stream take over (command_external)
     } else {
       return;
     }

@@ -13,9 +13,9 @@ if(TARGET mavlink_test)
 endif()
 
 ocp_add_component(ocp_mavlink
-  ADAPTER mavlink_bridge_component.cpp
+  ADAPTER mavlink_bridge_component.cpp mavlink_endpoint_component.cpp
   LIBS ocp_mavlink_core
-  TESTS test/mavlink_bridge_component_test.cpp)
+  TESTS test/mavlink_bridge_component_test.cpp test/mavlink_endpoint_component_test.cpp)
 if(TARGET mavlink_component_test)
   target_compile_definitions(mavlink_component_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

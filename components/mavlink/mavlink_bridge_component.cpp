@@ -38,7 +38,7 @@ class MavlinkBridgeComponent final : public Component {
  public:
   explicit MavlinkBridgeComponent(ComponentContext& ctx)
       : ctx_(ctx),
-        waypoints_(ctx.input<msg::Waypoints>("waypoints", {.policy = InputPolicy::kQueue, .depth = 8, .required = false, .description = "the payload's way points: the active one is the position target streamed to the autopilot"})),
+        waypoints_(ctx.input<msg::Waypoints>("waypoints", {.max_age_s = 2.0, .required = false, .description = "the payload's way points (a planner republishes them at least every 2 s): while fresh, the active one is the position target streamed to the autopilot"})),
         state_(ctx.output<msg::VehicleState>("state", {.required = false, .description = "the vehicle from the autopilot's ATTITUDE and LOCAL_POSITION_NED (airspeed: the ground speed; no flow angles in that telemetry)"})),
         sent_(ctx.counter("sent")), received_(ctx.counter("received")), setpoints_(ctx.counter("setpoints")),
         mode_requests_(ctx.counter("mode_requests")), stale_(ctx.counter("stale_targets")), bad_crc_(ctx.counter("bad_crc")),
@@ -72,8 +72,10 @@ class MavlinkBridgeComponent final : public Component {
     const double t = tick.time_s();
     for (const auto& d : udp_->receive())
       for (const Frame& f : parser_.feed(d)) bridge_->receive(f, t);
-    for (const msg::Waypoints& w : waypoints_.take()) {
-      if (w.waypoints().empty()) continue;
+    // The newest way points while fresh: the target re-asserted every cycle; a planner gone
+    // silent for the port's max age stops the stream (the bridge never sends it as new).
+    if (waypoints_.bound() && waypoints_.fresh() && !waypoints_.latest()->waypoints().empty()) {
+      const msg::Waypoints& w = *waypoints_.latest();
       const std::size_t i = std::min<std::size_t>(w.current(), w.waypoints().size() - 1);
       const auto& p = w.waypoints()[i].position_m();
       bridge_->set_target(p[0], p[1], p[2], t);

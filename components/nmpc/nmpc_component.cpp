@@ -96,7 +96,7 @@ class NmpcComponent final : public Component {
     for (const WindowSet& w : sets_) {
       if (w.t_s < tick.time_s() - controller_->params().set_window_s - 0.5) continue;  // stale: older than the window and the max age
       Eigen::Matrix2d P;
-      const Eigen::MatrixXd M = w.L({aircraft::kX, aircraft::kY}, Eigen::placeholders::all);
+      const Eigen::MatrixXd M = w.L({aircraft::kX, aircraft::kY}, Eigen::all);
       P = M * M.transpose();
       if (P.determinant() <= best_area) {
         best_area = P.determinant();

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -37,22 +38,29 @@ class Container::Impl::TraceSink {
   }
   TraceSink(const TraceSink&) = delete;
   TraceSink& operator=(const TraceSink&) = delete;
+  /// One line per sample, written whole under a lock: in real time the rate groups' threads
+  /// publish concurrently, and interleaved writes would cut lines.
   void write(const std::string& topic, dds::TopicDataType* type, const void* sample) {
     eprosima::fastrtps::rtps::SerializedPayload_t payload(
         type->getSerializedSizeProvider(const_cast<void*>(sample))());
     if (!type->serialize(const_cast<void*>(sample), &payload)) return;
-    std::fprintf(f_, "%s", topic.c_str());
-    std::fputc(' ', f_);
     static const char* hex = "0123456789abcdef";
+    std::string line;
+    line.reserve(topic.size() + 2 + 2 * static_cast<std::size_t>(payload.length));
+    line += topic;
+    line += ' ';
     for (std::uint32_t i = 0; i < payload.length; ++i) {
-      std::fputc(hex[payload.data[i] >> 4], f_);
-      std::fputc(hex[payload.data[i] & 15], f_);
+      line += hex[payload.data[i] >> 4];
+      line += hex[payload.data[i] & 15];
     }
-    std::fputc('\n', f_);
+    line += '\n';
+    const std::lock_guard<std::mutex> lock(mutex_);
+    std::fwrite(line.data(), 1, line.size(), f_);
   }
 
  private:
   FILE* f_;
+  std::mutex mutex_;
 };
 
 /// The trace tap of one writer: its topic's name and type support.

@@ -5,8 +5,8 @@
 //
 //   node mavlink_vehicle.mjs VEHICLE_PORT BRIDGE_PORT SECONDS
 //
-// Prints one line at the end: VEHICLE setpoints=... heartbeats=... mode_requests=...
-// offboard_at=... last=x,y,z invalid=... unknown=...
+// Prints READY once it listens, and one line at the end: VEHICLE setpoints=... heartbeats=... mode_requests=...
+// first_setpoint_at=... offboard_at=... (s on its clock) last=x,y,z invalid=... unknown=...
 import dgram from 'node:dgram';
 import { PassThrough } from 'node:stream';
 import { MavLinkPacketSplitter, MavLinkPacketParser, MavLinkProtocolV2, minimal, common } from 'node-mavlink';
@@ -23,6 +23,7 @@ input.pipe(splitter).pipe(parser);
 const t0 = Date.now();
 let seq = 0, setpoints = 0, heartbeats = 0, modeRequests = 0, customMode = 0, offboardAt = -1;
 let last = [NaN, NaN, NaN];
+let firstSetpointAt = -1;
 const send = (m) => socket.send(protocol.serialize(m, seq++ & 255), bridgePort, '127.0.0.1');
 
 parser.on('data', (packet) => {
@@ -31,6 +32,7 @@ parser.on('data', (packet) => {
   const data = packet.protocol.data(packet.payload, clazz);
   if (clazz === common.SetPositionTargetLocalNed) {
     ++setpoints;
+    if (firstSetpointAt < 0) firstSetpointAt = (Date.now() - t0) / 1000;
     last = [data.x, data.y, data.z];
   } else if (clazz === minimal.Heartbeat) {
     ++heartbeats;
@@ -44,6 +46,7 @@ parser.on('data', (packet) => {
   }
 });
 socket.on('message', (buffer) => input.write(buffer));
+socket.on('listening', () => process.stdout.write('READY\n'));
 socket.bind(vehiclePort, '127.0.0.1');
 
 const telemetry = setInterval(() => {
@@ -68,7 +71,7 @@ setTimeout(() => {
   clearInterval(telemetry);
   clearInterval(heartbeat);
   socket.close();
-  process.stdout.write(`VEHICLE setpoints=${setpoints} heartbeats=${heartbeats} mode_requests=${modeRequests} offboard_at=${offboardAt} ` +
+  process.stdout.write(`VEHICLE setpoints=${setpoints} heartbeats=${heartbeats} mode_requests=${modeRequests} first_setpoint_at=${firstSetpointAt} offboard_at=${offboardAt} ` +
     `last=${last.join(',')} invalid=${splitter.invalidPackages} unknown=${splitter.unknownPackagesCount}\n`);
   process.exit(0);
 }, 1000 * seconds);

@@ -49,7 +49,9 @@ TEST(MavlinkBridgeComponent, NodeMavlinkAsThePx4VehicleStreamsTelemetryAndTakesO
   const std::string cmd = "node '" + js + "/mavlink_vehicle.mjs' " + std::to_string(vehicle_port) + " " + std::to_string(bridge_port) + " 3.2 2>&1";
   FILE* vehicle = ::popen(cmd.c_str(), "r");
   ASSERT_NE(vehicle, nullptr);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // node starts and binds
+  char ready[64] = {};
+  ASSERT_NE(std::fgets(ready, sizeof ready, vehicle), nullptr);  // node listens: READY
+  ASSERT_EQ(std::string(ready), "READY\n");
   msg::Waypoints w;
   w.current(1);
   for (const auto& p : {std::array<double, 3>{0.0, 0.0, 100.0}, std::array<double, 3>{800.0, 40.0, 120.0}}) {
@@ -82,7 +84,8 @@ TEST(MavlinkBridgeComponent, NodeMavlinkAsThePx4VehicleStreamsTelemetryAndTakesO
   EXPECT_EQ(v.at("last"), "800,40,-120");  // NED: the way point's up is -z
   EXPECT_GE(std::stoi(v.at("heartbeats")), 2);
   EXPECT_EQ(std::stoi(v.at("mode_requests")), 1);
-  EXPECT_GE(std::stod(v.at("offboard_at")), 1.0);  // after a second of stream
+  // After a second of stream (on the vehicle's clock; datagrams on loopback arrive within ms).
+  EXPECT_GE(std::stod(v.at("offboard_at")) - std::stod(v.at("first_setpoint_at")), 0.95);
   EXPECT_EQ(v.at("invalid"), "0");
   EXPECT_EQ(v.at("unknown"), "0");
   // The bridge's side: the vehicle's telemetry as the state, the request not repeated once
