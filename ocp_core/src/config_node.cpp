@@ -154,8 +154,29 @@ void emit(YAML::Emitter& out, const ConfigNode& n) {
 constexpr std::size_t kMaxValues = 200000;
 constexpr std::uintmax_t kMaxFileBytes = 16u << 20;
 
+/// A quoted scalar whose closing quote never comes: yaml-cpp takes a double-quoted one to the end
+/// of the file (the rest of the descriptor becomes its text), so it is refused where it opens.
+/// `pos` is the opening quote's offset; escapes are skipped (\x in double quotes, '' in single).
+bool unterminated_quote(const std::string& text, std::size_t pos) {
+  if (pos >= text.size() || (text[pos] != '"' && text[pos] != '\'')) return false;
+  const char q = text[pos];
+  for (std::size_t i = pos + 1; i < text.size(); ++i) {
+    if (q == '"' && text[i] == '\\') {
+      ++i;
+    } else if (text[i] == q) {
+      if (q == '\'' && i + 1 < text.size() && text[i + 1] == '\'') {
+        ++i;
+        continue;
+      }
+      return false;
+    }
+  }
+  return true;
+}
+
 struct Converter {
   std::shared_ptr<const std::string> file;
+  const std::string* text = nullptr;
   std::size_t values = 0;
 
   ConfigNode operator()(const YAML::Node& y) {
@@ -170,6 +191,8 @@ struct Converter {
         return ConfigNode::null(loc);
       case YAML::NodeType::Scalar:
         // yaml-cpp tags plain scalars "?" and quoted ones "!".
+        if (y.Tag() == "!" && text != nullptr && m.pos >= 0 && unterminated_quote(*text, static_cast<std::size_t>(m.pos)))
+          throw ConfigError(Diagnostic{loc, "", "a closing quote", "a quoted string that runs to the end of the file"});
         return ConfigNode::scalar(y.Scalar(), loc, y.Tag() == "!");
       case YAML::NodeType::Sequence: {
         ConfigNode n = ConfigNode::sequence(loc);
@@ -218,7 +241,7 @@ ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
       const YAML::Mark m = documents[1].Mark();
       throw ConfigError(Diagnostic{SourceLoc{file, m.line + 1, m.column + 1}, "", "one YAML document", "a second one (after ---)"});
     }
-    Converter convert{file};
+    Converter convert{file, &text};
     return convert(documents.empty() ? YAML::Node() : documents.front());
   } catch (const YAML::Exception& e) {
     SourceLoc loc{file, e.mark.line + 1, e.mark.column + 1};
