@@ -8,6 +8,7 @@
 #include <ocp/msg/vehicle_traits.hpp>
 #include <ocp/param_struct.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <limits>
@@ -38,7 +39,7 @@ std::size_t index_of(const std::vector<std::string>& v, const std::string& s) {
 }
 
 /// One timeline row into an Event; problems are reported through the row (file:line:col).
-std::optional<Event> read_event(TableRow& row, std::uint32_t id) {
+std::optional<Event> read_event(TableRow& row, std::uint32_t id, const std::vector<std::string>& instances) {
   Event e;
   e.id = id;
   e.at_s = row.get<double>("at_s", {.unit = "s", .min = 0.0, .description = "mission time"});
@@ -50,6 +51,9 @@ std::optional<Event> read_event(TableRow& row, std::uint32_t id) {
   }
   e.kind = *kind;
   e.target = row.get<std::string>("target", {.default_value = ""});
+  // A target must be an instance of the deployment (a misspelt name would be obeyed by nobody).
+  if (!e.target.empty() && row.ok() && !instances.empty() && std::find(instances.begin(), instances.end(), e.target) == instances.end())
+    row.error("target", "a component instance of this deployment", "'" + e.target + "'");
   const double nan = std::numeric_limits<double>::quiet_NaN();
   switch (e.kind) {
     case EventKind::kStartComponent:
@@ -141,7 +145,7 @@ class GroundStationComponent final : public Component {
         "(channel, kind, value), goto_waypoint, loiter, end_mission, move_target");
     std::uint32_t id = 1;
     for (TableRow& row : table_rows(ctx, table, "timeline")) {
-      if (auto e = read_event(row, id)) events.push_back(*e);
+      if (auto e = read_event(row, id, ctx.deployment_instances())) events.push_back(*e);
       ++id;
     }
     timeline_ = Timeline(std::move(events));

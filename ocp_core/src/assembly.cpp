@@ -226,6 +226,7 @@ bool AssemblyBuilder::construct(const ComponentConfig& c, Instance& inst) {
   slot.params_loc = c.params_loc;
   slot.seed = mix_seed(cfg.seed, c.name);
   slot.deployment_name = cfg.name;
+  for (const ComponentConfig& other : cfg.components) slot.deployment_instances.push_back(other.name);
   slot.deployment_yaml = descriptor_yaml;
   slot.deployment_seed = cfg.seed;
   slot.logger = component_logger(c.name);

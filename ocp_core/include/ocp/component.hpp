@@ -124,6 +124,7 @@ struct ComponentSlot {
   std::string dynamic_outputs;                // ctx.dynamic_outputs(): for `ocp describe`
   // The deployment, for components that document a run (the recorder): set by the loader.
   std::string deployment_name;
+  std::vector<std::string> deployment_instances;  // every component instance, in every process
   std::string deployment_yaml;                // the descriptor after extends: and --set
   std::uint64_t deployment_seed = 0;
 };
@@ -159,6 +160,9 @@ class ComponentContext {
   /// The deployment's name, its descriptor as run (after `extends:` and `--set`, as YAML) and
   /// its seed: what a recording stores to say how it was made.
   const std::string& deployment_name() const { return slot_.deployment_name; }
+  /// The names of every component instance of the deployment, whatever its process (a component
+  /// that addresses others by name checks them with it).
+  const std::vector<std::string>& deployment_instances() const { return slot_.deployment_instances; }
   const std::string& deployment_yaml() const { return slot_.deployment_yaml; }
   std::uint64_t deployment_seed() const { return slot_.deployment_seed; }
   /// The framework's version (the CMake project version).
