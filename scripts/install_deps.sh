@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libyaml-cpp-dev libboost-dev
   libcli11-dev libspdlog-dev libzstd-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
 )
 
 # Node.js runs the independent cross-checks (tests/mcap_js: @mcap/core); any node >= 18 on the
