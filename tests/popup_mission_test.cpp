@@ -143,7 +143,6 @@ PopupRun popup_run(const RunResult& r) {
       const double clearance = dist - support - run.obstacle_r - kHalfSpan;
       run.min_any_set_clearance_m = std::min(run.min_any_set_clearance_m, clearance);
       if (fixes.count(m.state_time_ns())) run.min_set_clearance_m = std::min(run.min_set_clearance_m, clearance);
-      if (std::getenv("OCP_POPUP_DEBUG") && (support > 20 || std::fmod(t, 5.0) < 0.05)) std::printf("t %.2f support %.2f dist %.1f status %u\n", t, support, dist, m.status());
     }
   }
   std::sort(solve_ms.begin(), solve_ms.end());
@@ -158,7 +157,6 @@ PopupRun popup_run(const RunResult& r) {
   for (const auto& [t, x] : truth) {
     if (std::fmod(t + 1e-9, 0.1) < 0.01) run.track.emplace_back(x(kX), x(kY));
     if (!run.obstacle_seen || t < run.popup_s) continue;
-    if (std::getenv("OCP_POPUP_DEBUG") && std::fmod(t + 1e-9, 2.0) < 0.01) std::printf("truth t %.1f x %.1f y %.1f psi %.1f deg V %.1f\n", t, x(kX), x(kY), x(kPsi) / kDeg, x(kV));
     run.min_clearance_m = std::min(run.min_clearance_m, std::hypot(x(kX) - run.obstacle_n, x(kY) - run.obstacle_e) - run.obstacle_r - kHalfSpan);
     const double offset = std::abs(x(kY));
     run.max_offset_m = std::max(run.max_offset_m, offset);

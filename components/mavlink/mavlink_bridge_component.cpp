@@ -19,21 +19,6 @@
 
 namespace ocp::mavlink {
 
-/// The UDP endpoint's parameters (`udp.*`).
-struct UdpParams {
-  std::string bind_address = "127.0.0.1";
-  int bind_port = 14540;
-  std::string remote_address = "127.0.0.1";
-  int remote_port = 14580;
-  template <class V>
-  void visit(V& v) {
-    v("bind_address", bind_address, {.description = "the local IPv4 address the link listens on (loopback by default)"});
-    v("bind_port", bind_port, {.min = 0.0, .max = 65535.0, .description = "0: any free port"});
-    v("remote_address", remote_address, {.description = "the autopilot's IPv4 address"});
-    v("remote_port", remote_port, {.min = 1.0, .max = 65535.0});
-  }
-};
-
 class MavlinkBridgeComponent final : public Component {
  public:
   explicit MavlinkBridgeComponent(ComponentContext& ctx)
@@ -46,13 +31,14 @@ class MavlinkBridgeComponent final : public Component {
     BridgeParams bp;
     ctx.params("", bp);
     UdpParams up;
+    up.bind_port = 14540;
+    up.remote_port = 14580;
     ctx.params("udp", up);
     ctx.periodic("io", this, &MavlinkBridgeComponent::io, {.default_rate_hz = 50.0, .description = "datagrams in, state out, setpoints and heartbeats out"});
     bridge_.emplace(bp);
-    udp_params_ = up;
+    udp_.emplace(up);
     try {  // checked here; bound at the first cycle (`ocp validate` binds nothing)
-      UdpEndpoint::check(up.bind_address, up.bind_port, "bind");
-      UdpEndpoint::check(up.remote_address, up.remote_port, "remote");
+      up.check();
     } catch (const std::invalid_argument& e) {
       ctx.config_error("udp", "IPv4 addresses and ports", e.what());
     }
@@ -60,17 +46,12 @@ class MavlinkBridgeComponent final : public Component {
 
  private:
   void io(const Tick& tick) {
-    if (!udp_ && !bind_failed_) {
-      try {
-        udp_ = std::make_unique<UdpEndpoint>(udp_params_.bind_address, udp_params_.bind_port, udp_params_.remote_address, udp_params_.remote_port);
-      } catch (const std::exception& e) {
-        bind_failed_ = true;
-        ctx_.report_anomaly(std::string("mavlink: no link: ") + e.what());
-      }
-    }
-    if (!udp_) return;
+    std::string error;
+    UdpEndpoint* udp = udp_->open(&error);
+    if (!error.empty()) ctx_.report_anomaly("mavlink: no link: " + error);
+    if (udp == nullptr) return;
     const double t = tick.time_s();
-    for (const auto& d : udp_->receive())
+    for (const auto& d : udp->receive())
       for (const Frame& f : parser_.feed(d)) bridge_->receive(f, t);
     // The newest way points while fresh: the target re-asserted every cycle; a planner gone
     // silent for the port's max age stops the stream (the bridge never sends it as new).
@@ -81,7 +62,7 @@ class MavlinkBridgeComponent final : public Component {
       bridge_->set_target(p[0], p[1], p[2], t);
     }
     publish_state();
-    for (const auto& f : bridge_->frames_due(t)) udp_->send(f);
+    for (const auto& f : bridge_->frames_due(t)) udp->send(f);
     const bool alive = bridge_->link_alive(t);
     if (was_alive_ && !alive) {
       link_losses_.increment();
@@ -119,9 +100,7 @@ class MavlinkBridgeComponent final : public Component {
   Output<msg::VehicleState> state_;
   Counter sent_, received_, setpoints_, mode_requests_, stale_, bad_crc_, unknown_, link_losses_;
   std::optional<Bridge> bridge_;
-  std::unique_ptr<UdpEndpoint> udp_;
-  UdpParams udp_params_;
-  bool bind_failed_ = false;
+  std::optional<LazyUdp> udp_;
   Parser parser_;
   bool was_alive_ = false;
   double published_attitude_s_ = std::nan(""), published_position_s_ = std::nan("");

@@ -21,18 +21,10 @@ namespace ocp::mavlink {
 
 /// The endpoint's own parameters beside the link's.
 struct EndpointParams {
-  std::string bind_address = "127.0.0.1";
-  int bind_port = 14580;
-  std::string remote_address = "127.0.0.1";
-  int remote_port = 14540;
   double loiter_radius_m = 150.0;
   std::string flight_computer;  ///< the instance the commands are for ("" = every instance)
   template <class V>
   void visit(V& v) {
-    v("udp.bind_address", bind_address, {.description = "the local IPv4 address (loopback by default)"});
-    v("udp.bind_port", bind_port, {.min = 0.0, .max = 65535.0});
-    v("udp.remote_address", remote_address, {.description = "the payload's IPv4 address"});
-    v("udp.remote_port", remote_port, {.min = 1.0, .max = 65535.0});
     v("loiter_radius_m", loiter_radius_m, {.unit = "m", .min = 10.0, .max = 5000.0, .description = "the failsafe's orbit (clockwise)"});
     v("flight_computer", flight_computer, {.description = "the flight computer instance the commands are for; empty: every instance"});
   }
@@ -50,11 +42,15 @@ class MavlinkEndpointComponent final : public Component {
     VehicleLinkParams lp;
     ctx.params("", lp);
     ctx.params("", ep_);
+    UdpParams up;
+    up.bind_port = 14580;
+    up.remote_port = 14540;
+    ctx.params("udp", up);
     ctx.periodic("io", this, &MavlinkEndpointComponent::io, {.default_rate_hz = 50.0, .description = "datagrams in, failsafe, telemetry out, flight computer commands"});
     link_.emplace(lp);
+    udp_.emplace(up);
     try {
-      UdpEndpoint::check(ep_.bind_address, ep_.bind_port, "bind");
-      UdpEndpoint::check(ep_.remote_address, ep_.remote_port, "remote");
+      up.check();
     } catch (const std::invalid_argument& e) {
       ctx.config_error("udp", "IPv4 addresses and ports", e.what());
     }
@@ -62,17 +58,12 @@ class MavlinkEndpointComponent final : public Component {
 
  private:
   void io(const Tick& tick) {
-    if (!udp_ && !bind_failed_) {
-      try {
-        udp_ = std::make_unique<UdpEndpoint>(ep_.bind_address, ep_.bind_port, ep_.remote_address, ep_.remote_port);
-      } catch (const std::exception& e) {
-        bind_failed_ = true;
-        ctx_.report_anomaly(std::string("mavlink: no link: ") + e.what());
-      }
-    }
-    if (!udp_) return;
+    std::string error;
+    UdpEndpoint* udp = udp_->open(&error);
+    if (!error.empty()) ctx_.report_anomaly("mavlink: no link: " + error);
+    if (udp == nullptr) return;
     const double t = tick.time_s();
-    for (const auto& d : udp_->receive())
+    for (const auto& d : udp->receive())
       for (const Frame& f : parser_.feed(d)) {
         link_->receive(f, t);
         received_.increment();
@@ -85,7 +76,7 @@ class MavlinkEndpointComponent final : public Component {
       r.roll = s->phi_rad(), r.pitch = s->theta_rad(), r.yaw = s->psi_rad();
       r.p = s->p_radps(), r.q = s->q_radps(), r.r = s->r_radps();
     }
-    for (const auto& f : link_->step(t, r)) udp_->send(f);
+    for (const auto& f : link_->step(t, r)) udp->send(f);
     for (const VehicleLink::Transition& x : link_->take_transitions()) transition(x);
     if (link_->mode() == VehicleLink::Mode::kExternal && link_->target()) {
       const std::array<double, 4> tg = *link_->target();
@@ -125,8 +116,7 @@ class MavlinkEndpointComponent final : public Component {
   Counter failsafes_, resumptions_, received_, bad_crc_;
   EndpointParams ep_;
   std::optional<VehicleLink> link_;
-  std::unique_ptr<UdpEndpoint> udp_;
-  bool bind_failed_ = false;
+  std::optional<LazyUdp> udp_;
   Parser parser_;
   std::uint32_t command_id_ = 0;
 };

@@ -67,4 +67,21 @@ std::vector<std::vector<std::uint8_t>> UdpEndpoint::receive(int max) {
   return out;
 }
 
+void UdpParams::check() const {
+  UdpEndpoint::check(bind_address, bind_port, "bind");
+  UdpEndpoint::check(remote_address, remote_port, "remote");
+}
+
+UdpEndpoint* LazyUdp::open(std::string* fresh_error) {
+  if (!udp_ && !failed_) {
+    try {
+      udp_ = std::make_unique<UdpEndpoint>(p_.bind_address, p_.bind_port, p_.remote_address, p_.remote_port);
+    } catch (const std::exception& e) {
+      failed_ = true;
+      if (fresh_error != nullptr) *fresh_error = e.what();
+    }
+  }
+  return udp_.get();
+}
+
 }  // namespace ocp::mavlink

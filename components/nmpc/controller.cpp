@@ -190,7 +190,7 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
   const double h = p_.step_s;
   const NmpcOptions& o = solver_.options();
   // The reference, the obstacles enlarged by the set's support and half the span.
-  out.no_path = in.path.size() < 2;
+  out.no_path = true;  // no usable x0: no reference at all
   out.no_set = in.set_sqrt_shape.rows() != kNumStates || in.set_sqrt_shape.cols() != kNumStates || !in.set_sqrt_shape.allFinite();
   bool x0_ok = in.x0.allFinite();
   Vec x0 = in.x0;

@@ -58,6 +58,27 @@ Problem make_problem(int N, int substeps, double step_s = kStepS) {
   return p;
 }
 
+// Solve statistics over a benchmark's plans: median, p99 and max solve time, evaluations and
+// the feasible share per solve.
+struct SolveStats {
+  std::vector<double> times;
+  int evaluations = 0, feasible = 0;
+  void add(const Plan& q) {
+    times.push_back(q.solve_s);
+    evaluations += q.evaluations;
+    feasible += q.feasible;
+  }
+  void report(benchmark::State& state) {
+    std::sort(times.begin(), times.end());
+    const double n = static_cast<double>(times.size());
+    state.counters["median_ms"] = 1e3 * times[times.size() / 2];
+    state.counters["p99_ms"] = 1e3 * times[std::min(times.size() - 1, static_cast<std::size_t>(0.99 * n))];
+    state.counters["max_ms"] = 1e3 * times.back();
+    state.counters["evaluations"] = evaluations / n;
+    state.counters["feasible"] = feasible / n;
+  }
+};
+
 void BM_Evaluation(benchmark::State& state) {
   const int N = static_cast<int>(state.range(0)), substeps = static_cast<int>(state.range(1));
   Problem p = make_problem(N, substeps);
@@ -84,21 +105,13 @@ void BM_Solve(benchmark::State& state) {
   NmpcSolver solver(p.model, p.options);
   const Plan first = solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
   const std::vector<Vec> shifted = NmpcSolver::shifted(first);
-  std::vector<double> times;
-  int evaluations = 0, feasible = 0, runs = 0;
+  SolveStats stats;
   for (auto _ : state) {
     const Plan q = warm ? solver.solve(first.x[1], p.next, p.obstacles, first.u[0], shifted)
                         : solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
-    times.push_back(q.solve_s);
-    evaluations += q.evaluations;
-    feasible += q.feasible;
-    ++runs;
+    stats.add(q);
   }
-  std::sort(times.begin(), times.end());
-  state.counters["median_ms"] = 1e3 * times[times.size() / 2];
-  state.counters["max_ms"] = 1e3 * times.back();
-  state.counters["evaluations"] = static_cast<double>(evaluations) / runs;
-  state.counters["feasible"] = static_cast<double>(feasible) / runs;
+  stats.report(state);
 }
 BENCHMARK(BM_Solve)
     ->Args({10, 0, 5})->Args({10, 1, 5})
@@ -135,22 +148,13 @@ void BM_SolveMission(benchmark::State& state) {
   for (Vec& x : next.x) x = p.model.advance(x, p.trim.input, dt);
   if (cap > 0) p.options.max_evaluations = cap;
   NmpcSolver solver(p.model, p.options);
-  std::vector<double> times;
-  int evaluations = 0, feasible = 0, runs = 0;
+  SolveStats stats;
   for (auto _ : state) {
     const Plan q = warm ? solver.solve(x1, next, p.obstacles, first.u[0], first.u)
                         : solver.solve(p.x0, p.ref, p.obstacles, p.trim.input);
-    times.push_back(q.solve_s);
-    evaluations += q.evaluations;
-    feasible += q.feasible;
-    ++runs;
+    stats.add(q);
   }
-  std::sort(times.begin(), times.end());
-  state.counters["median_ms"] = 1e3 * times[times.size() / 2];
-  state.counters["p99_ms"] = 1e3 * times[std::min(times.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(times.size())))];
-  state.counters["max_ms"] = 1e3 * times.back();
-  state.counters["evaluations"] = static_cast<double>(evaluations) / runs;
-  state.counters["feasible"] = static_cast<double>(feasible) / runs;
+  stats.report(state);
 }
 BENCHMARK(BM_SolveMission)
     ->Args({10, 0, 0})->Args({10, 1, 0})
