@@ -52,7 +52,11 @@ struct PopupRun {
   double track_heading = 0.0;                    // the original track: north through x = y = 0
   double min_clearance_m = 1e300;                // truth: distance to the axis - radius - half span
   double min_set_clearance_m = 1e300;            // the ESMF position set at each GPS fix (the NMPC's): its nearest point, the same
-  double min_any_set_clearance_m = 1e300;        // every set, between fixes too
+  double min_any_set_clearance_m = 1e300;        // every set's ellipse, between fixes too
+  double min_box_clearance_m = 1e300;            // every set's position box (the whole of it), from the pop-up on
+  int boxes = 0, boxes_holding = 0;              // sets with a position box; those whose box holds the true north, east
+  double max_box_half_width_m = 0.0, median_box_half_width_m = 0.0;
+  std::vector<double> box_half_widths;
   int sets = 0, sets_holding = 0, sets_flagged = 0, unflagged = 0, unflagged_holding = 0;
   double peak_aileron_rad = 0.0;
   double recovery_s = -1.0;                      // from the pop-up
@@ -131,6 +135,21 @@ PopupRun popup_run(const RunResult& r) {
     e(kPsi) = std::remainder(e(kPsi), 2.0 * std::numbers::pi);
     const double level = L.triangularView<Eigen::Lower>().solve(e).squaredNorm();
     run.sets_holding += level <= 1.0 + 1e-9;
+    const Eigen::Vector2d bc(m.position_box_center_m()[0], m.position_box_center_m()[1]);
+    const Eigen::Vector2d bh(m.position_box_half_width_m()[0], m.position_box_half_width_m()[1]);
+    if (bc.allFinite() && bh.allFinite()) {
+      ++run.boxes;
+      const Eigen::Vector2d p(truth[ti].second(kX), truth[ti].second(kY));
+      run.boxes_holding += ((p - bc).cwiseAbs().array() <= bh.array()).all();
+      run.max_box_half_width_m = std::max(run.max_box_half_width_m, bh.maxCoeff());
+      run.box_half_widths.push_back(bh.maxCoeff());
+      if (run.obstacle_seen && t >= run.popup_s) {
+        // The box's point nearest the obstacle axis.
+        const Eigen::Vector2d axis(run.obstacle_n, run.obstacle_e);
+        const Eigen::Vector2d nearest = axis.cwiseMax(bc - bh).cwiseMin(bc + bh);
+        run.min_box_clearance_m = std::min(run.min_box_clearance_m, (axis - nearest).norm() - run.obstacle_r - kHalfSpan);
+      }
+    }
     if (m.status() == 0) {
       ++run.unflagged;
       run.unflagged_holding += level <= 1.0 + 1e-9;
@@ -145,6 +164,8 @@ PopupRun popup_run(const RunResult& r) {
       if (fixes.count(m.state_time_ns())) run.min_set_clearance_m = std::min(run.min_set_clearance_m, clearance);
     }
   }
+  std::sort(run.box_half_widths.begin(), run.box_half_widths.end());
+  if (!run.box_half_widths.empty()) run.median_box_half_width_m = run.box_half_widths[run.box_half_widths.size() / 2];
   std::sort(solve_ms.begin(), solve_ms.end());
   if (!solve_ms.empty()) {
     run.median_solve_ms = solve_ms[solve_ms.size() / 2];
@@ -181,10 +202,12 @@ PopupRun popup_run(const RunResult& r) {
 }
 
 void print(const char* name, int seed, const PopupRun& p) {
-  std::printf("%s seed %d: clearance %.2f m (set at the fixes %.2f m, any set %.2f m), sets holding %d/%d (flagged %d), peak aileron %.3f rad (%.0f %% of limit), "
+  std::printf("%s seed %d: clearance %.2f m (position box %.2f m, box holding %d/%d, half-width median %.2f m, largest %.2f m; ellipse at the fixes %.2f m, any ellipse %.2f m), "
+              "sets holding %d/%d (flagged %d), peak aileron %.3f rad (%.0f %% of limit), "
               "max offset %.1f m, recovered %.1f s after the pop-up; NMPC %d solves, %d feasible, %d fallback, %d budget, "
               "solve median %.2f ms max %.2f ms\n",
-              name, seed, p.min_clearance_m, p.min_set_clearance_m, p.min_any_set_clearance_m, p.sets_holding, p.sets, p.sets_flagged, p.peak_aileron_rad,
+              name, seed, p.min_clearance_m, p.min_box_clearance_m, p.boxes_holding, p.boxes, p.median_box_half_width_m, p.max_box_half_width_m,
+              p.min_set_clearance_m, p.min_any_set_clearance_m, p.sets_holding, p.sets, p.sets_flagged, p.peak_aileron_rad,
               100.0 * p.peak_aileron_rad / aileron_limit_rad(), p.max_offset_m, p.recovery_s, p.statuses, p.feasible, p.fallback,
               p.budget, p.median_solve_ms, p.max_solve_ms);
 }
@@ -203,17 +226,19 @@ TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrac
     print("popup_avoidance", seed, p);
     ASSERT_TRUE(p.obstacle_seen);
     EXPECT_GT(p.min_clearance_m, 0.0) << "seed " << seed;
-    EXPECT_GT(p.min_set_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_GT(p.boxes, 0) << "seed " << seed;
+    EXPECT_EQ(p.boxes_holding, p.boxes) << "seed " << seed;
+    EXPECT_GT(p.min_box_clearance_m, 0.0) << "seed " << seed << ": the whole position set";
     EXPECT_EQ(p.unflagged_holding, p.unflagged) << "seed " << seed;
     EXPECT_EQ(p.contraction_violated, 0) << "seed " << seed;
     EXPECT_GE(p.recovery_s, 0.0) << "seed " << seed << ": the track is not recovered";
-    avoided += p.min_clearance_m > 0.0 && p.min_set_clearance_m > 0.0;
+    avoided += p.min_clearance_m > 0.0 && p.min_box_clearance_m > 0.0;
     worst = std::min(worst, p.min_clearance_m);
-    worst_set = std::min(worst_set, p.min_set_clearance_m);
+    worst_set = std::min(worst_set, p.min_box_clearance_m);
     worst_recovery = std::max(worst_recovery, p.recovery_s);
     peak = std::max(peak, p.peak_aileron_rad);
   }
-  std::printf("[ popup ] %d/%d avoided (aircraft and set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
+  std::printf("[ popup ] %d/%d avoided (aircraft and the whole position set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
               "(%.0f %% of the limit); longest recovery %.1f s\n",
               avoided, n, worst, worst_set, peak, 100.0 * peak / aileron_limit_rad(), worst_recovery);
 }
@@ -228,16 +253,25 @@ TEST(PopupAvoidance, WayPointsThroughTheFlightComputerAvoidAtFiveHeadingsToTheWi
   const int n = env_int("OCP_POPUP_HEADING_SEEDS", 1), first = env_int("OCP_POPUP_FIRST_SEED", 1);
   int runs = 0, avoided = 0, set_avoided = 0;
   double worst = 1e300, worst_set = 1e300, worst_recovery = 0.0;
-  for (const double from_deg : {240.0, 0.0, 90.0, 180.0, 300.0}) {
+  std::vector<double> headings{240.0, 0.0, 90.0, 180.0, 300.0};
+  if (const char* only = std::getenv("OCP_POPUP_HEADINGS")) {  // exploring: e.g. "180,90"
+    headings.clear();
+    for (std::string rest = only; !rest.empty();) {
+      const std::size_t comma = rest.find(',');
+      headings.push_back(std::stod(rest.substr(0, comma)));
+      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    }
+  }
+  for (const double from_deg : headings) {
     const double to = (from_deg + 180.0) * kDeg;  // the wind blows towards
     char wind[96];
     std::snprintf(wind, sizeof wind, "[%.12g, %.12g, 0]", 12.0 * std::cos(to), 12.0 * std::sin(to));
     for (int seed = first; seed < first + n; ++seed) {
-      const RunResult r = run_deployment(file, 33,
-                                         {"seed=" + std::to_string(seed), "components.sim.params.wind.from_deg=" + std::to_string(from_deg),
-                                          std::string("components.esmf.params.wind_ned_mps=") + wind,
-                                          std::string("components.nmpc.params.wind_ned_mps=") + wind},
-                                         "popup_waypoints.txt");
+      std::vector<std::string> sets{"seed=" + std::to_string(seed), "components.sim.params.wind.from_deg=" + std::to_string(from_deg),
+                                    std::string("components.esmf.params.wind_ned_mps=") + wind,
+                                    std::string("components.nmpc.params.wind_ned_mps=") + wind};
+      if (const char* extra = std::getenv("OCP_POPUP_SET")) sets.push_back(extra);  // exploring
+      const RunResult r = run_deployment(file, 33, sets, "popup_waypoints.txt");
       const PopupRun p = popup_run(r);
       char name[64];
       std::snprintf(name, sizeof name, "way points, wind from %.0f deg,", from_deg);
@@ -246,14 +280,17 @@ TEST(PopupAvoidance, WayPointsThroughTheFlightComputerAvoidAtFiveHeadingsToTheWi
       ++runs;
       EXPECT_GT(p.min_clearance_m, 0.0) << "wind from " << from_deg << " seed " << seed;
       EXPECT_EQ(p.unflagged_holding, p.unflagged) << "wind from " << from_deg << " seed " << seed;
+      EXPECT_GT(p.boxes, 0) << "wind from " << from_deg << " seed " << seed;
+      EXPECT_EQ(p.boxes_holding, p.boxes) << "wind from " << from_deg << " seed " << seed;
+      EXPECT_GT(p.min_box_clearance_m, 0.0) << "wind from " << from_deg << " seed " << seed << ": the whole position set";
       avoided += p.min_clearance_m > 0.0;
-      set_avoided += p.min_set_clearance_m > 0.0;
+      set_avoided += p.min_box_clearance_m > 0.0;
       worst = std::min(worst, p.min_clearance_m);
-      worst_set = std::min(worst_set, p.min_set_clearance_m);
+      worst_set = std::min(worst_set, p.min_box_clearance_m);
       worst_recovery = std::max(worst_recovery, p.recovery_s < 0.0 ? 1e9 : p.recovery_s);
     }
   }
-  std::printf("[ popup way points ] %d/%d avoided by the aircraft (least clearance %.2f m), %d/%d by the set at the fixes "
+  std::printf("[ popup way points ] %d/%d avoided by the aircraft (least clearance %.2f m), %d/%d by the whole position set "
               "(least %.2f m); longest recovery %.1f s\n",
               avoided, runs, worst, set_avoided, runs, worst_set, worst_recovery);
 }
@@ -278,10 +315,12 @@ TEST(PopupAvoidance, AfterAnAileronFailureTheAdaptedNmpcAvoidsTheObstacle) {
     const std::int64_t adaptations = ra.counters.count("nmpc") && ra.counters.at("nmpc").count("adaptations") ? ra.counters.at("nmpc").at("adaptations") : -1;
     EXPECT_GT(adaptations, 0) << "seed " << seed << ": the model never took the SR-SPF's estimate";
     EXPECT_GT(a.min_clearance_m, 0.0) << "seed " << seed;
-    EXPECT_GT(a.min_set_clearance_m, 0.0) << "seed " << seed;
+    EXPECT_GT(a.boxes, 0) << "seed " << seed;
+    EXPECT_EQ(a.boxes_holding, a.boxes) << "seed " << seed;
+    EXPECT_GT(a.min_box_clearance_m, 0.0) << "seed " << seed << ": the whole position set";
     EXPECT_EQ(a.unflagged_holding, a.unflagged) << "seed " << seed;
     EXPECT_EQ(a.contraction_violated, 0) << "seed " << seed;
-    avoided += a.min_clearance_m > 0.0 && a.min_set_clearance_m > 0.0;
+    avoided += a.min_clearance_m > 0.0 && a.min_box_clearance_m > 0.0;
     // The trajectories' difference after the pop-up (the truth at 10 Hz, same times).
     double worst = 0.0, sum = 0.0;
     int count = 0;

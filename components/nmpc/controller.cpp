@@ -239,8 +239,12 @@ CycleOutput NmpcController::cycle(const CycleInput& in) {
       if (!out.no_set) {
         Eigen::Vector2d d(c.north_m - x0(kX), c.east_m - x0(kY));
         d = d.norm() > 1e-9 ? Eigen::Vector2d(d / d.norm()) : Eigen::Vector2d(1.0, 0.0);
-        // The support of the position ellipse {M w : |w| <= 1}, M the set's position rows, along d.
-        support = (in.set_sqrt_shape.row(kX) * d.x() + in.set_sqrt_shape.row(kY) * d.y()).norm();
+        if (in.position_box_half_width_m.allFinite()) {
+          support = d.cwiseAbs().dot(in.position_box_half_width_m);  // the box's support along d
+        } else {
+          // The support of the position ellipse {M w : |w| <= 1}, M the set's position rows, along d.
+          support = (in.set_sqrt_shape.row(kX) * d.x() + in.set_sqrt_shape.row(kY) * d.y()).norm();
+        }
       }
       const double margin = support + p_.half_span_m + p_.extra_margin_m;
       out.obstacle_margin_m = std::max(out.obstacle_margin_m, margin);

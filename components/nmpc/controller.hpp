@@ -10,7 +10,8 @@
 //    the planner's timing is not pulled forward), k = 0..N every step_s; altitude, airspeed,
 //    the trim's alpha and theta, and the bank the path's turn rate needs (tan phi = V chi_dot / g);
 //  - obstacles (the paper's integration 3): each cylinder's radius enlarged by the support of
-//    the set's position ellipse in the direction of the obstacle and half the wing span;
+//    the set's horizontal position bound in the direction of the obstacle (the SR-ESMF's
+//    position box when the set has one, else its ellipse) and half the wing span;
 //  - the solve, warm-started from the previous plan moved to t (held inputs: the step that
 //    covers t + k step_s);
 //  - the command: the plan's first input (surfaces) or its predicted positions as way points;
@@ -75,6 +76,10 @@ struct ControllerParams {
   /// Of the sets received in this window, the one with the smallest horizontal position
   /// ellipse is used (README.md, "Which set").
   double set_window_s = 0.3;
+  /// Sets with a position box: the obstacles are enlarged by the largest box half-widths of
+  /// this window (the box shrinks at each GPS fix and grows between: the plan keeps the whole
+  /// box clear over the cycle, not only at its smallest).
+  double box_envelope_s = 1.0;
   // The prediction model.
   std::array<double, 3> wind_ned_mps{0.0, 0.0, 0.0};
   // Reference.
@@ -131,7 +136,8 @@ struct ControllerParams {
     v("feasibility_tol", feasibility_tol, {.min = 1e-12, .max = 0.1, .description = "the largest violation of a plan called feasible"});
     v("half_span_m", half_span_m, {.unit = "m", .min = 0.0, .max = 100.0});
     v("extra_margin_m", extra_margin_m, {.unit = "m", .min = 0.0, .max = 1000.0});
-    v("set_window_s", set_window_s, {.unit = "s", .min = 0.0, .max = 5.0, .description = "the set with the smallest horizontal position ellipse of this window is used, its centre advanced to now"});
+    v("set_window_s", set_window_s, {.unit = "s", .min = 0.0, .max = 5.0, .description = "sets without a position box: the one with the smallest horizontal position ellipse of this window is used, its centre advanced to now"});
+    v("box_envelope_s", box_envelope_s, {.unit = "s", .min = 0.0, .max = 10.0, .description = "sets with a position box: the obstacles are enlarged by the largest box half-widths of this window"});
     v("wind_ned_mps", wind_ned_mps, {.unit = "m/s", .description = "the prediction model's steady wind"});
     v("airspeed_mps", airspeed_mps, {.unit = "m/s", .min = 5.0, .max = 100.0, .description = "the reference airspeed"});
     v("altitude_m", altitude_m, {.unit = "m", .description = "the reference altitude; NaN: the path's"});
@@ -180,6 +186,9 @@ struct CycleInput {
   double x0_time_s = std::numeric_limits<double>::quiet_NaN();  ///< the time x0 holds at (NaN: t_s); advanced to t_s
   /// The set's square root shape (12 x 12; empty: no set, obstacles enlarged by the span only).
   Eigen::MatrixXd set_sqrt_shape;
+  /// The SR-ESMF's horizontal position box (north, east half-widths about x0's position, which
+  /// is then the box's centre); NaN: the obstacles are enlarged by the ellipse's support.
+  Eigen::Vector2d position_box_half_width_m = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::vector<PathSample> path;          ///< empty: a straight line along the present course
   std::vector<ObstacleCircle> obstacles;
   std::optional<aircraft::InputVector<double>> u_applied;  ///< the input in force (x0's advance; the rate bound)

@@ -32,7 +32,7 @@ class NmpcComponent final : public Component {
  public:
   explicit NmpcComponent(ComponentContext& ctx)
       : ctx_(ctx),
-        set_(ctx.input<msg::EllipsoidalSet>("set", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "the SR-ESMF's guaranteed sets: of those of the last set_window_s, the one with the smallest horizontal position ellipse gives x_0 (its centre, advanced to now) and enlarges the obstacles"})),
+        set_(ctx.input<msg::EllipsoidalSet>("set", {.policy = InputPolicy::kQueue, .depth = 32, .required = false, .description = "the SR-ESMF's guaranteed sets: the newest with a horizontal position box gives x_0 (its centre, the box's centre in north and east, advanced to now) and enlarges the obstacles by the box; without boxes, the one of the last set_window_s with the smallest horizontal position ellipse"})),
         state_(ctx.input<msg::VehicleState>("state", {.max_age_s = 0.5, .required = false, .description = "a state estimate, x_0 when no fresh set is wired or received"})),
         path_(ctx.input<msg::Path>("path", {.max_age_s = 5.0, .required = false, .description = "the SPP's reference x_pla,k (eq. 30, for eq. 31)"})),
         obstacles_(ctx.input<msg::Obstacles>("obstacles", {.max_age_s = 2.0, .required = false, .description = "the obstacle cylinders (ground station)"})),
@@ -79,7 +79,8 @@ class NmpcComponent final : public Component {
     CycleInput in;
     in.t_s = tick.time_s();
     bool have_state = false;
-    // The sets of the window; the one with the smallest horizontal position ellipse.
+    // The newest set with a position box (the SR-ESMF's tube, the tightest horizontal bound it
+    // publishes); without boxes, the set of the window with the smallest horizontal ellipse.
     for (const msg::EllipsoidalSet& m : set_.take())
       if (m.dim() == aircraft::kNumStates && (m.status() & msg::kSetInvalid) == 0) {
         Eigen::MatrixXd L = unpack_lower(m.sqrt_shape(), aircraft::kNumStates);
@@ -87,17 +88,26 @@ class NmpcComponent final : public Component {
         aircraft::StateVector<double> c;
         for (int i = 0; i < aircraft::kNumStates; ++i) c(i) = m.center()[static_cast<std::size_t>(i)];
         if (!c.allFinite()) continue;
-        sets_.push_back({to_seconds(m.state_time_ns()), c, std::move(L)});
+        const Eigen::Vector2d bc(m.position_box_center_m()[0], m.position_box_center_m()[1]);
+        const Eigen::Vector2d bh(m.position_box_half_width_m()[0], m.position_box_half_width_m()[1]);
+        const bool box = bc.allFinite() && bh.allFinite() && (bh.array() > 0.0).all();
+        sets_.push_back({to_seconds(m.state_time_ns()), c, std::move(L), box, bc, bh});
+        if (box) boxes_.emplace_back(to_seconds(m.state_time_ns()), bh);
       }
+    while (!boxes_.empty() && boxes_.front().first < tick.time_s() - controller_->params().box_envelope_s - 1e-9) boxes_.pop_front();
     const double window = controller_->params().set_window_s;
     while (!sets_.empty() && sets_.front().t_s < tick.time_s() - std::max(window, 1e-9) - 1e-9 && sets_.size() > 1) sets_.pop_front();
     const WindowSet* best = nullptr;
     double best_area = std::numeric_limits<double>::infinity();
     for (const WindowSet& w : sets_) {
       if (w.t_s < tick.time_s() - controller_->params().set_window_s - 0.5) continue;  // stale: older than the window and the max age
-      Eigen::Matrix2d P;
+      if (w.box) {
+        if (best == nullptr || !best->box || w.t_s >= best->t_s) best = &w;
+        continue;
+      }
+      if (best != nullptr && best->box) continue;
       const Eigen::MatrixXd M = w.L({aircraft::kX, aircraft::kY}, Eigen::all);
-      P = M * M.transpose();
+      const Eigen::Matrix2d P = M * M.transpose();
       if (P.determinant() <= best_area) {
         best_area = P.determinant();
         best = &w;
@@ -107,6 +117,12 @@ class NmpcComponent final : public Component {
       in.x0 = best->x;
       in.x0_time_s = best->t_s;
       in.set_sqrt_shape = best->L;
+      if (best->box) {
+        in.x0(aircraft::kX) = best->box_center(0);
+        in.x0(aircraft::kY) = best->box_center(1);
+        in.position_box_half_width_m = best->box_half_width;
+        for (const auto& [t, half] : boxes_) in.position_box_half_width_m = in.position_box_half_width_m.cwiseMax(half);
+      }
       have_state = true;
     } else if (state_.bound() && state_.fresh()) {
       in.x0 = aircraft_io::to_state(*state_.latest());
@@ -270,8 +286,11 @@ class NmpcComponent final : public Component {
     double t_s;
     aircraft::StateVector<double> x;
     Eigen::MatrixXd L;
+    bool box = false;               // the set carries a horizontal position box
+    Eigen::Vector2d box_center, box_half_width;
   };
   std::deque<WindowSet> sets_;
+  std::deque<std::pair<double, Eigen::Vector2d>> boxes_;  // the box half-widths of box_envelope_s
   bool received_ = false;
   std::optional<aircraft::InputVector<double>> last_command_;
 };

@@ -247,6 +247,14 @@ Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const Aircraft
   return minkowski_sum_semi_axes({model, position, flow, rates}, scale);
 }
 
+Eigen::Vector3d position_disturbance_half_widths(const AircraftEsmfConfig& c, double dt) {
+  using namespace aircraft;
+  const Eigen::Matrix<double, kAircraftStateDim, 1> model = disturbance_semi_axes(c.disturbance, dt);
+  // The wind cover's parts other than the position ball have no position component.
+  const double ball = c.wind_cover.active() ? c.wind_cover.deviation_mps * dt : 0.0;
+  return Eigen::Vector3d(model(kX) + ball, model(kY) + ball, model(kH) + ball);
+}
+
 Eigen::MatrixXd AircraftEsmfModel::measurement_bound_sqrt(const AircraftMeasurement& y) const {
   // v lies in the product of the present sensors' ellipsoids { v_b : v_b^T E_b^-1 v_b <= 1 };
   // for weights a_b > 0 summing to 1, sum_b a_b v_b^T E_b^-1 v_b <= 1, i.e. v in

@@ -151,6 +151,10 @@ Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const Aircraft
 Eigen::Matrix<double, kAircraftStateDim, 1> disturbance_semi_axes(const AircraftEsmfConfig& c,
                                                                   double dt);
 
+/// Bounds on the north, east and down components of the disturbance over dt: the model's part
+/// plus the wind cover's ball, component by component (each part's own bound, not their outer
+/// ellipsoid, which stretches every axis by its weight; AircraftSetEstimator's position tube).
+Eigen::Vector3d position_disturbance_half_widths(const AircraftEsmfConfig& c, double dt);
 /// The outer ellipsoid of the Minkowski sum of axis-aligned ellipsoids E(0, diag(s_j^2)):
 /// E(0, sum_j diag(s_j^2) / a_j) with a_j > 0 summing to 1, a_j proportional to the root of
 /// E_j's trace in units of `scale` (the least trace there). Returns its semi-axes.

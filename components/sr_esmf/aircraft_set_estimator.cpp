@@ -72,8 +72,52 @@ AircraftSetEstimator::AircraftSetEstimator(const AircraftSetEstimatorConfig& con
       use_mask_(config.use_mask()),
       initial_margin_(config.initial_margin),
       suspect_for_ns_(static_cast<std::int64_t>(1e9 * config.suspect_for_s)),
-      reestablish_(config.reestablish),
-      suspect_delta_(config.suspect_delta) {}
+      suspect_delta_(config.suspect_delta),
+      reestablish_(config.reestablish) {
+  position_tube_ = config.position_tube;
+}
+
+void AircraftSetEstimator::bound_position(const std::optional<PositionBox>& carried,
+                                          const sim::SensorSample& s, std::uint32_t used) {
+  if (!position_tube_) return;
+  using aircraft::kX;
+  using aircraft::kY;
+  const Eigen::Matrix<double, kAircraftStateDim, 1> w = filter_.level_set().half_widths();
+  const Eigen::Matrix<double, kAircraftStateDim, 1>& c = filter_.center();
+  Eigen::Vector2d lo(c(kX) - w(kX), c(kY) - w(kY));
+  Eigen::Vector2d hi(c(kX) + w(kX), c(kY) + w(kY));
+  const auto intersect = [&](const Eigen::Vector2d& l, const Eigen::Vector2d& h) {
+    const Eigen::Vector2d l2 = lo.cwiseMax(l), h2 = hi.cwiseMin(h);
+    if ((l2.array() > h2.array()).any()) return false;
+    lo = l2;
+    hi = h2;
+    return true;
+  };
+  // The fix's own box: y = p + v with v in the GPS position bound (sim::SensorErrorBounds, the
+  // same bound the update uses), so p is within y +- sqrt(diag) of that bound.
+  const bool fix = (used & sim::kSensorGps) != 0 && s.has(sim::kSensorGps) &&
+                   gps_fix_at_report_time(s) && s.gps_position_m.head<2>().allFinite() &&
+                   bounds_.gps_position.topLeftCorner<2, 2>().allFinite() &&
+                   bounds_.gps_position(0, 0) > 0.0 && bounds_.gps_position(1, 1) > 0.0;
+  bool disjoint = false;
+  if (fix) {
+    const Eigen::Vector2d r(std::sqrt(bounds_.gps_position(0, 0)), std::sqrt(bounds_.gps_position(1, 1)));
+    const Eigen::Vector2d y = s.gps_position_m.head<2>();
+    disjoint = !intersect(y - r, y + r);
+  }
+  if (carried && !disjoint) disjoint = !intersect(carried->center - carried->half_width, carried->center + carried->half_width);
+  if (disjoint) {
+    // Bounds that hold the truth always meet: the assumptions were broken (a breakdown the
+    // delta check may not see). Start the tube again from the set's own box.
+    ++counts_.position_box_resets;
+    lo = Eigen::Vector2d(c(kX) - w(kX), c(kY) - w(kY));
+    hi = Eigen::Vector2d(c(kX) + w(kX), c(kY) + w(kY));
+  }
+  PositionBox b;
+  b.center = 0.5 * (lo + hi);
+  b.half_width = 0.5 * (hi - lo);
+  position_box_ = b;
+}
 
 void AircraftSetEstimator::add_applied_input(std::int64_t stamp_ns,
                                              const aircraft::InputVector<double>& u) {
@@ -160,6 +204,7 @@ void AircraftSetEstimator::fail(std::int64_t stamp, const std::string& what, Set
   out.published = true;
   out.state_time_ns = stamp;
   out.invalid = true;
+  position_box_.reset();
 }
 
 SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& s) {
@@ -173,6 +218,7 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     const auto first = start_set(s, bounds_, initial_margin_, reference);
     if (first) {
       filter_.initialize(first->center, first->shape_sqrt);
+      bound_position(std::nullopt, s, use_mask_ & finite_sensors(s));
       if (restart_pending_) ++counts_.restarts;
       restart_pending_ = false;
       reestablish_pending_ = false;
@@ -188,6 +234,7 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     // turn count kept); otherwise the step as usual, flagged.
     if (const auto again = start_set(s, bounds_, initial_margin_, filter_.center()(aircraft::kPsi))) {
       filter_.initialize(again->center, again->shape_sqrt);
+      bound_position(std::nullopt, s, use_mask_ & finite_sensors(s));
       ++counts_.reestablished;
       reestablish_pending_ = false;
       bool ignored = false;
@@ -212,11 +259,37 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
     return out;
   }
   out.inexact_input = u->substeps.empty();
+  const Ellipsoid<kAircraftStateDim> prior = filter_.ellipsoid();
   const PredictStatus p = filter_.predict(*u, dt);
   if (!p.ok()) {
     fail(stamp, std::string("prediction failed: ") + to_string(p.code), out);
     return out;
   }
+  // The tube over the step. x_k+1 = f(x_k, u_k) + w_k (eq. 7) and f(x) is within
+  // f(x_hat) + shift + A (x - x_hat) +- c over the prior set's box (B1-B3): the horizontal
+  // position moves by (f(x) - x)_N,E = (new centre - prior centre) + (A - I) (x - x_hat) +- c
+  // + w. Over the prior ellipsoid {x_hat + L z : |z| <= 1} the linear part of row i is within
+  // +- |((A - I) L)_i|; f does not depend on north and east (a flat earth), so those columns of
+  // A - I are zero and the set's own position spread does not enter. w_k: the disturbance's
+  // position components (position_disturbance_half_widths()).
+  std::optional<PositionBox> carried;
+  if (position_tube_ && position_box_ && p.jacobian.rows() == kAircraftStateDim &&
+      p.remainder_half_widths.size() == kAircraftStateDim) {
+    // The disturbance's position components (each part's own bound; eq. 9's Q is their outer
+    // ellipsoid, which holds the same sum).
+    const Eigen::Vector3d q = position_disturbance_half_widths(filter_.model().config(), dt);
+    PositionBox b = *position_box_;
+    for (const int i : {aircraft::kX, aircraft::kY}) {
+      Eigen::RowVectorXd a = p.jacobian.row(i);
+      a(i) -= 1.0;
+      const int k = i == aircraft::kX ? 0 : 1;
+      const double spread = (a * prior.shape_sqrt).norm() + p.remainder_half_widths(i) + q(k);
+      b.center(k) += filter_.center()(i) - prior.center(i);
+      b.half_width(k) += spread * (1.0 + 1e-12) + 1e-9;  // rounding of the sums above
+    }
+    if (b.center.allFinite() && b.half_width.allFinite()) carried = b;
+  }
+  position_box_.reset();
   // A sensor whose reading is not finite is left out of this update (the predicted set still
   // holds the state: leaving out a measurement never breaks the guarantee).
   std::uint32_t finite = finite_sensors(s);
@@ -281,6 +354,7 @@ SetStep AircraftSetEstimator::step(std::int64_t stamp, const sim::SensorSample& 
                             to_string(st.code) + "), the predicted set kept");
   }
   out.suspect = reestablish_pending_ || (last_disjoint_ >= 0 && stamp - last_disjoint_ < suspect_for_ns_);
+  bound_position(carried, s, (st.code == StatusCode::kOk || st.code == StatusCode::kNoRows) ? y.mask : 0u);
   out.published = true;
   out.state_time_ns = stamp;
   return out;

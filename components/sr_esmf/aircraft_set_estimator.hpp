@@ -102,6 +102,10 @@ struct AircraftSetEstimatorConfig {
   /// and measured sets nearly missed each other, and the set shrinks onto their sliver. Healthy
   /// sets stay below about 0.3 in every tested condition (docs/results.md).
   double suspect_delta = 0.5;
+  /// Carry the horizontal position bound from report to report (position_box()): between GPS
+  /// fixes the ellipsoid's position directions grow by 1/(1 - rho) per update (B11); the tube
+  /// grows only by the displacement's uncertainty.
+  bool position_tube = true;
   SrEsmfOptions options;
   std::vector<double> trace_state_weights = std::vector<double>(kAircraftStateDim, 1.0);
 
@@ -122,6 +126,18 @@ struct AircraftSetEstimatorConfig {
   AircraftEsmfConfig model_config() const;
 };
 
+/// A horizontal position box (north, east) [m] that holds the true position: the set's own
+/// projection intersected with a tube carried from report to report (position_tube).
+struct PositionBox {
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  Eigen::Vector2d half_width = Eigen::Vector2d::Zero();
+  bool contains(const Eigen::Vector2d& p) const {
+    return ((p - center).cwiseAbs().array() <= half_width.array()).all();
+  }
+  /// The box's support along a unit direction d: max over the box of d . (p - center).
+  double support(const Eigen::Vector2d& d) const { return d.cwiseAbs().dot(half_width); }
+};
+
 /// What one sensor report did.
 struct SetStep {
   bool published = false;       ///< a set for the report's stamp (started, updated or failed)
@@ -140,7 +156,8 @@ struct SetEstimatorCounts {
   std::int64_t steps = 0, updates = 0, disjoint_updates = 0, inflation_steps = 0,
                skipped_blocks = 0, failed_steps = 0, restarts = 0, steps_without_input = 0,
                inexact_inputs = 0, misaligned_gps_fixes = 0, nonfinite_readings = 0,
-               skipped_updates = 0, reestablished = 0, near_misses = 0;
+               skipped_updates = 0, reestablished = 0, near_misses = 0,
+               position_box_resets = 0;
 };
 
 class AircraftSetEstimator {
@@ -159,6 +176,12 @@ class AircraftSetEstimator {
   /// The current set (valid once a step published one).
   Ellipsoid<kAircraftStateDim> set() const { return filter_.ellipsoid(); }
   double delta() const { return filter_.delta(); }
+  /// The horizontal position bound for the current set (nullopt: none, or position_tube off).
+  /// The set's box intersected with the tube: the last bound moved by the displacement the
+  /// model bounds over the step (the linear part over the prior set without its own position
+  /// directions, the remainder box of B3, the disturbance bound of eq. 9), and with the GPS
+  /// fix's own box when the report has one.
+  const std::optional<PositionBox>& position_box() const { return position_box_; }
   const Filter& filter() const { return filter_; }
   const SetEstimatorCounts& counts() const { return counts_; }
 
@@ -181,7 +204,13 @@ class AircraftSetEstimator {
   /// `u` is the one stamped t1 (h at the report's time). nullopt: none known yet.
   std::optional<AircraftInput> input_over(std::int64_t t0, std::int64_t t1, bool* inexact);
   void fail(std::int64_t stamp, const std::string& what, SetStep& out);
+  /// The box of the current set intersected with `box` (when given) and the report's GPS fix.
+  /// `used`: the kSensor* bits of the sensors the step's update used.
+  void bound_position(const std::optional<PositionBox>& carried, const sim::SensorSample& s,
+                      std::uint32_t used);
 
+  std::optional<PositionBox> position_box_;
+  bool position_tube_ = true;
   Filter filter_;
   sim::SensorErrorBounds bounds_;
   std::uint32_t use_mask_;
@@ -226,6 +255,7 @@ void AircraftSetEstimatorConfig::visit(V& v) {
   v("initial_margin", initial_margin, {.min = 1.0, .max = 100.0, .description = "the first set: the direct sensors' bounds times this"});
   v("reestablish", reestablish, {.description = "after a fired delta check, the set again from the next report that measures every state"});
   v("suspect_delta", suspect_delta, {.min = 0.0, .max = 1.0, .description = "a set's delta (B15) at or above this is a breakdown as a fired delta check is (1: only disjoint sets)"});
+  v("position_tube", position_tube, {.description = "publish a horizontal position box: the set's box intersected with one carried from report to report by the displacement's bound and each GPS fix's box"});
   v("parameter_choice", options.parameter_choice, {.description = "beta_k, rho_k+1: eq. 15 (trace) or eq. 16 (volume)", .choices = {"trace", "volume"}});
   v("trace_state_weights", trace_state_weights, {.min = 1e-6, .description = "trace mode: per-state factors on eq. 15's trace (state order of eq. 32); e.g. 3 on x, y, h for a tighter position, a looser attitude", .size = kAircraftStateDim});
   v("inflation_factor", options.inflation_factor, {.min = 1.0 + 1e-9, .description = "delta check: R_hat multiplied by this until the sets intersect"});

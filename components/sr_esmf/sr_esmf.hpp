@@ -139,6 +139,9 @@ struct PredictStatus {
   double beta_q = 0.0;  // beta_Q of B5 (1 when the remainder bound is zero, and with kSegments)
   /// Half-widths c_i of the remainder box (B3), the noise-free part of Q_hat.
   Eigen::VectorXd remainder_half_widths;
+  /// A_k, the Jacobian of f at the set's centre (B1): with the remainder box, f over the set is
+  /// within f(x_hat) + shift + A_k (x - x_hat) +- c (a decoupled bound on some states uses it).
+  Eigen::MatrixXd jacobian;
   bool ok() const { return code == StatusCode::kOk; }
 };
 
@@ -245,6 +248,7 @@ LevelSet<Model::kStateDim> predict_set(const Model& model, const SrEsmfOptions& 
   VectorX shift;
   detail::remainder_half_widths(rb, fx, a, s, options, &c, &shift);
   st.remainder_half_widths = c;
+  st.jacobian = a;
 
   const VectorX qbar_axes = box_ellipsoid_semi_axes(c, options.box_bound);         // B4
   const MatrixX qbar_sqrt = qbar_axes.asDiagonal();

@@ -11,6 +11,8 @@
 #include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
+#include <array>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -32,7 +34,8 @@ class SrEsmfComponent final : public Component {
                                {"steps_without_input", &c.steps_without_input}, {"inexact_inputs", &c.inexact_inputs},
                                {"misaligned_gps_fixes", &c.misaligned_gps_fixes},
                                {"nonfinite_readings", &c.nonfinite_readings}, {"skipped_updates", &c.skipped_updates},
-                               {"reestablished", &c.reestablished}, {"near_misses", &c.near_misses}})
+                               {"reestablished", &c.reestablished}, {"near_misses", &c.near_misses},
+                               {"position_box_resets", &c.position_box_resets}})
       counters_.emplace_back(ctx.counter(name), value);
     ctx.periodic("step", this, &SrEsmfComponent::step, {.default_rate_hz = 20.0, .description = "a filter step per sensor report received"});
     AircraftSetEstimatorConfig config;
@@ -85,6 +88,10 @@ class SrEsmfComponent final : public Component {
     m.sqrt_shape(aircraft_io::pack_lower(e.shape_sqrt));
     m.delta(estimator_->delta());
     m.status(status);
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    const std::optional<PositionBox>& box = estimator_->position_box();
+    m.position_box_center_m(box && !s.invalid ? std::array<double, 2>{box->center(0), box->center(1)} : std::array<double, 2>{kNaN, kNaN});
+    m.position_box_half_width_m(box && !s.invalid ? std::array<double, 2>{box->half_width(0), box->half_width(1)} : std::array<double, 2>{kNaN, kNaN});
     set_.publish(m);
   }
 

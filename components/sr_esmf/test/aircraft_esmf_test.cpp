@@ -10,6 +10,7 @@
 //   OCP_ESMF_POSITION_WEIGHT (state_weights on x, y, h; default 1)
 // e.g. the 50 seeds of 3 minutes: OCP_ESMF_FLIGHT_SEEDS=50 OCP_ESMF_FLIGHT_SECONDS=180.
 #include "aircraft_esmf_model.hpp"
+#include "aircraft_set_estimator.hpp"
 #include "sr_esmf.hpp"
 
 #include "test_models.hpp"
@@ -480,6 +481,83 @@ TEST(AircraftEsmf, BoxOutsideTheModelsDomainIsAStatusAndTheSetIsKept) {
   EXPECT_EQ(st.code, StatusCode::kRemainderNotFinite);
   EXPECT_EQ(filter.center(), t.state);
   EXPECT_EQ(filter.counters().remainder_failures, 1u);
+}
+
+// The horizontal position box (AircraftSetEstimator::position_box(), the position tube): over a
+// turning flight observed by the bounded sensor suite, with the truth pushed by a disturbance
+// inside eq. 9's bound (half of the steps on its boundary), every box holds the true north and
+// east, none is wider than the set's own box, at a GPS fix none is wider than the fix's bound,
+// and between fixes the box is several times tighter than the ellipsoid's projection (whose
+// position directions grow by 1/(1 - rho) per update without a fix, B11).
+TEST(AircraftSetEstimator, PositionBoxHoldsTheTruthAndIsTighterThanTheEllipsoidBetweenFixes) {
+  constexpr double kSimDt = 0.01;
+  constexpr int kSubsteps = 5;
+  const AircraftParams params;
+  TrimRequest request;
+  request.altitude_m = 100.0;
+  const TrimResult trimmed = trim(params, request);
+  ASSERT_TRUE(trimmed.converged());
+  const Autopilot autopilot{trimmed.input, trimmed.state(kTheta), 100.0};
+  AircraftSetEstimatorConfig config;
+  config.rk4_substeps = kSubsteps;
+  const sim::SensorErrorBounds bounds = sim::sensor_error_bounds(config.sensors);
+  const Eigen::Vector2d gps_half(std::sqrt(bounds.gps_position(0, 0)), std::sqrt(bounds.gps_position(1, 1)));
+  const AircraftEsmfModel model(config.model_config());
+  const Eigen::Matrix<double, 12, 12> q = model.process_bound_sqrt(kSimDt * kSubsteps);
+  int reports = 0, boxes = 0, holding = 0, wider_than_set = 0, wider_than_fix = 0;
+  std::int64_t breakdowns = 0;
+  std::vector<double> ratio;  // between fixes: the set's largest horizontal half-width / the box's
+  for (const std::uint64_t seed : {11u, 12u}) {
+    AircraftSetEstimator est(config);
+    sim::SensorSuite sensors(config.sensors, kSimDt, seed);
+    sim::NoiseRng rng(sim::stream_seed(seed, 77));
+    StateVector<double> x = trimmed.state;
+    InputVector<double> u = trimmed.input;
+    for (std::int64_t tick = 0; tick <= 6000; ++tick) {  // 60 s
+      const std::int64_t stamp = tick * 10'000'000;
+      const double t = tick * kSimDt;
+      if (tick % kSubsteps == 0) u = autopilot(t, x);
+      est.add_applied_input(stamp, u);
+      const sim::SensorSample sample = sensors.step(t, x, u, Eigen::Vector3d::Zero().eval(), params);
+      if (tick % kSubsteps == 0) {
+        const SetStep step = est.step(stamp, sample);
+        ASSERT_FALSE(step.invalid) << "t = " << t;
+        ++reports;
+        if (const std::optional<PositionBox>& box = est.position_box()) {
+          ++boxes;
+          holding += box->contains(Eigen::Vector2d(x(kX), x(kY)));
+          const Eigen::Matrix<double, 12, 1> w = est.filter().level_set().half_widths();
+          const Eigen::Vector2d set_half(w(kX), w(kY));
+          wider_than_set += (box->half_width.array() > set_half.array() + 1e-9).any();
+          if (sample.has(sim::kSensorGps)) {
+            // (A breakdown's update is not kept, its fix not used: flagged, counted below.)
+            if (!step.disjoint) wider_than_fix += (box->half_width.array() > gps_half.array() + 1e-9).any();
+          } else if (t > 5.0) {
+            ratio.push_back(set_half.maxCoeff() / box->half_width.maxCoeff());
+          }
+        }
+      }
+      x = rk4_step(x, u, Eigen::Vector3d::Zero().eval(), params, kSimDt);
+      if ((tick + 1) % kSubsteps == 0) x += test::sample_in_ellipsoid<12>(rng, q);  // w_k of eq. 7
+    }
+    EXPECT_EQ(est.counts().position_box_resets, 0) << "seed " << seed;
+    breakdowns += est.counts().disjoint_updates + est.counts().near_misses;
+  }
+  std::sort(ratio.begin(), ratio.end());
+  ASSERT_FALSE(ratio.empty());
+  std::printf("[ position box ] %d/%d boxes hold the truth (%d reports, %lld breakdowns); set / box half-width between fixes: median %.1f, least %.2f\n",
+              holding, boxes, reports, static_cast<long long>(breakdowns), ratio[ratio.size() / 2], ratio.front());
+  EXPECT_GE(boxes, reports - 2);  // every report but the first of each flight has one
+  EXPECT_EQ(holding, boxes);
+  EXPECT_EQ(wider_than_set, 0);
+  EXPECT_EQ(wider_than_fix, 0);
+  EXPECT_GT(ratio[ratio.size() / 2], 3.0);
+
+  config.position_tube = false;
+  AircraftSetEstimator off(config);
+  sim::SensorSuite sensors(config.sensors, kSimDt, 11);
+  off.step(0, sensors.step(0.0, trimmed.state, trimmed.input, Eigen::Vector3d::Zero().eval(), params));
+  EXPECT_FALSE(off.position_box().has_value());
 }
 
 }  // namespace
