@@ -16,6 +16,8 @@ stop: {after_s: 40}
 processes:
   vehicle: [sim, autopilot, endpoint]
   payload: [bridge, spp]
+supervision:
+  optional: [payload]     # the payload computer may die: the launcher reports it, the vehicle flies on
 
 components:
   sim:

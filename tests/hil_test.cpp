@@ -4,7 +4,9 @@
 // process's trace: the flight computer enters the external mode on the payload's request and
 // flies the SPP's way points towards the goal; the payload's view of the vehicle (telemetry)
 // follows the simulator's truth; with the bridge stopped the flight computer loiters 0.5 s after
-// the last setpoint, and flies the way points again once the bridge is back.
+// the last setpoint, and flies the way points again once the bridge is back. The payload process
+// killed (SIGKILL) or stopped (SIGSTOP, SIGCONT) during the flight: the vehicle loiters and flies
+// on, the launcher names the dead process (supervision.optional), the link resumes after a stop.
 #include "../ocp_core/test/test_util.hpp"
 #include "exe_util.hpp"
 
@@ -13,9 +15,16 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <exception>
 #include <numbers>
+#include <regex>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace ocp::test {
@@ -89,6 +98,132 @@ TEST(Hil, AStoppedPayloadMakesTheVehicleLoiterAndItsReturnResumesTheExternalMode
   ASSERT_GT(external_again, 0.0) << "the external mode did not resume";
   EXPECT_GE(external_again, 10.9);
   EXPECT_LE(external_again, 13.0);
+  EXPECT_EQ(st.back().status.mode(), msg::kApModeExternal);
+}
+
+// A HIL flight of hil_waypoint_flight.yaml on its own UDP ports, started as a user starts it;
+// returns the launcher's pid and the payload container's (from the launcher's start-up line),
+// once the run has started.
+struct HilRun {
+  pid_t launcher = -1, payload = -1;
+  std::string out, trace;
+};
+
+HilRun start_hil(const std::string& name, int vehicle_port, int payload_port, double stop_s) {
+  HilRun r;
+  r.out = temp_path(name + ".out");
+  r.trace = temp_path(name + ".trace");
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/hil_waypoint_flight.yaml";
+  r.launcher = start({"launch", file, "--stop-after", std::to_string(stop_s), "--trace", r.trace,
+                      "--set", "components.endpoint.params.udp.bind_port=" + std::to_string(vehicle_port),
+                      "--set", "components.endpoint.params.udp.remote_port=" + std::to_string(payload_port),
+                      "--set", "components.bridge.params.udp.bind_port=" + std::to_string(payload_port),
+                      "--set", "components.bridge.params.udp.remote_port=" + std::to_string(vehicle_port)},
+                     r.out);
+  if (!wait_for_text(r.out, "; starting")) return r;
+  const std::string text = slurp(r.out);
+  std::smatch m;
+  if (std::regex_search(text, m, std::regex("payload \\(pid (\\d+)\\)"))) r.payload = std::stoi(m[1]);
+  return r;
+}
+
+/// The time of the payload's last sample (its telemetry view of the vehicle, 50 Hz). A killed
+/// process's trace may end in a cut line: left out.
+double last_payload_time(const std::vector<TraceLine>& payload) {
+  double t = -1.0;
+  for (const auto& l : payload)
+    if (l.topic == "/payload/vehicle") {
+      try {
+        t = to_seconds(decode<msg::VehicleState>(l).header().stamp_ns());
+      } catch (const std::exception&) {
+      }
+    }
+  return t;
+}
+
+TEST(Hil, AKilledPayloadLeavesTheVehicleLoiteringAndTheLauncherNamesIt) {
+  HilRun r = start_hil("hil_kill", 14780, 14740, 9.0);
+  ASSERT_GT(r.payload, 0) << slurp(r.out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(4500));  // in the external mode from ~1-3 s
+  ASSERT_EQ(kill(r.payload, SIGKILL), 0);
+  const int status = wait_exit(r.launcher);
+  const std::string text = slurp(r.out);
+  EXPECT_EQ(status, 1) << text;  // a process died: the run reports it
+  EXPECT_NE(text.find("process payload was killed by signal 9 (SIGKILL)"), std::string::npos) << text;
+  EXPECT_NE(text.find("the others keep running"), std::string::npos) << text;
+  EXPECT_NE(kill(r.payload, 0), 0);
+  const auto vehicle = read_trace(r.trace + ".vehicle");
+  // The run time at which the launcher saw the death (it reaps every 20 ms): at most 20 ms after
+  // the kill. (The payload's own trace ends earlier: a killed process loses its unwritten buffer.)
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("SIGKILL\\) at t = ([0-9.]+) s"))) << text;
+  const double t_last = std::stod(m[1]);
+  ASSERT_GT(t_last, 3.0);
+  ASSERT_LT(last_payload_time(read_trace(r.trace + ".payload")), t_last);
+  const auto st = statuses(vehicle);
+  double external = -1.0, loiter = -1.0;
+  for (const Sample& s : st) {
+    if (s.t <= t_last && s.status.mode() == msg::kApModeExternal) external = s.t;
+    if (s.t > t_last && s.status.mode() == msg::kApModeOrbit && loiter < 0.0) loiter = s.t;
+  }
+  ASSERT_GT(external, 0.0) << "not in the external mode before the kill";
+  ASSERT_GT(loiter, 0.0) << "no failsafe loiter after the kill";
+  // The endpoint's 0.5 s without a setpoint, one flight-computer period (50 Hz), and the
+  // real-time scheduling of two tasks.
+  EXPECT_LE(loiter - t_last, 0.5 + 0.02 + 0.06);
+  std::printf("killed, seen at t = %.2f s: loiter %.3f s later\n", t_last, loiter - t_last);
+  EXPECT_EQ(st.back().status.mode(), msg::kApModeOrbit);
+  EXPECT_GT(st.back().t, t_last + 3.0) << "the vehicle did not fly on";
+  // The vehicle keeps flying: its altitude within 10 m of the altitude at the kill.
+  double h0 = std::nan(""), worst = 0.0;
+  for (const auto& l : vehicle)
+    if (l.topic == "/sim/state") {
+      const auto x = decode<msg::VehicleState>(l);
+      const double t = to_seconds(x.header().stamp_ns());
+      if (t < t_last) continue;
+      if (std::isnan(h0)) h0 = x.h_m();
+      worst = std::max(worst, std::abs(x.h_m() - h0));
+    }
+  ASSERT_FALSE(std::isnan(h0));
+  EXPECT_LT(worst, 10.0);
+}
+
+TEST(Hil, AStoppedPayloadProcessTriggersTheFailsafeAndResumesAfterContinue) {
+  HilRun r = start_hil("hil_sigstop", 14880, 14840, 12.0);
+  ASSERT_GT(r.payload, 0) << slurp(r.out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(4000));
+  ASSERT_EQ(kill(r.payload, SIGSTOP), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  ASSERT_EQ(kill(r.payload, SIGCONT), 0);
+  const int status = wait_exit(r.launcher);
+  EXPECT_EQ(status, 0) << slurp(r.out);
+  // The stop: the longest gap in the payload's samples.
+  double gap_from = -1.0, gap_to = -1.0, prev = -1.0;
+  for (const auto& l : read_trace(r.trace + ".payload"))
+    if (l.topic == "/payload/vehicle") {
+      const double t = to_seconds(decode<msg::VehicleState>(l).header().stamp_ns());
+      if (prev >= 0.0 && t - prev > gap_to - gap_from) gap_from = prev, gap_to = t;
+      prev = t;
+    }
+  ASSERT_GT(gap_to - gap_from, 1.5) << "the payload did not stop";
+  const auto st = statuses(read_trace(r.trace + ".vehicle"));
+  double loiter = -1.0, external_again = -1.0;
+  bool external_before = false;
+  for (const Sample& s : st) {
+    external_before = external_before || (s.t <= gap_from && s.status.mode() == msg::kApModeExternal);
+    if (s.t > gap_from && s.status.mode() == msg::kApModeOrbit && loiter < 0.0) loiter = s.t;
+    if (loiter > 0.0 && s.t > gap_to && s.status.mode() == msg::kApModeExternal && external_again < 0.0) external_again = s.t;
+  }
+  EXPECT_TRUE(external_before);
+  ASSERT_GT(loiter, 0.0) << "no failsafe loiter";
+  EXPECT_LE(loiter - gap_from, 0.5 + 0.02 + 0.06);
+  EXPECT_LT(loiter, gap_to);
+  // Continued: the bridge streams again, sees the loiter in the heartbeats and asks for the
+  // external mode after a second of setpoints.
+  ASSERT_GT(external_again, 0.0) << "the external mode did not resume";
+  EXPECT_LE(external_again - gap_to, 3.0);
+  std::printf("stopped %.2f-%.2f s: loiter after %.3f s, external again %.2f s after the continue\n", gap_from, gap_to,
+              loiter - gap_from, external_again - gap_to);
   EXPECT_EQ(st.back().status.mode(), msg::kApModeExternal);
 }
 

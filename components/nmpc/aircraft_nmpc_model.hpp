@@ -1,14 +1,19 @@
 // The NMPC's prediction model: the shared SeaScan model (sim/aircraft, eq. 32-35: 12 states,
 // thrust and the four surfaces as inputs) discretised with RK4 over the NMPC step, the input
 // held, in a steady wind. Jacobians by forward automatic differentiation through the same RK4
-// steps (Eigen's AutoDiffScalar over the 12 + 5 directions), so A and B are the exact
-// derivatives of the discretised map the solver optimises over. Middleware-free.
+// steps (Eigen's AutoDiffScalar), so A and B are the exact derivatives of the discretised map the
+// solver optimises over. Directions: the 12 states and 5 inputs; with the inputs the solver holds
+// fixed declared (set_fixed_inputs) and four left free, 14: north and east do not enter the
+// dynamics (a flat earth, a uniform wind), so their columns of A are unit columns, and a fixed
+// input's column of B is not needed. Middleware-free.
 #pragma once
 
 #include "nmpc.hpp"
 
 #include "sim/aircraft/aircraft_model.hpp"
 #include "sim/aircraft/aircraft_params.hpp"
+
+#include <vector>
 
 namespace ocp::nmpc {
 
@@ -31,6 +36,11 @@ class AircraftNmpcModel final : public DiscreteModel {
   aircraft::AircraftParams& params() { return params_; }
   const aircraft::AircraftParams& params() const { return params_; }
   void set_wind(const Eigen::Vector3d& w) { wind_ = w; }
+  /// Inputs the solver holds fixed (u_min = u_max): linearize() may leave their columns of B
+  /// zero. Indices outside [0, nu) are ignored.
+  void set_fixed_inputs(const std::vector<int>& inputs);
+  /// linearize() over all 17 directions, whatever is fixed (the reference for tests).
+  Linearization linearize_full(const Vec& x, const Vec& u) const;
   double step_s() const { return step_s_; }
 
  private:
@@ -38,6 +48,7 @@ class AircraftNmpcModel final : public DiscreteModel {
   double step_s_;
   int substeps_;
   Eigen::Vector3d wind_;
+  std::vector<int> free_inputs_;  // empty: all
 };
 
 }  // namespace ocp::nmpc

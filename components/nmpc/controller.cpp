@@ -77,7 +77,13 @@ NmpcController::NmpcController(const ControllerParams& params, aircraft::Aircraf
       model_(model_params, params.step_s, params.substeps,
              Eigen::Vector3d(params.wind_ned_mps[0], params.wind_ned_mps[1], params.wind_ned_mps[2])),
       solver_(model_, solver_options(params)),
-      trim_(trim_for(model_params, params)) {}
+      trim_(trim_for(model_params, params)) {
+  // The solver holds inputs with u_min = u_max fixed: the model need not differentiate them.
+  std::vector<int> fixed;
+  for (int j = 0; j < aircraft::kNumInputs; ++j)
+    if (solver_.options().u_min(j) == solver_.options().u_max(j)) fixed.push_back(j);
+  model_.set_fixed_inputs(fixed);
+}
 
 std::vector<Vec> NmpcController::reference(const aircraft::StateVector<double>& x0, const std::vector<PathSample>& path) const {
   using namespace aircraft;

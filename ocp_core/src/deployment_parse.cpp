@@ -18,7 +18,7 @@ namespace deployment_internal {
 const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
                                            "seed",       "clock",       "stop",    "health",
                                            "dds",        "processes",   "components",
-                                           "control_topic", "record"};
+                                           "control_topic", "record", "supervision"};
 
 std::string join(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
@@ -343,6 +343,33 @@ void parse_components(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics
   }
 }
 
+/// supervision: {optional: [process, ...]}: real time only, each a process of processes:.
+void parse_supervision(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
+  const auto* n = tree.find("supervision");
+  if (n == nullptr || !expect_map(*n, "supervision", d)) return;
+  check_keys(*n, "supervision", {"optional"}, d);
+  const auto* o = n->find("optional");
+  if (o == nullptr) return;
+  if (!o->is_sequence()) {
+    d.add(o->loc(), "supervision.optional", "a list of process names", o->describe());
+    return;
+  }
+  for (const auto& item : o->items()) {
+    const bool known = std::any_of(cfg.processes.begin(), cfg.processes.end(),
+                                   [&](const auto& p) { return item.is_scalar() && p.first == item.text(); });
+    if (!known) {
+      d.add(item.loc(), "supervision.optional", "the name of a process of processes:", item.describe());
+    } else if (cfg.clock.mode != ClockConfig::Mode::kRealtime) {
+      d.add(item.loc(), "supervision.optional",
+            "clock.mode: realtime (in lockstep every tick needs every process)", "clock.mode: lockstep");
+    } else if (std::find(cfg.optional_processes.begin(), cfg.optional_processes.end(), item.text()) != cfg.optional_processes.end()) {
+      d.add(item.loc(), "supervision.optional", "each process once", item.describe());
+    } else {
+      cfg.optional_processes.push_back(item.text());
+    }
+  }
+}
+
 /// processes: {<process>: [component, ...]}, each component in exactly one.
 void parse_processes(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   if (const auto* n = tree.find("processes"); n && expect_map(*n, "processes", d)) {
@@ -454,6 +481,7 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
   parse_control_topic(tree, cfg, d);
   parse_components(tree, cfg, d);
   parse_processes(tree, cfg, d);
+  parse_supervision(tree, cfg, d);
   parse_record(tree, cfg, d);
   return cfg;
 }

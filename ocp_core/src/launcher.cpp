@@ -31,6 +31,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <filesystem>
@@ -498,8 +499,11 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     const double speed = cfg.clock.speed > 0 ? cfg.clock.speed : 1.0;
-    const auto t0 = Clock::now() + std::chrono::milliseconds(100);
+    // The run's time 0 is the epoch (steady_clock is CLOCK_MONOTONIC here): times the launcher
+    // prints are the containers' run times.
+    const auto t0 = Clock::time_point(std::chrono::nanoseconds(epoch));
     std::string reason = "stop.after_s reached";
+    std::string lost;  // optional processes that ended
     while (true) {
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count() * speed;
       if (stop_s > 0 && elapsed >= stop_s) break;
@@ -507,6 +511,21 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       // run to stop (ground end_mission, an event-based stop): the others are stopped, not
       // failed. Any other end is a failure.
       if (Child* dead = sup.reap()) {
+        const bool optional = std::find(cfg.optional_processes.begin(), cfg.optional_processes.end(),
+                                        dead->name) != cfg.optional_processes.end();
+        if (optional) {
+          // supervision.optional: reported, its segments removed, the others run on.
+          exit_code = 1;
+          lost += (lost.empty() ? "" : ", ") + dead->name;
+          std::fprintf(stderr, "%s: process %s %s at t = %.2f s; the others keep running (supervision.optional)\n",
+                       cfg.name.c_str(), dead->name.c_str(), describe_status(dead->status).c_str(), elapsed);
+          const std::size_t removed = clean_segments(segments_before);
+          if (removed > 0 && !opts.quiet)
+            std::fprintf(stderr, "%s: removed %zu shared-memory segments left by %s\n", cfg.name.c_str(), removed,
+                         dead->name.c_str());
+          if (sup.all_exited()) break;
+          continue;
+        }
         if (WIFEXITED(dead->status) && WEXITSTATUS(dead->status) == 0) {
           reason = "stop requested by a component (process " + dead->name + " ended)";
         } else {
@@ -550,6 +569,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       if (c.exited && (!WIFEXITED(c.status) || WEXITSTATUS(c.status) != 0)) exit_code = 1;
     if (!failure.empty())
       std::fprintf(stderr, "%s: error: %s; stopped the other processes\n", cfg.name.c_str(), failure.c_str());
+    if (!lost.empty()) reason += "; lost " + lost;
     std::printf("%s: %.3f s in real time (x%g) across %zu processes; %s\n", cfg.name.c_str(), wall_s,
                 speed, children.size(), failure.empty() ? reason.c_str() : "failed");
     std::fflush(stdout);

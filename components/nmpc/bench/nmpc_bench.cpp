@@ -51,6 +51,11 @@ Problem make_problem(int N, int substeps, double step_s = kStepS) {
   p.ref.x.pop_back();
   p.next.u = p.ref.u;
   p.options = test::aircraft_options(N);
+  // What NmpcController does: the inputs with u_min = u_max (the flap) left out of the AD.
+  std::vector<int> fixed;
+  for (int j = 0; j < aircraft::kNumInputs; ++j)
+    if (p.options.u_min(j) == p.options.u_max(j)) fixed.push_back(j);
+  p.model.set_fixed_inputs(fixed);
   NmpcOptions& o = p.options;
   o.max_time_s = 10.0;
   o.max_evaluations = 5000;

@@ -137,12 +137,47 @@ void expect_exact_gradients(const NmpcOptions& options, const AircraftCase& c) {
 }
 
 TEST(Nmpc, AircraftGradientsAreExactAgainstCentralDifferences) {
-  const AircraftCase c = aircraft_case(10);
+  AircraftCase c = aircraft_case(10);
   // One block per step: the flap (u_min = u_max) is fixed, so 4 free inputs per step.
   expect_exact_gradients(c.options, c);
   NmpcOptions blocked = c.options;
   blocked.move_blocks = {1, 2, 3, 4};
   expect_exact_gradients(blocked, c);
+  // The 14-direction Jacobians the controller uses (the flap declared fixed).
+  c.model.set_fixed_inputs({aircraft::kFlap});
+  expect_exact_gradients(c.options, c);
+  expect_exact_gradients(blocked, c);
+}
+
+TEST(AircraftNmpcModel, ReducedJacobiansEqualTheFullOnes) {
+  // Without north, east and a fixed input among the AD directions: the same A (north and east
+  // columns the unit columns) and the same B on the free inputs, to rounding.
+  AircraftNmpcModel model(aircraft::AircraftParams{}, 0.4, 2, Eigen::Vector3d(3.0, -6.0, 0.5));
+  aircraft::TrimRequest req;
+  req.airspeed_mps = 27.0;
+  req.altitude_m = 120.0;
+  const aircraft::TrimResult t = aircraft::trim(aircraft::AircraftParams{}, req);
+  Vec x = t.state;
+  x(aircraft::kPhi) = 0.4, x(aircraft::kP) = 0.2, x(aircraft::kBeta) = 0.03, x(aircraft::kX) = 812.0, x(aircraft::kY) = -77.0;
+  Vec u = t.input;
+  u(aircraft::kAileron) = 0.1, u(aircraft::kRudder) = -0.05;
+  for (const int fixed : {static_cast<int>(aircraft::kFlap), static_cast<int>(aircraft::kThrust)}) {
+    model.set_fixed_inputs({fixed});
+    const Linearization full = model.linearize_full(x, u);
+    const Linearization reduced = model.linearize(x, u);
+    EXPECT_EQ((reduced.x_next - full.x_next).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_LT((reduced.A - full.A).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + full.A.cwiseAbs().maxCoeff()));
+    for (int j = 0; j < aircraft::kNumInputs; ++j) {
+      if (j == fixed) {
+        EXPECT_TRUE(reduced.B.col(j).isZero(0.0));
+      } else {
+        EXPECT_LT((reduced.B.col(j) - full.B.col(j)).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + full.B.cwiseAbs().maxCoeff())) << j;
+      }
+    }
+  }
+  model.set_fixed_inputs({});  // nothing fixed: all 17 directions
+  const Linearization all = model.linearize(x, u);
+  EXPECT_EQ((all.B - model.linearize_full(x, u).B).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(Nmpc, MoveBlocksHoldTheInputsAndFixedInputsStayAtTheirValue) {

@@ -81,6 +81,9 @@ struct DeploymentConfig {
   SourceLoc control_loc;
   /// Process name -> component names, in descriptor order; empty: one process "main".
   std::vector<std::pair<std::string, std::vector<std::string>>> processes;
+  /// supervision.optional: in real time, processes whose end the launcher reports while the
+  /// others run on (a payload computer that dies while the vehicle flies); the run then exits 1.
+  std::vector<std::string> optional_processes;
   std::vector<ComponentConfig> components;
   ConfigNode tree;  ///< the descriptor after `extends:` and `--set` were applied
 };
