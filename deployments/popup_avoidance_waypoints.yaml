@@ -33,7 +33,7 @@ components:
     params:
       output: waypoints
       extra_margin_m: 35             # the flight computer's tracking error of the plan in the gusts (tailwind: 37 m/s over ground)
-      waypoint_stride: 7             # way points 2.8 s apart: beyond the flight computer's 30 m acceptance radius, close enough to follow the turn
+      waypoint_stride: 10            # way points 4 s apart: beyond the flight computer's 30 m acceptance radius
       wind_ned_mps: [6.0, 10.392304845413264, 0]
     ports:
       waypoints: /nmpc/waypoints
