@@ -24,6 +24,7 @@
 namespace {
 
 using ocp::test::run;
+using ocp::test::topics_of;
 using ocp::test::slurp;
 using ocp::test::start;
 using ocp::test::wait_exit;
@@ -40,16 +41,6 @@ std::string tmp(const std::string& name) {
   return (d / name).string();
 }
 
-
-/// Per topic, the traced samples in order (a topic's writer lives in one process).
-std::map<std::string, std::vector<std::string>> topics_of(const std::vector<std::string>& files) {
-  std::map<std::string, std::vector<std::string>> m;
-  for (const auto& f : files) {
-    std::ifstream in(f);
-    for (std::string topic, hex; in >> topic >> hex;) m[topic].push_back(hex);
-  }
-  return m;
-}
 
 std::set<std::string> segments() {
   std::set<std::string> s;

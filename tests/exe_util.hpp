@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -58,6 +59,17 @@ inline bool wait_for_text(const std::string& path, const std::string& text,
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return true;
+}
+
+/// Per topic, the traced samples in order (hex CDR; a topic's writer lives in one process, so
+/// the files of a multi-process run merge into one map).
+inline std::map<std::string, std::vector<std::string>> topics_of(const std::vector<std::string>& files) {
+  std::map<std::string, std::vector<std::string>> m;
+  for (const auto& f : files) {
+    std::ifstream in(f);
+    for (std::string topic, hex; in >> topic >> hex;) m[topic].push_back(hex);
+  }
+  return m;
 }
 
 }  // namespace ocp::test

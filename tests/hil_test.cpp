@@ -21,10 +21,13 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <fstream>
+#include <map>
 #include <numbers>
 #include <regex>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 namespace ocp::test {
@@ -225,6 +228,75 @@ TEST(Hil, AStoppedPayloadProcessTriggersTheFailsafeAndResumesAfterContinue) {
   std::printf("stopped %.2f-%.2f s: loiter after %.3f s, external again %.2f s after the continue\n", gap_from, gap_to,
               loiter - gap_from, external_again - gap_to);
   EXPECT_EQ(st.back().status.mode(), msg::kApModeExternal);
+}
+
+// hil_waypoint_flight_lockstep.yaml: the MAVLink frames over two topics in lockstep. Every topic
+// (the link's datagrams included) is the same bytes in one process and in the descriptor's two,
+// and from run to run; the flight and the SPP's way points are those of the mission without the
+// link (hil_waypoint_flight_dds.yaml) within what the link changes.
+TEST(Hil, InLockstepTheLinkIsBitIdenticalInAnyPlacementAndFliesTheMissionWithoutIt) {
+  const std::string dir = std::string(OCP_SOURCE_DIR) + "/deployments/";
+  const std::string single = temp_path("hil_lockstep_single.trace"), multi = temp_path("hil_lockstep_multi.trace"),
+                    again = temp_path("hil_lockstep_again.trace"), dds = temp_path("hil_dds.trace");
+  for (const auto& [file, trace, one] : {std::tuple{std::string("hil_waypoint_flight_lockstep"), single, true},
+                                         std::tuple{std::string("hil_waypoint_flight_lockstep"), multi, false},
+                                         std::tuple{std::string("hil_waypoint_flight_lockstep"), again, false},
+                                         std::tuple{std::string("hil_waypoint_flight_dds"), dds, false}}) {
+    std::vector<std::string> args{"launch", dir + file + ".yaml", "--domain", "62", "--trace", trace, "-q"};
+    if (one) args.push_back("--single-process");
+    ASSERT_EQ(run(args, trace + ".out"), 0) << slurp(trace + ".out");
+  }
+  const auto a = topics_of({single});
+  const auto b = topics_of({multi + ".vehicle", multi + ".payload"});
+  ASSERT_EQ(a.count("/link/to_vehicle"), 1u);
+  ASSERT_EQ(a.count("/link/to_payload"), 1u);
+  EXPECT_GT(a.at("/link/to_vehicle").size(), 600u);  // setpoints at 20 Hz once the SPP has way points, heartbeats
+  EXPECT_EQ(a.at("/sim/state").size(), 4000u);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(b, topics_of({again + ".vehicle", again + ".payload"}));
+  // The flight: external mode after the second of stream, then the truth beside the DDS
+  // mission's at the same times; the SPP's last way points beside its.
+  const auto vehicle = read_trace(multi + ".vehicle");
+  const auto st = statuses(vehicle);
+  double external_from = -1.0;
+  for (const Sample& s : st)
+    if (s.status.mode() == msg::kApModeExternal && external_from < 0.0) external_from = s.t;
+  EXPECT_GE(external_from, 1.0);
+  EXPECT_LE(external_from, 3.0);
+  const auto states = [](const std::vector<TraceLine>& trace) {
+    std::vector<msg::VehicleState> out;
+    for (const auto& l : trace)
+      if (l.topic == "/sim/state") out.push_back(decode<msg::VehicleState>(l));
+    return out;
+  };
+  const auto x_link = states(vehicle), x_dds = states(read_trace(dds + ".vehicle"));
+  ASSERT_EQ(x_link.size(), x_dds.size());
+  double worst = 0.0, worst_h = 0.0;
+  for (std::size_t i = 0; i < x_link.size(); ++i) {
+    worst = std::max(worst, std::hypot(x_link[i].x_m() - x_dds[i].x_m(), x_link[i].y_m() - x_dds[i].y_m()));
+    worst_h = std::max(worst_h, std::abs(x_link[i].h_m() - x_dds[i].h_m()));
+  }
+  const auto last_waypoints = [](const std::vector<TraceLine>& trace) {
+    msg::Waypoints w;
+    for (const auto& l : trace)
+      if (l.topic == "/spp/waypoints") w = decode<msg::Waypoints>(l);
+    return w;
+  };
+  const msg::Waypoints w_link = last_waypoints(read_trace(multi + ".payload")), w_dds = last_waypoints(read_trace(dds + ".payload"));
+  ASSERT_FALSE(w_link.waypoints().empty());
+  ASSERT_FALSE(w_dds.waypoints().empty());
+  const auto& end_link = w_link.waypoints().back().position_m();
+  const auto& end_dds = w_dds.waypoints().back().position_m();
+  const double waypoint_gap = std::hypot(end_link[0] - end_dds[0], end_link[1] - end_dds[1]);
+  std::printf("lockstep HIL vs DDS: external from %.2f s; truth apart by at most %.2f m (altitude %.2f m) over %zu steps; "
+              "last plan's final way point %.2f m apart (%zu vs %zu way points)\n",
+              external_from, worst, worst_h, x_link.size(), waypoint_gap, w_link.waypoints().size(), w_dds.waypoints().size());
+  // The link's mission turns towards the goal once the external mode is in (2.1 s: the SPP's
+  // first plan from the telemetry, then the second of stream); the DDS mission from the start:
+  // at 25 m/s and a goal 45 deg off the initial heading that is about 35 m across.
+  EXPECT_LT(worst, 60.0);
+  EXPECT_LT(worst_h, 5.0);
+  EXPECT_LT(waypoint_gap, 10.0);
 }
 
 }  // namespace

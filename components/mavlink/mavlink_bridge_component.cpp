@@ -2,10 +2,11 @@
 // Each `io` cycle reads every datagram waiting, parses it (mavlink.hpp), gives the frames to the
 // bridge, publishes the vehicle state when the telemetry moved on, takes the newest way point
 // stream's active way point as the position target, and sends what is due (heartbeat,
-// setpoint, mode request). Real time: the link's timing is the wall clock's (lockstep runs
-// work, but what arrives when is not deterministic). README.md has ports, parameters, health.
+// setpoint, mode request). Over UDP the link's timing is the wall clock's (real time); over
+// topics (`transport: topic`, datagram_link.hpp) a lockstep run is deterministic. README.md has
+// ports, parameters, health.
 #include "bridge.hpp"
-#include "udp.hpp"
+#include "datagram_link.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/planning_traits.hpp>
@@ -33,25 +34,19 @@ class MavlinkBridgeComponent final : public Component {
     UdpParams up;
     up.bind_port = 14540;
     up.remote_port = 14580;
-    ctx.params("udp", up);
+    link_.emplace(ctx, up);
     ctx.periodic("io", this, &MavlinkBridgeComponent::io, {.default_rate_hz = 50.0, .description = "datagrams in, state out, setpoints and heartbeats out"});
     bridge_.emplace(bp);
-    udp_.emplace(up);
-    try {  // checked here; bound at the first cycle (`ocp validate` binds nothing)
-      up.check();
-    } catch (const std::invalid_argument& e) {
-      ctx.config_error("udp", "IPv4 addresses and ports", e.what());
-    }
   }
 
  private:
   void io(const Tick& tick) {
     std::string error;
-    UdpEndpoint* udp = udp_->open(&error);
+    const auto datagrams = link_->receive(&error);
     if (!error.empty()) ctx_.report_anomaly("mavlink: no link: " + error);
-    if (udp == nullptr) return;
+    if (!datagrams) return;
     const double t = tick.time_s();
-    for (const auto& d : udp->receive())
+    for (const auto& d : *datagrams)
       for (const Frame& f : parser_.feed(d)) bridge_->receive(f, t);
     // The newest way points while fresh: the target re-asserted every cycle; a planner gone
     // silent for the port's max age stops the stream (the bridge never sends it as new).
@@ -62,7 +57,7 @@ class MavlinkBridgeComponent final : public Component {
       bridge_->set_target(p[0], p[1], p[2], t);
     }
     publish_state();
-    for (const auto& f : bridge_->frames_due(t)) udp->send(f);
+    for (const auto& f : bridge_->frames_due(t)) link_->send(f);
     const bool alive = bridge_->link_alive(t);
     if (was_alive_ && !alive) {
       link_losses_.increment();
@@ -100,7 +95,7 @@ class MavlinkBridgeComponent final : public Component {
   Output<msg::VehicleState> state_;
   Counter sent_, received_, setpoints_, mode_requests_, stale_, bad_crc_, unknown_, link_losses_;
   std::optional<Bridge> bridge_;
-  std::optional<LazyUdp> udp_;
+  std::optional<DatagramLink> link_;
   Parser parser_;
   bool was_alive_ = false;
   double published_attitude_s_ = std::nan(""), published_position_s_ = std::nan("");

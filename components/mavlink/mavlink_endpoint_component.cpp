@@ -3,8 +3,10 @@
 // the vehicle state (the failsafe), sends heartbeats, telemetry and replies, and drives the
 // flight computer: in the external mode the payload's setpoint as a way point stream (its
 // `waypoints` input), on a failsafe a loiter command where the aircraft is, on resumption the
-// external mode again (its `ground` input). Real time. README.md has ports and parameters.
-#include "udp.hpp"
+// external mode again (its `ground` input). Over UDP in real time; over topics
+// (`transport: topic`, datagram_link.hpp) deterministic in lockstep. README.md has ports and
+// parameters.
+#include "datagram_link.hpp"
 #include "vehicle_link.hpp"
 
 #include <ocp/component.hpp>
@@ -45,25 +47,19 @@ class MavlinkEndpointComponent final : public Component {
     UdpParams up;
     up.bind_port = 14580;
     up.remote_port = 14540;
-    ctx.params("udp", up);
+    datagrams_.emplace(ctx, up);
     ctx.periodic("io", this, &MavlinkEndpointComponent::io, {.default_rate_hz = 50.0, .description = "datagrams in, failsafe, telemetry out, flight computer commands"});
     link_.emplace(lp);
-    udp_.emplace(up);
-    try {
-      up.check();
-    } catch (const std::invalid_argument& e) {
-      ctx.config_error("udp", "IPv4 addresses and ports", e.what());
-    }
   }
 
  private:
   void io(const Tick& tick) {
     std::string error;
-    UdpEndpoint* udp = udp_->open(&error);
+    const auto datagrams = datagrams_->receive(&error);
     if (!error.empty()) ctx_.report_anomaly("mavlink: no link: " + error);
-    if (udp == nullptr) return;
+    if (!datagrams) return;
     const double t = tick.time_s();
-    for (const auto& d : udp->receive())
+    for (const auto& d : *datagrams)
       for (const Frame& f : parser_.feed(d)) {
         link_->receive(f, t);
         received_.increment();
@@ -76,7 +72,7 @@ class MavlinkEndpointComponent final : public Component {
       r.roll = s->phi_rad(), r.pitch = s->theta_rad(), r.yaw = s->psi_rad();
       r.p = s->p_radps(), r.q = s->q_radps(), r.r = s->r_radps();
     }
-    for (const auto& f : link_->step(t, r)) udp->send(f);
+    for (const auto& f : link_->step(t, r)) datagrams_->send(f);
     for (const VehicleLink::Transition& x : link_->take_transitions()) transition(x);
     if (link_->mode() == VehicleLink::Mode::kExternal && link_->target()) {
       const std::array<double, 4> tg = *link_->target();
@@ -116,7 +112,7 @@ class MavlinkEndpointComponent final : public Component {
   Counter failsafes_, resumptions_, received_, bad_crc_;
   EndpointParams ep_;
   std::optional<VehicleLink> link_;
-  std::optional<LazyUdp> udp_;
+  std::optional<DatagramLink> datagrams_;
   Parser parser_;
   std::uint32_t command_id_ = 0;
 };
