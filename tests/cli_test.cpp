@@ -92,6 +92,19 @@ TEST(BadDescriptors, EachIsRejectedWithItsExactErrorExitStatus2AndNothingStarted
   fs::remove(entity_log);
 }
 
+// Every shipped descriptor passes the check, with no warning.
+TEST(Deployments, EveryShippedDescriptorValidates) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(OCP_SOURCE_DIR) / "deployments")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const Result r = run("validate " + e.path().string());
+    EXPECT_EQ(r.status, 0) << e.path() << "\n" << r.output;
+    EXPECT_EQ(r.output.find("warning"), std::string::npos) << e.path() << "\n" << r.output;
+  }
+  EXPECT_GE(n, 15);
+}
+
 // Names of 30k or 40k characters, in the file or through --set: a located error, exit 2, the
 // value cut in the message (std::regex's recursion used to overflow the stack here).
 TEST(BadDescriptors, AHugeNameIsALocatedErrorNotACrash) {

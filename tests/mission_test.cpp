@@ -786,6 +786,27 @@ PursuitRun pursuit_run(const RunResult& r) {
 // at the measured NEES of 1.6), so both passes of a seed are inside in 71 .. 79 % of the seeds
 // (measured: 15 to 18 of 20); 19 of 20 would need a bound of about 1.6 sqrt(trace P). The guidance's own
 // error comes on top (with terminal_aim_gain 2: 9 of 20 seeds).
+// The pursuit over MAVLink (deployments/hil_target_pursuit_lockstep.yaml: the vehicle and the
+// payload split by the link, its frames over topics in lockstep): the tracker and the SPP work
+// from the vehicle's telemetry, the flight computer flies the setpoints the endpoint hands it,
+// and both rendezvous come. Measured over seeds 1-10: passes 0.45-6.7 m (the DDS mission: within
+// 3 m), the second pass the worse: the telemetry carries the air-relative velocity along the
+// heading, not the ground velocity, and the SPP has no sensors for its wind estimate (docs/hil.md).
+// Seeds: OCP_HIL_PURSUIT_SEEDS (default 2).
+TEST(TargetPursuit, OverMavlinkTheVehicleMakesBothRendezvous) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/hil_target_pursuit_lockstep.yaml";
+  const char* env = std::getenv("OCP_HIL_PURSUIT_SEEDS");
+  const int seeds = env != nullptr ? std::atoi(env) : 2;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const RunResult r = run_deployment(file, 28, {"seed=" + std::to_string(seed)}, "hil_pursuit_" + std::to_string(seed) + ".txt");
+    const PursuitRun run = pursuit_run(r);
+    ASSERT_GE(run.passes.size(), 2u) << "seed " << seed;
+    std::printf("over MAVLink, seed %d: track RMS error %.2f m; passes at %.1f s: %.2f m and %.1f s: %.2f m\n", seed,
+                run.rms_error_m, run.passes[0].t_s, run.passes[0].miss_m, run.passes[1].t_s, run.passes[1].miss_m);
+    for (std::size_t k = 0; k < 2; ++k) EXPECT_LT(run.passes[k].miss_m, 10.0) << "seed " << seed << " pass " << k + 1;
+  }
+}
+
 TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/target_pursuit.yaml";
   int good_sigma = 0, good_rms = 0, good_track = 0, good_major = 0;
