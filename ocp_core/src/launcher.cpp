@@ -511,8 +511,11 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       // run to stop (ground end_mission, an event-based stop): the others are stopped, not
       // failed. Any other end is a failure.
       if (Child* dead = sup.reap()) {
-        const bool optional = std::find(cfg.optional_processes.begin(), cfg.optional_processes.end(),
-                                        dead->name) != cfg.optional_processes.end();
+        // A clean exit is a component's stop request (the run ends as usual); an optional
+        // process that crashed or was killed is reported and the others run on.
+        const bool clean_exit = WIFEXITED(dead->status) && WEXITSTATUS(dead->status) == 0;
+        const bool optional = !clean_exit && std::find(cfg.optional_processes.begin(), cfg.optional_processes.end(),
+                                                       dead->name) != cfg.optional_processes.end();
         if (optional) {
           // supervision.optional: reported, its segments removed, the others run on.
           exit_code = 1;
