@@ -1,5 +1,7 @@
 #include <ocp/config_node.hpp>
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -9,6 +11,12 @@
 #include <unordered_set>
 
 namespace ocp {
+
+ConfigNode::ConfigNode(const ConfigNode&) = default;
+ConfigNode::ConfigNode(ConfigNode&&) noexcept = default;
+ConfigNode& ConfigNode::operator=(const ConfigNode&) = default;
+ConfigNode& ConfigNode::operator=(ConfigNode&&) noexcept = default;
+ConfigNode::~ConfigNode() = default;
 
 ConfigNode ConfigNode::scalar(std::string value, SourceLoc loc, bool quoted) {
   ConfigNode n;
@@ -224,6 +232,30 @@ std::string ConfigNode::to_yaml() const {
   return std::string(out.c_str()) + "\n";
 }
 
+namespace {
+
+/// Where each document of a stream starts, and where its root node does; the other events of
+/// its content are ignored.
+struct DocumentMarks final : YAML::EventHandler {
+  std::vector<YAML::Mark> starts, roots;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { root(mark); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { root(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string&) override { root(mark); }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override { root(mark); }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override { root(mark); }
+  void OnMapEnd() override {}
+
+ private:
+  void root(const YAML::Mark& mark) {
+    if (roots.size() < starts.size()) roots.push_back(mark);
+  }
+};
+
+}  // namespace
+
 ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
   auto file = std::make_shared<const std::string>(origin);
   try {
@@ -235,14 +267,29 @@ ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
       const int column = static_cast<int>(nul - (line_start == std::string::npos ? 0 : line_start + 1)) + 1;
       throw ConfigError(Diagnostic{SourceLoc{file, line, column}, "", "text without NUL bytes", "a NUL byte"});
     }
-    const std::vector<YAML::Node> documents = YAML::LoadAll(text);
-    if (documents.size() > 1) {
-      // A second document would otherwise be dropped without a word.
-      const YAML::Mark m = documents[1].Mark();
-      throw ConfigError(Diagnostic{SourceLoc{file, m.line + 1, m.column + 1}, "", "one YAML document", "a second one (after ---)"});
+    // At most two documents are looked at, by events (nothing built, no alias expanded):
+    // YAML::LoadAll of yaml-cpp 0.7 loops for ever on a stray ',' at the top level, each round
+    // adding a null document at the same place (its issue 1040).
+    {
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      DocumentMarks marks;
+      const bool first = parser.HandleNextDocument(marks);
+      const bool second = first && parser.HandleNextDocument(marks);
+      if (second && marks.starts.size() == 2) {
+        const YAML::Mark& a = marks.starts[0];
+        const YAML::Mark& b = marks.starts[1];
+        if (a.pos == b.pos) {
+          throw ConfigError(Diagnostic{SourceLoc{file, b.line + 1, b.column + 1}, "", "valid YAML",
+                                       "a syntax error (a token the parser cannot take here, e.g. a ',' outside [ ] or { })"});
+        }
+        // A second document would otherwise be dropped without a word.
+        const YAML::Mark& at = marks.roots.size() == 2 ? marks.roots[1] : b;
+        throw ConfigError(Diagnostic{SourceLoc{file, at.line + 1, at.column + 1}, "", "one YAML document", "a second one (after ---)"});
+      }
     }
     Converter convert{file, &text};
-    return convert(documents.empty() ? YAML::Node() : documents.front());
+    return convert(YAML::Load(text));
   } catch (const YAML::Exception& e) {
     SourceLoc loc{file, e.mark.line + 1, e.mark.column + 1};
     throw ConfigError(Diagnostic{loc, "", "valid YAML", "a syntax error (" + e.msg + ")"});

@@ -18,6 +18,13 @@ class ConfigNode {
   enum class Kind { kNull, kScalar, kSequence, kMap };
 
   ConfigNode() = default;
+  // Defined where ConfigEntry is complete (config_node.cpp): a vector of an incomplete type may
+  // be a member, but its copy and destruction need the complete type (clang checks it here).
+  ConfigNode(const ConfigNode&);
+  ConfigNode(ConfigNode&&) noexcept;
+  ConfigNode& operator=(const ConfigNode&);
+  ConfigNode& operator=(ConfigNode&&) noexcept;
+  ~ConfigNode();
   static ConfigNode scalar(std::string value, SourceLoc loc, bool quoted = false);
   static ConfigNode sequence(SourceLoc loc);
   static ConfigNode map(SourceLoc loc);
