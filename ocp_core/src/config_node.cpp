@@ -160,6 +160,8 @@ void emit(YAML::Emitter& out, const ConfigNode& n) {
 // in full (a "billion laughs" file of 400 bytes would become 10^9 values), so the values are
 // counted as they are converted.
 constexpr std::size_t kMaxValues = 200000;
+// Nesting: a descriptor is a few levels deep; the converter recurses once per level.
+constexpr std::size_t kMaxDepth = 64;
 constexpr std::uintmax_t kMaxFileBytes = 16u << 20;
 
 /// A quoted scalar whose closing quote never comes: yaml-cpp takes a double-quoted one to the end
@@ -186,6 +188,7 @@ struct Converter {
   std::shared_ptr<const std::string> file;
   const std::string* text = nullptr;
   std::size_t values = 0;
+  std::vector<YAML::Node> path;  // the collections being converted, outermost first
 
   ConfigNode operator()(const YAML::Node& y) {
     const YAML::Mark m = y.Mark();
@@ -193,6 +196,21 @@ struct Converter {
     if (++values > kMaxValues)
       throw ConfigError(Diagnostic{loc, "", "a descriptor of at most " + std::to_string(kMaxValues) + " values",
                                    "more (YAML aliases expand in full)"});
+    if (y.IsSequence() || y.IsMap()) {
+      // An alias inside the node its anchor names (`&b [*b]`) makes the tree a cycle.
+      for (const YAML::Node& outer : path)
+        if (outer.is(y)) throw ConfigError(Diagnostic{loc, "", "aliases to nodes outside their own anchor", "an alias inside the node it names (a cycle)"});
+      if (path.size() >= kMaxDepth)
+        throw ConfigError(Diagnostic{loc, "", "at most " + std::to_string(kMaxDepth) + " levels of nesting", "more"});
+    }
+    struct Scope {
+      std::vector<YAML::Node>& path;
+      bool pushed;
+      ~Scope() {
+        if (pushed) path.pop_back();
+      }
+    } scope{path, y.IsSequence() || y.IsMap()};
+    if (scope.pushed) path.push_back(y);
     switch (y.Type()) {
       case YAML::NodeType::Undefined:
       case YAML::NodeType::Null:
