@@ -87,10 +87,14 @@ void Container::Impl::finish(RunSummary& sum, std::uint64_t k, TimeNs period,
       if (task->kind == detail::TaskKind::kPeriodic && task->stats.count == 0)
         sum.warnings.push_back(slot.name + "." + task->name + ": never ran");
     }
-    for (const auto& in : slot.inputs)
+    for (const auto& in : slot.inputs) {
       if (in->dropped() > 0)
         sum.warnings.push_back(slot.name + "." + in->info().name + ": " +
                                std::to_string(in->dropped()) + " samples dropped (queue full)");
+      if (in->future_rejected() > 0)
+        sum.warnings.push_back(slot.name + "." + in->info().name + ": " + std::to_string(in->future_rejected()) +
+                               " samples refused, stamped more than 10 s ahead (a wrong clock or a writer outside the run)");
+    }
   }
 }
 

@@ -97,6 +97,11 @@ std::size_t SerializedInputPort::drain_up_to(std::size_t max) {
       ++dropped_;
       continue;
     }
+    if (e.key.stamp_ns > clock_->now_ns + kMaxFutureNs) {
+      ++future_rejected_;
+      ++n;
+      continue;
+    }
     auto it = buffer_.end();
     while (it != buffer_.begin() && e.key < std::prev(it)->key) --it;
     buffer_.insert(it, std::move(e));

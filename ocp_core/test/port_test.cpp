@@ -92,7 +92,33 @@ TEST(InputPort, FutureStampedSamplesCannotStarveAQueue) {
   const auto due = f.port.take();
   ASSERT_EQ(due.size(), 3u);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(due[static_cast<std::size_t>(i)].value()[0], i);
+  EXPECT_EQ(f.port.future_rejected(), 70u);  // 1000 s ahead: refused on arrival
+  EXPECT_EQ(f.port.dropped(), 0u);
+  // Within the bound (a writer a few seconds ahead) they wait, and past the depth the furthest
+  // go first: the samples due now still come.
+  for (int i = 0; i < 70; ++i) f.backend->waiting.push_back(signal(1'000 + 9'000'000'000 + i, 200 + i, -1.0));
+  f.port.drain();
+  for (int i = 0; i < 3; ++i) f.backend->waiting.push_back(signal(950 + i, 300 + i, 10 + i));
+  f.port.drain();
+  const auto again = f.port.take();
+  ASSERT_EQ(again.size(), 3u);
+  EXPECT_EQ(again[0].value()[0], 10.0);
   EXPECT_EQ(f.port.dropped(), 70u - 5u);  // 5 future ones kept beside the 3 due
+  EXPECT_EQ(f.port.future_rejected(), 70u);
+}
+
+TEST(InputPort, SamplesStampedBeyondTheBoundAreRefusedAndCounted) {
+  for (const InputPolicy policy : {InputPolicy::kLatest, InputPolicy::kQueue}) {
+    Fixture f(policy);
+    f.clock.now_ns = 5'000'000'000;
+    const TimeNs bound = detail::InputPortBase::kMaxFutureNs;
+    f.backend->waiting = {signal(f.clock.now_ns + bound, 0, 1.0), signal(f.clock.now_ns + bound + 1, 1, 2.0)};
+    EXPECT_EQ(f.port.drain(), 2u);  // both taken from the reader
+    EXPECT_EQ(f.port.future_rejected(), 1u);
+    f.clock.now_ns += bound + 10;
+    ASSERT_NE(f.port.latest(), nullptr);
+    EXPECT_EQ(f.port.latest()->value.value()[0], 1.0);  // the one at the bound stayed
+  }
 }
 
 // A writer whose clock runs ahead (samples never become visible) must not grow the buffer

@@ -116,6 +116,11 @@ class InputPortBase {
   bool bound() const { return backend_ != nullptr; }
   std::uint64_t received() const { return received_; }
   std::uint64_t dropped() const { return dropped_; }
+  /// Samples refused because they were stamped more than kMaxFutureNs after the reader's now:
+  /// no writer of the run stamps so far ahead (stamps are the writers' logical or release
+  /// times), so such a sample comes from a wrong clock or a participant outside the run.
+  std::uint64_t future_rejected() const { return future_rejected_; }
+  static constexpr TimeNs kMaxFutureNs = 10'000'000'000;  // 10 s
 
  protected:
   PortInfo info_;
@@ -123,6 +128,7 @@ class InputPortBase {
   std::unique_ptr<ReaderBackend> backend_;
   std::uint64_t received_ = 0;
   std::uint64_t dropped_ = 0;
+  std::uint64_t future_rejected_ = 0;
 };
 
 template <class T>
@@ -154,8 +160,13 @@ class InputPort final : public InputPortBase {
       }
       const auto& h = e->value.header();
       e->key = SampleKey{h.stamp_ns(), h.source_id(), h.seq()};
+      ++n;  // taken from the reader (the lockstep executor counts these)
+      if (e->key.stamp_ns > clock_->now_ns + kMaxFutureNs) {
+        recycle(std::move(e));
+        ++future_rejected_;
+        continue;
+      }
       insert(std::move(e));
-      ++n;
     }
     received_ += n;
     trim();
