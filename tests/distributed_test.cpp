@@ -174,6 +174,49 @@ TEST(Distributed, PopupVariantsInThreeProcessesAreBitIdenticalToOneProcess) {
   }
 }
 
+// A container stopped (SIGSTOP) for 3 s in a paced lockstep run: the launcher names it within
+// supervision.stall_report_s (2 s) of the stall, the run goes on after SIGCONT and ends well,
+// and its topics are the bytes of a run that was never stopped.
+TEST(Distributed, AStoppedContainerIsReportedByNameAndTheRunResumesUnchanged) {
+  const std::string out = tmp("stall.out"), trace = tmp("stall.trace"), plain = tmp("stall_plain.trace");
+  const pid_t launcher = start({"launch", kDemo, "--domain", "47", "--stop-after", "8", "--set", "clock.speed=1",
+                                "--trace", trace}, out);
+  pid_t victim = -1;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline && victim < 0) {
+    const std::string text = slurp(out);
+    std::smatch m;
+    if (text.find("; ticking") != std::string::npos && std::regex_search(text, m, std::regex("control \\(pid (\\d+)\\)")))
+      victim = std::stoi(m[1]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GT(victim, 0) << slurp(out);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(kill(victim, SIGSTOP), 0);
+  const auto stopped_at = Clock::now();
+  double reported_s = -1.0;
+  while (Clock::now() - stopped_at < std::chrono::seconds(3)) {
+    if (slurp(out).find("not acknowledged for") != std::string::npos) {
+      reported_s = std::chrono::duration<double>(Clock::now() - stopped_at).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_until(stopped_at + std::chrono::seconds(3));
+  ASSERT_EQ(kill(victim, SIGCONT), 0);
+  const int status = wait_exit(launcher);
+  const std::string text = slurp(out);
+  EXPECT_EQ(status, 0) << text;
+  ASSERT_GE(reported_s, 0.0) << text;
+  EXPECT_LE(reported_s, 2.0 + 0.3) << text;  // the bound, the launcher's 2 ms checks and this poll
+  EXPECT_NE(text.find("by: control (stopped or hung?)"), std::string::npos) << text;
+  EXPECT_NE(text.find("1 stalled tick(s) reported"), std::string::npos) << text;
+  std::printf("stall reported %.3f s after SIGSTOP\n", reported_s);
+  ASSERT_EQ(run({"launch", kDemo, "--domain", "47", "--stop-after", "8", "--trace", plain, "-q"}, tmp("stall_plain.out")), 0);
+  EXPECT_EQ(topics_of({trace + ".reference", trace + ".control", trace + ".plant"}),
+            topics_of({plain + ".reference", plain + ".control", plain + ".plant"}));
+}
+
 TEST(Distributed, AKilledContainerIsReportedWithinASecondAndNothingIsLeft) {
   const auto before = segments();
   const std::string out = tmp("kill.out");

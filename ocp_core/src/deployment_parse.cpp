@@ -347,7 +347,14 @@ void parse_components(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics
 void parse_supervision(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   const auto* n = tree.find("supervision");
   if (n == nullptr || !expect_map(*n, "supervision", d)) return;
-  check_keys(*n, "supervision", {"optional"}, d);
+  check_keys(*n, "supervision", {"optional", "stall_report_s", "stall_fail_s"}, d);
+  if (const auto* v = n->find("stall_report_s"))
+    if (auto x = get_positive_at_most(*v, "supervision.stall_report_s", 3600.0, "a positive number up to 3600 (s)", d)) cfg.stall_report_s = *x;
+  if (const auto* v = n->find("stall_fail_s"))
+    if (auto x = get_positive_at_most(*v, "supervision.stall_fail_s", 86400.0, "a positive number up to 86400 (s)", d)) cfg.stall_fail_s = *x;
+  if (cfg.stall_fail_s < cfg.stall_report_s)
+    d.add(n->loc(), "supervision.stall_fail_s", "at least stall_report_s (" + std::to_string(cfg.stall_report_s) + ")",
+          std::to_string(cfg.stall_fail_s));
   const auto* o = n->find("optional");
   if (o == nullptr) return;
   if (!o->is_sequence()) {

@@ -588,6 +588,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   const auto ticks0 = Clock::now();
   auto next_progress = ticks0;
   std::uint64_t k = 0;
+  std::uint64_t stalls = 0;  // ticks reported as stalled (supervision.stall_report_s)
   std::string stop_reason;
   for (; failure.empty() && k < last_tick; ++k) {
     const TimeNs t = static_cast<TimeNs>(k) * period;
@@ -595,6 +596,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       std::this_thread::sleep_until(ticks0 + std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(t) / cfg.clock.speed)));
     master.send(k, t, false, children);
     const auto sent = Clock::now();
+    bool stall_reported = false;
     auto last_check = sent;
     auto last_send = sent;
     for (int spin = 0;; ++spin) {
@@ -614,11 +616,24 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       if (now - last_check > std::chrono::milliseconds(2)) {
         last_check = now;
         if (!check_children()) break;
-        if (now - sent > std::chrono::seconds(15)) {
+        const double waited = std::chrono::duration<double>(now - sent).count();
+        if (waited > cfg.stall_report_s && !stall_reported) {
+          // Reported, not fatal: a process stopped (SIGSTOP), swapped out or in a long task.
           std::string who;
           for (const auto& c : children)
             if (c.acked != k) who += " " + c.name;
-          fail("tick " + std::to_string(k) + " not acknowledged within 15 s by:" + who);
+          std::fprintf(stderr, "%s: warning: tick %" PRIu64 " (t = %.2f s) not acknowledged for %.1f s by:%s (stopped or hung?)\n",
+                       cfg.name.c_str(), k, to_seconds(t), waited, who.c_str());
+          stall_reported = true;
+          ++stalls;
+        }
+        if (waited > cfg.stall_fail_s) {
+          std::string who;
+          for (const auto& c : children)
+            if (c.acked != k) who += " " + c.name;
+          char within[32];
+          std::snprintf(within, sizeof within, "%g", cfg.stall_fail_s);
+          fail("tick " + std::to_string(k) + " not acknowledged within " + within + " s by:" + who);
           break;
         }
       }
@@ -681,12 +696,14 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     std::fprintf(stderr, "%s: error: %s; stopped the other processes\n", cfg.name.c_str(), failure.c_str());
   }
   const double logical_s = to_seconds(static_cast<TimeNs>(k) * period);
+  const bool interrupted = stop_reason == "interrupted";
+  if (stalls > 0) stop_reason += "; " + std::to_string(stalls) + " stalled tick(s) reported";
   std::printf("%s: %" PRIu64 " ticks, %.3f s logical in %.3f s wall (%.1fx real time) across %zu processes; %s\n",
               cfg.name.c_str(), k, logical_s, wall_s, wall_s > 0 ? logical_s / wall_s : 0.0,
               children.size(), failure.empty() ? stop_reason.c_str() : "failed");
   std::fflush(stdout);
   // Interrupted and shut down cleanly: the conventional status of a SIGINT.
-  if (exit_code == 0 && stop_reason == "interrupted") return 130;
+  if (exit_code == 0 && interrupted) return 130;
   return exit_code;
 }
 

@@ -84,6 +84,11 @@ struct DeploymentConfig {
   /// supervision.optional: in real time, processes whose end the launcher reports while the
   /// others run on (a payload computer that dies while the vehicle flies); the run then exits 1.
   std::vector<std::string> optional_processes;
+  /// supervision.stall_report_s / stall_fail_s: in lockstep, a tick some process has not
+  /// acknowledged for this long is reported by name (once per stall), and fails the run after
+  /// the second.
+  double stall_report_s = 2.0;
+  double stall_fail_s = 15.0;
   std::vector<ComponentConfig> components;
   ConfigNode tree;  ///< the descriptor after `extends:` and `--set` were applied
 };
