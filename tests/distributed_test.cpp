@@ -337,7 +337,8 @@ TEST(Distributed, RealTimeSigintGives130AndAnEndMissionGivesZero) {
     const int status = wait_exit(launcher);
     const std::string text = slurp(out);
     EXPECT_EQ(status, 0) << text;
-    EXPECT_NE(text.find("stop requested by a component (process ground ended)"), std::string::npos) << text;
+    // The request comes with ground's heartbeat, or with its exit when that is first.
+    EXPECT_NE(text.find("stop requested by a component"), std::string::npos) << text;
   }
 }
 

@@ -112,17 +112,19 @@ struct HilRun {
   std::string out, trace;
 };
 
-HilRun start_hil(const std::string& name, int vehicle_port, int payload_port, double stop_s) {
+HilRun start_hil(const std::string& name, int vehicle_port, int payload_port, double stop_s,
+                 std::vector<std::string> extra = {}) {
   HilRun r;
   r.out = temp_path(name + ".out");
   r.trace = temp_path(name + ".trace");
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/hil_waypoint_flight.yaml";
-  r.launcher = start({"launch", file, "--stop-after", std::to_string(stop_s), "--trace", r.trace,
+  std::vector<std::string> args{"launch", file, "--stop-after", std::to_string(stop_s), "--trace", r.trace,
                       "--set", "components.endpoint.params.udp.bind_port=" + std::to_string(vehicle_port),
                       "--set", "components.endpoint.params.udp.remote_port=" + std::to_string(payload_port),
                       "--set", "components.bridge.params.udp.bind_port=" + std::to_string(payload_port),
-                      "--set", "components.bridge.params.udp.remote_port=" + std::to_string(vehicle_port)},
-                     r.out);
+                      "--set", "components.bridge.params.udp.remote_port=" + std::to_string(vehicle_port)};
+  args.insert(args.end(), extra.begin(), extra.end());
+  r.launcher = start(args, r.out);
   if (!wait_for_text(r.out, "; starting")) return r;
   const std::string text = slurp(r.out);
   std::smatch m;
@@ -192,14 +194,27 @@ TEST(Hil, AKilledPayloadLeavesTheVehicleLoiteringAndTheLauncherNamesIt) {
 }
 
 TEST(Hil, AStoppedPayloadProcessTriggersTheFailsafeAndResumesAfterContinue) {
-  HilRun r = start_hil("hil_sigstop", 14880, 14840, 12.0);
+  HilRun r = start_hil("hil_sigstop", 14880, 14840, 12.0, {"--set", "supervision.stall_report_s=1"});
   ASSERT_GT(r.payload, 0) << slurp(r.out);
   std::this_thread::sleep_for(std::chrono::milliseconds(4000));
   ASSERT_EQ(kill(r.payload, SIGSTOP), 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  const auto stopped_at = std::chrono::steady_clock::now();
+  double reported_s = -1.0;
+  while (std::chrono::steady_clock::now() - stopped_at < std::chrono::milliseconds(2000)) {
+    if (reported_s < 0.0 && slurp(r.out).find("process payload silent for") != std::string::npos)
+      reported_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - stopped_at).count();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   ASSERT_EQ(kill(r.payload, SIGCONT), 0);
   const int status = wait_exit(r.launcher);
-  EXPECT_EQ(status, 0) << slurp(r.out);
+  const std::string text = slurp(r.out);
+  EXPECT_EQ(status, 0) << text;
+  // The launcher names the silent process within the configured 1 s (+ its 100 ms heartbeat
+  // and 20 ms checks), and again when it is heard.
+  ASSERT_GE(reported_s, 0.0) << text;
+  EXPECT_LE(reported_s, 1.0 + 0.1 + 0.05 + 0.05) << text;
+  EXPECT_NE(text.find("process payload heard again"), std::string::npos) << text;
+  EXPECT_EQ(text.find("process vehicle silent"), std::string::npos) << text;
   // The stop: the longest gap in the payload's samples.
   double gap_from = -1.0, gap_to = -1.0, prev = -1.0;
   for (const auto& l : read_trace(r.trace + ".payload"))
@@ -225,8 +240,8 @@ TEST(Hil, AStoppedPayloadProcessTriggersTheFailsafeAndResumesAfterContinue) {
   // external mode after a second of setpoints.
   ASSERT_GT(external_again, 0.0) << "the external mode did not resume";
   EXPECT_LE(external_again - gap_to, 3.0);
-  std::printf("stopped %.2f-%.2f s: loiter after %.3f s, external again %.2f s after the continue\n", gap_from, gap_to,
-              loiter - gap_from, external_again - gap_to);
+  std::printf("stopped %.2f-%.2f s: named by the launcher %.3f s after the stop; loiter after %.3f s, external again %.2f s after the continue\n",
+              gap_from, gap_to, reported_s, loiter - gap_from, external_again - gap_to);
   EXPECT_EQ(st.back().status.mode(), msg::kApModeExternal);
 }
 

@@ -65,6 +65,8 @@ struct Child {
   bool ready = false;
   std::uint64_t acked = UINT64_MAX;  // last tick acknowledged
   std::map<std::uint32_t, std::uint64_t> written;  // topic id -> samples written so far
+  std::chrono::steady_clock::time_point last_heard{};  // real time: its last acknowledgement (heartbeat)
+  bool silent = false;                                 // reported as silent, not heard since
 };
 
 std::mutex g_print;
@@ -437,6 +439,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
       if (!info.valid_data) continue;
       for (auto& c : children) {
         if (c.id != a.process_id()) continue;
+        c.last_heard = Clock::now();
         if (a.tick() == msg::kTickReady) {
           c.ready = true;
         } else {
@@ -504,6 +507,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     const auto t0 = Clock::time_point(std::chrono::nanoseconds(epoch));
     std::string reason = "stop.after_s reached";
     std::string lost;  // optional processes that ended
+    std::uint64_t stalls = 0;  // silences reported
     while (true) {
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count() * speed;
       if (stop_s > 0 && elapsed >= stop_s) break;
@@ -541,6 +545,22 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
         break;
       }
       take_acks();
+      // Liveness: each container acknowledges every 100 ms in real time (its heartbeat); one
+      // silent for supervision.stall_report_s is reported by name, and again when heard.
+      const auto heard_now = Clock::now();
+      for (auto& c : children) {
+        if (c.exited) continue;
+        const double silent_s = std::chrono::duration<double>(heard_now - std::max(c.last_heard, t0)).count();
+        if (!c.silent && silent_s > cfg.stall_report_s) {
+          c.silent = true;
+          ++stalls;
+          std::fprintf(stderr, "%s: warning: process %s silent for %.1f s at t = %.2f s (stopped or hung?)\n",
+                       cfg.name.c_str(), c.name.c_str(), silent_s, elapsed);
+        } else if (c.silent && silent_s < 0.5) {
+          c.silent = false;
+          std::fprintf(stderr, "%s: process %s heard again at t = %.2f s\n", cfg.name.c_str(), c.name.c_str(), elapsed);
+        }
+      }
       if (stop_requested) {
         reason = "stop requested by a component";
         break;
@@ -573,6 +593,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
     if (!failure.empty())
       std::fprintf(stderr, "%s: error: %s; stopped the other processes\n", cfg.name.c_str(), failure.c_str());
     if (!lost.empty()) reason += "; lost " + lost;
+    if (stalls > 0) reason += "; " + std::to_string(stalls) + " silence(s) reported";
     std::printf("%s: %.3f s in real time (x%g) across %zu processes; %s\n", cfg.name.c_str(), wall_s,
                 speed, children.size(), failure.empty() ? reason.c_str() : "failed");
     std::fflush(stdout);

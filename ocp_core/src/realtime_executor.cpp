@@ -233,7 +233,15 @@ TimeNs Container::Impl::run_realtime_from(TimeNs epoch_ns,
 /// A follower in real time: from the epoch the master's first tick names until the master
 /// ends the run.
 TimeNs Container::Impl::follow_realtime(const msg::ClockTick& tick, RunSummary& sum) {
-  return run_realtime_from(tick.time_ns(), [&](TimeNs) {
+  // The heartbeat: an acknowledgement every 100 ms tells the master this process runs (a
+  // stopped or hung one falls silent; the launcher names it).
+  auto last_beat = Clock::now() - std::chrono::seconds(1);
+  const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
+  return run_realtime_from(tick.time_ns(), [&, period](TimeNs now) {
+    if (Clock::now() - last_beat >= std::chrono::milliseconds(100)) {
+      send_ack(static_cast<std::uint64_t>(std::max<TimeNs>(now, 0) / period), 0);
+      last_beat = Clock::now();
+    }
     msg::ClockTick t2;
     dds::SampleInfo i2;
     while (tick_reader->take_next_sample(&t2, &i2) == ReturnCode_t::RETCODE_OK) {
