@@ -2,8 +2,9 @@
 # Short libFuzzer runs of the fuzz targets in fuzz/ (clang, -fsanitize=fuzzer,address,undefined):
 #   scripts/fuzz.sh [SECONDS] [TARGET...]   each target (default: all) for SECONDS (default 30)
 # Targets: mavlink_parser_fuzz (the MAVLink streaming parser), yaml_fuzz (the descriptor loader's
-# YAML layer), mcap_reader_fuzz (the MCAP reader and its recovery scan). Seed corpora: a valid
-# MAVLink frame, the shipped and the bad descriptors, the test recordings. Exit status non-zero
+# YAML layer), mcap_reader_fuzz (the MCAP reader and its recovery scan), idl_cdr_fuzz (the
+# IDL-text CDR decoder behind `ocp echo`). Seed corpora: a valid MAVLink frame, the shipped and
+# the bad descriptors, the test recordings, the IDL files and a zero payload. Exit status non-zero
 # when a target crashes, leaks, hangs or trips a sanitizer; the input is left in the printed
 # directory (keep it as a test case).
 set -euo pipefail
@@ -11,7 +12,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds="${1:-30}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(mavlink_parser_fuzz yaml_fuzz mcap_reader_fuzz)
+[ ${#targets[@]} -gt 0 ] || targets=(mavlink_parser_fuzz yaml_fuzz mcap_reader_fuzz idl_cdr_fuzz)
 out="$(mktemp -d)"
 trap 'rm -rf "$out/bin"' EXIT
 mkdir -p "$out/bin"
@@ -41,6 +42,13 @@ for t in "${targets[@]}"; do
         head -c 4096 "$f" > "$corpus/head_$(basename "$f")"   # an unfinished file: the recovery scan
       done
       opts=(-max_len=262144) ;;
+    idl_cdr_fuzz)
+      "$cxx" "${flags[@]}" "$here/fuzz/idl_cdr_fuzz.cpp" "$here/ocp_core/src/idl_cdr.cpp" -o "$out/bin/$t"
+      export OCP_FUZZ_IDL_DIR="$here/idl"
+      for f in "$here"/idl/*.idl; do { printf '\x01'; cat "$f"; } > "$corpus/text_$(basename "$f")"; done
+      # An even first byte picks a struct; then an encapsulation header and zeros.
+      for i in 0 2 4 6 8 10 12 14; do { printf "\\x$(printf %02x "$i")\x00\x01\x00\x00"; head -c 600 /dev/zero; } > "$corpus/cdr_$i"; done
+      opts=(-max_len=8192) ;;
     *) echo "fuzz: unknown target $t" >&2; exit 2 ;;
   esac
   echo "fuzz: $t for ${seconds} s (artifacts in $out)"

@@ -9,6 +9,13 @@
 
 namespace ocp::idl {
 
+Value::Value() = default;
+Value::Value(const Value&) = default;
+Value::Value(Value&&) noexcept = default;
+Value& Value::operator=(const Value&) = default;
+Value& Value::operator=(Value&&) noexcept = default;
+Value::~Value() = default;
+
 namespace {
 
 struct Token {
@@ -174,7 +181,14 @@ class Parser {
       type();
       const std::string name = next();
       expect("=");
-      const std::uint64_t v = std::stoull(next(), nullptr, 0);
+      const std::string text = next();
+      std::uint64_t v = 0;
+      try {
+        v = std::stoull(text, nullptr, 0);
+      } catch (const std::logic_error&) {  // not a number, or out of range
+        --pos_;
+        fail("expected a number, found '" + text + "'");
+      }
       expect(";");
       constants_[scope() + name] = static_cast<std::uint32_t>(std::min<std::uint64_t>(v, UINT32_MAX));
       constants_[name] = constants_[scope() + name];

@@ -80,5 +80,19 @@ TEST(IdlCdr, UnknownTypeNamesTheLine) {
   }
 }
 
+// Found by fuzz/idl_cdr_fuzz.cpp: a constant's value that is no number (or out of range) let
+// std::stoull's exception escape the documented std::runtime_error (an MCAP file's schema is
+// untrusted input to `ocp echo` and the MCAP tools).
+TEST(IdlCdr, AConstantThatIsNoNumberNamesTheLine) {
+  for (const char* value : {"x", "99999999999999999999999"}) {
+    try {
+      idl::Schema::parse(std::string("module m {\nconst uint32 k = ") + value + ";\n};");
+      FAIL() << value;
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), std::string("IDL line 2: expected a number, found '") + value + "'");
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ocp

@@ -49,6 +49,14 @@ class Schema {
 
 /// A decoded value: a scalar (kept as text, exactly as printed), a list or a map.
 struct Value {
+  // Defined in idl_cdr.cpp: a member vector of pairs holding the type being defined needs the
+  // complete type for its special members (clang checks it at the class).
+  Value();
+  Value(const Value&);
+  Value(Value&&) noexcept;
+  Value& operator=(const Value&);
+  Value& operator=(Value&&) noexcept;
+  ~Value();
   enum class Kind { kScalar, kList, kMap };
   Kind kind = Kind::kScalar;
   std::string scalar;
