@@ -21,4 +21,10 @@ for table in "$out"/*.derivatives.md; do
   [ -e "$table" ] || continue
   echo; echo "$(basename "$table" .derivatives.md): derivatives at the end of the flight ($table)"; cat "$table"
 done
-echo; echo "outputs: $(ls "$out"/* | tr '\n' ' ')"
+shopt -s nullglob
+files=("$out"/*)
+if [ ${#files[@]} -gt 0 ]; then
+  echo; echo "outputs: ${files[*]}"
+else
+  echo; echo "outputs: none (this mission's components write no report; $out is empty)"
+fi
