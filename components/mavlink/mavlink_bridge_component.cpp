@@ -3,10 +3,10 @@
 // bridge, publishes the vehicle state when the telemetry moved on, takes the newest way point
 // stream's active way point as the position target, and sends what is due (heartbeat,
 // setpoint, mode request). Over UDP the link's timing is the wall clock's (real time); over
-// topics (`transport: topic`, datagram_link.hpp) a lockstep run is deterministic. README.md has
+// topics (`transport: topic`, datagram_link_component.hpp) a lockstep run is deterministic. README.md has
 // ports, parameters, health.
 #include "bridge.hpp"
-#include "datagram_link.hpp"
+#include "datagram_link_component.hpp"
 
 #include <ocp/component.hpp>
 #include <ocp/msg/planning_traits.hpp>

@@ -4,9 +4,9 @@
 // flight computer: in the external mode the payload's setpoint as a way point stream (its
 // `waypoints` input), on a failsafe a loiter command where the aircraft is, on resumption the
 // external mode again (its `ground` input). Over UDP in real time; over topics
-// (`transport: topic`, datagram_link.hpp) deterministic in lockstep. README.md has ports and
+// (`transport: topic`, datagram_link_component.hpp) deterministic in lockstep. README.md has ports and
 // parameters.
-#include "datagram_link.hpp"
+#include "datagram_link_component.hpp"
 #include "vehicle_link.hpp"
 
 #include <ocp/component.hpp>

@@ -287,7 +287,7 @@ ConfigNode parse_yaml_text(const std::string& text, const std::string& origin) {
     }
     // At most two documents are looked at, by events (nothing built, no alias expanded):
     // YAML::LoadAll of yaml-cpp 0.7 loops for ever on a stray ',' at the top level, each round
-    // adding a null document at the same place (its issue 1040).
+    // adding a null document at the same place (fixed in later yaml-cpp releases).
     {
       std::istringstream in(text);
       YAML::Parser parser(in);
