@@ -768,6 +768,100 @@ void Planner::select_best(const UavState& uav, std::span<const Obstacle> obstacl
   }
 }
 
+namespace {
+
+/// Decides the tolerance test of a leg a-b (every sample between within tol of the segment) for
+/// most b in O(1) instead of O(b - a), so that the greedy decimation is linear on a straight
+/// trajectory instead of quadratic. The samples are added one by one; for each sample q at
+/// distance r > t from a, the directions of b for which q lies within t of the line a-b form a
+/// wedge of half-angle asin(t / r) around the direction of q (a sleeve, as in the cone
+/// intersection method of polyline simplification). Two such intersections are kept, for
+/// t = tol (1 - eps) and t = tol (1 + eps):
+///  - b's direction inside the inner one (and no sample farther from a than b) proves every
+///    sample within tol of the segment: the projection falls inside it, the distance to the
+///    line is at most r sin(asin(t / r));
+///  - outside the outer one proves a sample farther than tol from the segment;
+///  - anything else (within eps of a wedge's edge, a non-finite sample, coordinates so large
+///    that eps is not safely above their rounding) is left to the exact test.
+/// eps is far above the rounding error of the angles and distances, so a decision taken here
+/// is the one the exact test takes: the way points are the same, bit for bit.
+class LegSleeve {
+ public:
+  LegSleeve(const Vec2& a, double tol)
+      : a_(a), inner_(tol * (1.0 - kEps)), outer_(tol * (1.0 + kEps)), tol_(tol) {}
+
+  void add(const Vec2& q) {
+    const Vec2 d = q - a_;
+    const double r = d.norm();
+    if (!std::isfinite(r)) {
+      unsure_ = true;
+      return;
+    }
+    max_r_ = std::max(max_r_, r);
+    inner_.add(d, r);
+    outer_.add(d, r);
+  }
+
+  /// +1: every sample added is within tol of the segment a-b; -1: one is not; 0: undecided.
+  int decide(const Vec2& b) const {
+    if (unsure_ || !(tol_ > 0.0) || !std::isfinite(tol_)) return 0;
+    const Vec2 d = b - a_;
+    const double len = d.norm();
+    if (!std::isfinite(len)) return 0;
+    // The rounding of the differences, angles and distances (a few ulp of the coordinates'
+    // magnitude) must stay far below the margin tol * eps.
+    const double magnitude = 1.0 + a_.cwiseAbs().maxCoeff() + std::max(max_r_, len);
+    if (!(magnitude * 1e4 * std::numeric_limits<double>::epsilon() < tol_ * kEps)) return 0;
+    if (outer_.any && !outer_.contains(d)) return -1;
+    if (!inner_.any) return 1;  // every sample within tol (1 - eps) of a
+    if (max_r_ <= len && inner_.contains(d)) return 1;
+    return 0;
+  }
+
+ private:
+  static constexpr double kEps = 1e-7;
+
+  struct Wedge {
+    explicit Wedge(double tol) : t(tol) {}
+    double t;
+    bool any = false;  // a sample farther than t from a was added
+    Vec2 ref = Vec2::Zero();  // unit direction of the first such sample; angles relative to it
+    double lo = 0.0, hi = 0.0;
+
+    double angle_of(const Vec2& d) const {
+      return std::atan2(ref.x() * d.y() - ref.y() * d.x(), ref.dot(d));
+    }
+    void add(const Vec2& d, double r) {
+      if (r <= t) return;  // within t of a: every segment from a passes it
+      const double w = std::asin(t / r);
+      if (!any) {
+        any = true;
+        ref = d / r;
+        lo = -w;
+        hi = w;
+        return;
+      }
+      // Every wedge has a half-angle below pi/2 and the first one is centred at 0, so inside
+      // (-pi/2, pi/2) these intervals of the line are the wedges on the circle.
+      const double phi = angle_of(d);
+      lo = std::max(lo, phi - w);
+      hi = std::min(hi, phi + w);
+    }
+    bool contains(const Vec2& d) const {
+      const double theta = angle_of(d);
+      return lo <= theta && theta <= hi;
+    }
+  };
+
+  Vec2 a_;
+  Wedge inner_, outer_;
+  double tol_;
+  bool unsure_ = false;
+  double max_r_ = 0.0;
+};
+
+}  // namespace
+
 std::vector<Waypoint> decimate_to_waypoints(std::span<const TrajectoryPoint> tr,
                                             std::span<const Obstacle> obstacles, double margin_m,
                                             double tolerance_m, double time_slack_s) {
@@ -776,12 +870,17 @@ std::vector<Waypoint> decimate_to_waypoints(std::span<const TrajectoryPoint> tr,
   auto wp = [&](std::size_t k) {
     return Waypoint{tr[k].position_ne_m, tr[k].t_s, tr[k].speed_mps};
   };
-  auto leg_ok = [&](std::size_t a, std::size_t b) {
+  auto within_tolerance = [&](std::size_t a, std::size_t b) {
     const Vec2& pa = tr[a].position_ne_m;
     const Vec2& pb = tr[b].position_ne_m;
     for (std::size_t k = a + 1; k < b; ++k) {
       if (detail::point_segment_distance(tr[k].position_ne_m, pa, pb) > tolerance_m) return false;
     }
+    return true;
+  };
+  auto clears_obstacles = [&](std::size_t a, std::size_t b) {
+    const Vec2& pa = tr[a].position_ne_m;
+    const Vec2& pb = tr[b].position_ne_m;
     for (const Obstacle& o : obstacles) {
       const Vec2 c0 = o.center_at(tr[a].t_s - (o.moving() ? time_slack_s : 0.0));
       const Vec2 c1 = o.center_at(tr[b].t_s + (o.moving() ? time_slack_s : 0.0));
@@ -793,8 +892,12 @@ std::vector<Waypoint> decimate_to_waypoints(std::span<const TrajectoryPoint> tr,
   std::size_t a = 0;
   while (a + 1 < tr.size()) {
     std::size_t best = a + 1;  // one segment: covered by the trajectory's own guard
+    LegSleeve sleeve(tr[a].position_ne_m, tolerance_m);
     for (std::size_t b = a + 2; b < tr.size(); ++b) {
-      if (!leg_ok(a, b)) break;
+      sleeve.add(tr[b - 1].position_ne_m);
+      const int decided = sleeve.decide(tr[b].position_ne_m);
+      const bool close = decided > 0 || (decided == 0 && within_tolerance(a, b));
+      if (!close || !clears_obstacles(a, b)) break;
       best = b;
     }
     out.push_back(wp(best));

@@ -10,7 +10,7 @@
 //  - rounded_transc_std calls libm's sin/cos/exp/log under a directed rounding mode, but libm
 //    does not promise a directed-rounded (or even correctly bounded) result in those modes.
 // OutwardRounding instead computes every bound in the default round-to-nearest mode and then
-// steps outward with std::nextafter. For + - * / and sqrt IEEE 754 guarantees the nearest result
+// steps outward by one ulp (next_up / next_down, equal to std::nextafter towards +-inf). For + - * / and sqrt IEEE 754 guarantees the nearest result
 // is within half an ulp, so one ulp outward is a bound. The transcendental functions carry no
 // such standard guarantee: glibc aims at a few ulp and its own test suite rejects errors above
 // 9 ulp ("Errors in Math Functions", glibc manual); published measurements of glibc's double
@@ -27,7 +27,9 @@
 
 #include <Eigen/Core>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <type_traits>
 
@@ -40,12 +42,24 @@ struct OutwardRounding {
 
   static constexpr int kTranscUlps = 10;
 
+  /// The next double towards +infinity: std::nextafter(v, +inf) for every input (NaN stays NaN,
+  /// +inf stays, -0 and +0 go to the smallest subnormal), by stepping the IEEE 754 bit pattern.
+  /// std::nextafter is an out-of-line libm call that also raises the floating-point exception
+  /// flags; this is inline, and an interval enclosure calls it for every bound it computes.
+  static double next_up(double v) {
+    if (std::isnan(v) || v == std::numeric_limits<double>::infinity()) return v;
+    if (v == 0.0) return std::numeric_limits<double>::denorm_min();
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    return std::bit_cast<double>(v > 0.0 ? bits + 1 : bits - 1);
+  }
+  /// std::nextafter(v, -inf), by symmetry.
+  static double next_down(double v) { return -next_up(-v); }
   static double down(double v, int ulps = 1) {
-    for (int i = 0; i < ulps; ++i) v = std::nextafter(v, -std::numeric_limits<double>::infinity());
+    for (int i = 0; i < ulps; ++i) v = next_down(v);
     return v;
   }
   static double up(double v, int ulps = 1) {
-    for (int i = 0; i < ulps; ++i) v = std::nextafter(v, std::numeric_limits<double>::infinity());
+    for (int i = 0; i < ulps; ++i) v = next_up(v);
     return v;
   }
   static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }

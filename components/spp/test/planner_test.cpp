@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -448,6 +449,86 @@ TEST(Waypoints, LegsStayWithinToleranceAndClearOfObstacles) {
   }
   const std::vector<Obstacle> none;
   EXPECT_EQ(decimate_to_waypoints(tr, none, 2.0, 60.0, 1.0).size(), 2u);  // one chord: 59 m sagitta
+}
+
+// The greedy decimation as specified (every leg's samples checked one by one): the reference
+// the planner's linear-time version must reproduce bit for bit.
+std::vector<Waypoint> reference_decimation(const std::vector<TrajectoryPoint>& tr,
+                                           const std::vector<Obstacle>& obstacles, double margin,
+                                           double tol, double slack) {
+  std::vector<Waypoint> out;
+  if (tr.empty()) return out;
+  const auto ok = [&](std::size_t a, std::size_t b) {
+    for (std::size_t k = a + 1; k < b; ++k)
+      if (detail::point_segment_distance(tr[k].position_ne_m, tr[a].position_ne_m, tr[b].position_ne_m) > tol) return false;
+    for (const Obstacle& o : obstacles) {
+      const Vec2 c0 = o.center_at(tr[a].t_s - (o.moving() ? slack : 0.0));
+      const Vec2 c1 = o.center_at(tr[b].t_s + (o.moving() ? slack : 0.0));
+      if (!(segment_segment_distance(tr[a].position_ne_m, tr[b].position_ne_m, c0, c1) >= o.radius_m + margin)) return false;
+    }
+    return true;
+  };
+  out.push_back({tr[0].position_ne_m, tr[0].t_s, tr[0].speed_mps});
+  std::size_t a = 0;
+  while (a + 1 < tr.size()) {
+    std::size_t best = a + 1;
+    for (std::size_t b = a + 2; b < tr.size() && ok(a, b); ++b) best = b;
+    out.push_back({tr[best].position_ne_m, tr[best].t_s, tr[best].speed_mps});
+    a = best;
+  }
+  return out;
+}
+
+TEST(Waypoints, TheLinearDecimationEqualsTheSampleBySampleOneBitForBit) {
+  // Random flights: straight stretches with noise, gentle and hard turns, reversals, repeated
+  // samples, far from the origin; tolerances from a decimetre to 60 m, with and without
+  // (moving) obstacles; and samples exactly on the tolerance.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  int trajectories = 0, waypoints = 0;
+  for (int n = 0; n < 400; ++n) {
+    std::vector<TrajectoryPoint> tr;
+    Vec2 p(u01(rng) < 0.2 ? 1e5 * u01(rng) : 0.0, 1000.0 * (u01(rng) - 0.5));
+    double chi = 6.3 * u01(rng), turn = 0.0;
+    const double step = u01(rng) < 0.1 ? 0.0 : 0.5 + 5.0 * u01(rng);
+    const double noise = u01(rng) < 0.5 ? 0.0 : 0.3 * u01(rng);
+    const int count = 50 + static_cast<int>(600 * u01(rng));
+    for (int k = 0; k < count; ++k) {
+      if (u01(rng) < 0.03) turn = (u01(rng) - 0.5) * (u01(rng) < 0.2 ? 1.5 : 0.08);
+      if (u01(rng) < 0.01) chi += std::numbers::pi;  // a reversal
+      chi += turn;
+      p += step * Vec2(std::cos(chi), std::sin(chi)) + noise * Vec2(u01(rng) - 0.5, u01(rng) - 0.5);
+      tr.push_back({0.1 * k, p, chi, 25.0, 0.0});
+    }
+    std::vector<Obstacle> obs;
+    if (n % 3 == 1) obs.push_back(obstacle(1, tr[tr.size() / 2].position_ne_m + Vec2(40.0, 0.0), 15.0));
+    if (n % 3 == 2) obs.push_back(obstacle(2, tr[tr.size() / 3].position_ne_m, 10.0, Vec2(3.0, -2.0)));
+    const double tol = std::pow(10.0, -1.0 + 2.8 * u01(rng));
+    const std::vector<Waypoint> fast = decimate_to_waypoints(tr, obs, 2.0, tol, 1.0);
+    const std::vector<Waypoint> ref = reference_decimation(tr, obs, 2.0, tol, 1.0);
+    ASSERT_EQ(fast.size(), ref.size()) << "trajectory " << n << ", tolerance " << tol;
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      ASSERT_EQ(fast[i].position_ne_m, ref[i].position_ne_m) << n << " " << i;
+      ASSERT_EQ(fast[i].t_s, ref[i].t_s) << n << " " << i;
+    }
+    ++trajectories;
+    waypoints += static_cast<int>(ref.size());
+  }
+  EXPECT_EQ(trajectories, 400);
+  EXPECT_GT(waypoints, 2000);  // the legs were cut often, not only at the ends
+
+  // A sample exactly at the tolerance from the chord, and one just beyond: kept, then cut.
+  const auto three = [](double offset) {
+    return std::vector<TrajectoryPoint>{{0.0, Vec2(0, 0), 0.0, 25.0, 0.0},
+                                        {0.1, Vec2(5, offset), 0.0, 25.0, 0.0},
+                                        {0.2, Vec2(10, 0), 0.0, 25.0, 0.0}};
+  };
+  EXPECT_EQ(decimate_to_waypoints(three(3.0), {}, 2.0, 3.0, 1.0).size(), 2u);
+  EXPECT_EQ(decimate_to_waypoints(three(std::nextafter(3.0, 4.0)), {}, 2.0, 3.0, 1.0).size(), 3u);
+  // A non-finite sample is left to the sample-by-sample test, as before.
+  std::vector<TrajectoryPoint> bad = three(1.0);
+  bad[1].position_ne_m.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(decimate_to_waypoints(bad, {}, 2.0, 3.0, 1.0).size(), reference_decimation(bad, {}, 2.0, 3.0, 1.0).size());
 }
 
 }  // namespace

@@ -15,12 +15,16 @@
 #include <Eigen/LU>
 #include <unsupported/Eigen/AutoDiff>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace ocp::aircraft {
 namespace {
@@ -652,6 +656,30 @@ TEST(Interval, OutwardRoundingEnclosesElementaryFunctions) {
     // ...and stay tight: a few ulps, not a loose bound.
     EXPECT_LE(width(sin(ia)), 1e-14 * (1.0 + std::abs(a)));  // argument reduction by 2 pi
     EXPECT_LE(width(exp(ia)), 1e-14 * std::exp(a) + 1e-300);
+  }
+}
+
+TEST(Interval, OneUlpStepsEqualNextafterBitForBit) {
+  // The enclosures' outward step must be exactly std::nextafter towards +-inf: specials, the
+  // subnormal and overflow edges, and random bit patterns of every exponent.
+  using OR = OutwardRounding;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const auto same = [](double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); };
+  std::vector<double> values{0.0, -0.0, kInf, -kInf, std::numeric_limits<double>::quiet_NaN(),
+                             std::numeric_limits<double>::denorm_min(), -std::numeric_limits<double>::denorm_min(),
+                             std::numeric_limits<double>::min(), -std::numeric_limits<double>::min(),
+                             std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 1.0, -1.0};
+  std::mt19937_64 rng(5);
+  for (int n = 0; n < 200000; ++n) values.push_back(std::bit_cast<double>(rng()));
+  for (const double v : values) {
+    const double up = std::nextafter(v, kInf), down = std::nextafter(v, -kInf);
+    if (std::isnan(v)) {
+      ASSERT_TRUE(std::isnan(OR::next_up(v)) && std::isnan(OR::next_down(v)));
+      continue;
+    }
+    ASSERT_TRUE(same(OR::next_up(v), up)) << std::hexfloat << v;
+    ASSERT_TRUE(same(OR::next_down(v), down)) << std::hexfloat << v;
+    ASSERT_TRUE(same(OR::up(v, 3), std::nextafter(std::nextafter(up, kInf), kInf))) << std::hexfloat << v;
   }
 }
 
