@@ -477,6 +477,19 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
   r.best = -1;
   r.accepted = r.rejected_obstacle = r.rejected_no_sink = r.rejected_stagnation = 0;
 
+  auto count = [&r](const PathOption& opt) {
+    switch (opt.status) {
+      case OptionStatus::kAccepted: ++r.accepted; break;
+      case OptionStatus::kEntersObstacle: ++r.rejected_obstacle; break;
+      case OptionStatus::kNoSink: ++r.rejected_no_sink; break;
+      case OptionStatus::kStagnation: ++r.rejected_stagnation; break;
+    }
+  };
+  // Without any circle the field is the sink's alone, whatever the circulation (the planner's
+  // vortex sits at a circle's centre, README.md "C is a pure scale"): the options of the first
+  // circulation are those of every other one, copied instead of integrated again.
+  bool have_circle_free = false;
+  std::size_t circle_free_begin = 0, circle_free_end = 0;
   for (double gamma : o.circulation_ratios) {
     for (int with_virtual = 0; with_virtual <= (virtual_circle != nullptr ? 1 : 0); ++with_virtual) {
       // The field of this circulation, with (eq. 36) or without the virtual circle.
@@ -488,6 +501,16 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
         vcm.t_ref_s = t_now_s;
         circles_.push_back(vcm);
       }
+      if (circles_.empty() && have_circle_free) {
+        r.options.reserve(r.options.size() + (circle_free_end - circle_free_begin));
+        for (std::size_t i = circle_free_begin; i < circle_free_end; ++i) {
+          r.options.push_back(r.options[i]);
+          r.options.back().circulation_ratio = gamma;
+          count(r.options.back());
+        }
+        continue;
+      }
+      const std::size_t round_begin = r.options.size();
       field_.reset(sink, o.strength_c, gamma, circles_, images, o.moving_time_quantum_s);
 
       for (const LeadIn& lead : o.lead_ins) {
@@ -658,12 +681,12 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
                 : 0.0;
         opt.cost = len / direct + o.curvature_weight * std::max(0.0, kmax * rmin - 1.0) +
                    o.clearance_weight * clearance_term;
-        switch (opt.status) {
-          case OptionStatus::kAccepted: ++r.accepted; break;
-          case OptionStatus::kEntersObstacle: ++r.rejected_obstacle; break;
-          case OptionStatus::kNoSink: ++r.rejected_no_sink; break;
-          case OptionStatus::kStagnation: ++r.rejected_stagnation; break;
-        }
+        count(opt);
+      }
+      if (circles_.empty()) {
+        have_circle_free = true;
+        circle_free_begin = round_begin;
+        circle_free_end = r.options.size();
       }
     }
   }

@@ -451,6 +451,38 @@ TEST(Waypoints, LegsStayWithinToleranceAndClearOfObstacles) {
   EXPECT_EQ(decimate_to_waypoints(tr, none, 2.0, 60.0, 1.0).size(), 2u);  // one chord: 59 m sagitta
 }
 
+TEST(Planner, WithoutObstaclesEveryCirculationGivesTheOptionsItWouldAlone) {
+  // No circle: the circulation has nothing to act on, and the options of every circulation are
+  // those of the first. Each must equal what a planner with that one circulation integrates.
+  const UavState uav = uav_at(Vec2(10, -20), 0.7);
+  const Goal goal = Goal::point(Vec2(1500, 400));
+  Planner all;
+  const PlanResult r = all.plan(uav, goal, {}, 3.0);
+  ASSERT_EQ(r.status, PlanStatus::kOk);
+  const std::vector<double> gammas = PlannerOptions{}.circulation_ratios;
+  ASSERT_EQ(r.options.size(), gammas.size() * default_lead_ins().size());
+  std::size_t i = 0;
+  int accepted = 0;
+  for (const double gamma : gammas) {
+    PlannerOptions o;
+    o.circulation_ratios = {gamma};
+    Planner one(o);
+    const PlanResult q = one.plan(uav, goal, {}, 3.0);
+    accepted += q.accepted;
+    for (const PathOption& opt : q.options) {
+      ASSERT_LT(i, r.options.size());
+      const PathOption& c = r.options[i++];
+      EXPECT_EQ(c.circulation_ratio, gamma);
+      EXPECT_EQ(c.status, opt.status);
+      EXPECT_EQ(c.cost, opt.cost);
+      ASSERT_EQ(c.points.size(), opt.points.size());
+      for (std::size_t k = 0; k < c.points.size(); ++k) ASSERT_EQ(c.points[k], opt.points[k]);
+    }
+  }
+  EXPECT_EQ(i, r.options.size());
+  EXPECT_EQ(r.accepted, accepted);
+}
+
 // The greedy decimation as specified (every leg's samples checked one by one): the reference
 // the planner's linear-time version must reproduce bit for bit.
 std::vector<Waypoint> reference_decimation(const std::vector<TrajectoryPoint>& tr,
