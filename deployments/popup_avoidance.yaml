@@ -76,6 +76,7 @@ components:
       goal: {north_m: 3000, east_m: 0}
       min_turn_radius_m: 70
       safety_margin_m: 10
+      integration_max_step_m: 40     # the plan reaches 3 km: longer steps where it runs straight
       altitude_m: 100
     ports:
       state: /sim/state

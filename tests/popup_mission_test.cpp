@@ -304,10 +304,12 @@ TEST(PopupAvoidance, AfterAnAileronFailureTheAdaptedNmpcAvoidsTheObstacle) {
   const int n = env_int("OCP_POPUP_FAILURE_SEEDS", 1), first = env_int("OCP_POPUP_FIRST_SEED", 1);
   int avoided = 0;
   for (int seed = first; seed < first + n; ++seed) {
-    const RunResult ra = run_deployment(file, 32, {"seed=" + std::to_string(seed)}, "popup_failure.txt");
+    std::vector<std::string> sets{"seed=" + std::to_string(seed)};
+    if (const char* extra = std::getenv("OCP_POPUP_SET")) sets.push_back(extra);  // exploring
+    const RunResult ra = run_deployment(file, 32, sets, "popup_failure.txt");
     const PopupRun a = popup_run(ra);
-    const RunResult rb = run_deployment(file, 32, {"seed=" + std::to_string(seed), "components.nmpc.params.adapt_derivatives=[]"},
-                                        "popup_failure_fixed.txt");
+    sets.push_back("components.nmpc.params.adapt_derivatives=[]");
+    const RunResult rb = run_deployment(file, 32, sets, "popup_failure_fixed.txt");
     const PopupRun b = popup_run(rb);
     print("failure, adapted", seed, a);
     print("failure, not adapted", seed, b);

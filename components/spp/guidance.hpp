@@ -52,6 +52,10 @@ struct SppParams {
     v("pursuit_virtual_obstacle", o.pursuit_virtual_obstacle, {.description = "eq. (36): a circle of radius R_min beside the UAV"});
     v("circulation_ratios", o.circulation_ratios, {.description = "per obstacle; options = 20 lead-ins x these (100 by default)"});
     v("turn_hysteresis", o.turn_hysteresis, {.min = 0.0, .description = "added to the cost of options whose first turn goes the other way than the last plan's (0: off)"});
+    v("integration_step_m", o.integration_step_m, {.unit = "m", .min = 0.1, .max = 1000.0, .description = "the options' RK4 step (halved where they turn)"});
+    v("integration_max_step_m", o.integration_max_step_m, {.unit = "m", .min = 0.1, .max = 1000.0,
+                                                           .description = "above integration_step_m: where a step turns less than an eighth of max_turn_rad the next may double, up to this "
+                                                                          "(a long plan's far field costs fewer steps)"});
     v("waypoint_tolerance_m", o.waypoint_tolerance_m, {.unit = "m", .min = 0.1});
     v("run_through_m", run_through_m, {.unit = "m", .min = 0.0, .description = "a way point this far beyond the goal, on the last leg's line: the flight computer flies "
                                                                              "through the goal instead of starting its end-of-plan loiter there (its acceptance radius before it)"});

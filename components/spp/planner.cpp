@@ -95,6 +95,7 @@ void validate(const PlannerOptions& o) {
   positive("min_turn_radius_m", o.min_turn_radius_m);
   positive("output_dt_s", o.output_dt_s);
   positive("integration_step_m", o.integration_step_m);
+  positive("integration_max_step_m", o.integration_max_step_m);
   positive("strength_c", o.strength_c);
   if (!(o.turn_hysteresis >= 0.0 && std::isfinite(o.turn_hysteresis))) {
     bad("turn_hysteresis", o.turn_hysteresis, "a finite value >= 0");
@@ -470,6 +471,7 @@ void Planner::plan_round(const UavState& uav, const Vec2& sink, std::span<const 
   so.capture_radius_m = std::max(o.capture_radius_m, h_out);
   so.max_length_m = o.max_length_factor * (sink - start).norm() + 2.0 * std::numbers::pi * rmin;
   so.max_turn_rad = o.max_turn_rad;
+  so.max_step_m = o.integration_max_step_m;
   so.max_halvings = o.max_halvings;
   const double direct = std::max((sink - start).norm(), 1e-9);
 

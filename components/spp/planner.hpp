@@ -123,6 +123,8 @@ struct PlannerOptions {
   double moving_time_quantum_s = 0.2;  // moving obstacles' field snapshots per 0.2 s
                                        // (MovingField; the guard uses exact positions)
   double max_turn_rad = 0.2;         // RK4 sub-steps while a step turns more than this
+  double integration_max_step_m = 10.0;  // > integration_step_m: longer RK4 steps (doubling up
+                                          // to this) where an option is nearly straight
   int max_halvings = 8;
   // --- scoring: cost = L / L_direct + w_k max(0, kappa_max R_min - 1)
   //                    + w_c max(0, 1 - clearance / desired_clearance_m); the least cost wins

@@ -254,6 +254,9 @@ class SppComponent final : public Component {
       m.waypoints().push_back(w);
     }
     m.current(static_cast<std::uint16_t>(std::min(current, n - 1)));
+    // Every list is decided from the newest state (the plan, the guide's advance, terminal
+    // guidance, the go-around): its stamp is the list's basis.
+    if (const msg::VehicleState* s = state_.latest()) m.basis_stamp_ns(s->header().stamp_ns());
     waypoints_.publish(m);
   }
 

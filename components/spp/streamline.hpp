@@ -189,6 +189,9 @@ struct StreamlineOptions {
   double capture_radius_m = 5.0; // the path ends when a step passes this close to the sink
   double max_length_m = 5000.0;  // gives up beyond this (StreamlineEnd::kMaxLength)
   double max_turn_rad = 0.2;     // an RK4 step is halved while its direction turns more than this
+  double max_step_m = 0.0;       // > step_m: where a step turns less than max_turn_rad / 8, the
+                                 // next may double, up to this (far from obstacles the flow is
+                                 // nearly straight); <= step_m: never above step_m
   int max_halvings = 8;          // smallest step: step_m / 2^8
   StreamlineMethod method = StreamlineMethod::kRk4;
 };
@@ -305,6 +308,9 @@ void integrate_streamline(MovingField& field, const Vec2& start, double t0_s, do
   out.directions.push_back(k1);
   out.s_m.push_back(0.0);
   const double cos_max = std::cos(options.max_turn_rad);
+  const double cos_grow = std::cos(0.125 * options.max_turn_rad);
+  const double h_max = std::max(options.step_m, options.max_step_m);
+  double c_step = 1.0;  // the last accepted RK4 step's k1 . k4
   double h = options.step_m;
   const double h_min = options.step_m / static_cast<double>(1 << options.max_halvings);
   while (s < options.max_length_m) {
@@ -328,6 +334,7 @@ void integrate_streamline(MovingField& field, const Vec2& start, double t0_s, do
         ++out.halvings;
         continue;
       }
+      c_step = c;
       if (c < 0.0) {
         // Reversal within the finest step: a stagnation point (e.g. the rear one on a circle,
         // reached along the wall), where the unit direction has no limit.
@@ -372,7 +379,11 @@ void integrate_streamline(MovingField& field, const Vec2& start, double t0_s, do
     k1 = kq;
     s = sq;
     out.length_m = s;
-    h = std::min(options.step_m, 2.0 * std::max(h, hs));  // grow back after a halving
+    if (c_step > cos_grow && hs >= h) {
+      h = std::min(h_max, 2.0 * h);  // nearly straight: longer steps, up to max_step_m
+    } else {
+      h = std::min(options.step_m, 2.0 * std::max(h, hs));  // grow back after a halving
+    }
   }
   out.end = StreamlineEnd::kMaxLength;
 }

@@ -46,19 +46,19 @@ struct OutwardRounding {
   /// +inf stays, -0 and +0 go to the smallest subnormal), by stepping the IEEE 754 bit pattern.
   /// std::nextafter is an out-of-line libm call that also raises the floating-point exception
   /// flags; this is inline, and an interval enclosure calls it for every bound it computes.
-  static double next_up(double v) {
+  [[gnu::always_inline]] static double next_up(double v) {
     if (std::isnan(v) || v == std::numeric_limits<double>::infinity()) return v;
     if (v == 0.0) return std::numeric_limits<double>::denorm_min();
     const auto bits = std::bit_cast<std::uint64_t>(v);
     return std::bit_cast<double>(v > 0.0 ? bits + 1 : bits - 1);
   }
   /// std::nextafter(v, -inf), by symmetry.
-  static double next_down(double v) { return -next_up(-v); }
-  static double down(double v, int ulps = 1) {
+  [[gnu::always_inline]] static double next_down(double v) { return -next_up(-v); }
+  [[gnu::always_inline]] static double down(double v, int ulps = 1) {
     for (int i = 0; i < ulps; ++i) v = next_down(v);
     return v;
   }
-  static double up(double v, int ulps = 1) {
+  [[gnu::always_inline]] static double up(double v, int ulps = 1) {
     for (int i = 0; i < ulps; ++i) v = next_up(v);
     return v;
   }

@@ -194,6 +194,7 @@ struct Offsets {
   std::vector<double> per_line;  // max normal offset of each streamline [m], sorted
   int reached = 0;
   int total = 0;
+  long nodes = 0;  // the integration's nodes over every streamline
   double median() const { return per_line[per_line.size() / 2]; }
   double max() const { return per_line.back(); }
 };
@@ -201,7 +202,7 @@ struct Offsets {
 /// Normal offsets (psi drift / |v|) of 96 streamlines started across the drift cases. halvings
 /// = 0: fixed-step RK4 (no adaptivity, no shrinking steps near the sink), and only the part of
 /// each streamline farther than away_m from the sink is measured.
-Offsets psi_offsets(double h, StreamlineMethod method, int halvings, double away_m) {
+Offsets psi_offsets(double h, StreamlineMethod method, int halvings, double away_m, double max_step_m = 0.0) {
   Offsets o;
   for (const DriftCase& dc : drift_cases()) {
     MovingField field = static_field(dc.goal, 1.0, dc.gamma, dc.circles);
@@ -210,11 +211,13 @@ Offsets psi_offsets(double h, StreamlineMethod method, int halvings, double away
     so.method = method;
     so.max_halvings = halvings;
     so.max_length_m = 6000.0;
+    so.max_step_m = max_step_m;
     Streamline line;
     for (int i = 0; i < 24; ++i) {
       const Vec2 start(-150.0 + 7.3 * i, -260.0 + 23.1 * i);
       integrate_streamline(field, start, 0.0, 25.0, so, line);
       ++o.total;
+      o.nodes += static_cast<long>(line.points.size());
       if (line.end != StreamlineEnd::kReachedSink) continue;
       ++o.reached;
       // Up to the node before the sink (psi is singular at the sink itself).
@@ -257,6 +260,21 @@ TEST(Streamline, PsiIsConstantAlongEveryIntegratedStreamlineAtThePlannersStep) {
   EXPECT_EQ(o.reached, o.total);
   EXPECT_LT(o.median(), 1e-3);
   EXPECT_LT(o.max(), 2e-2);
+}
+
+TEST(Streamline, LongStepsWhereTheStreamlineRunsStraightKeepPsiWithinCentimetres) {
+  // integration_max_step_m: steps double up to 40 m where a step turns less than an eighth of
+  // max_turn_rad. Measured: median 1.3e-3 m, max 3.0e-2 m (against 7.7e-5 and 5.0e-3 at a fixed
+  // 10 m) on 61 % of the nodes: centimetres over kilometres, far below a safety margin, which the
+  // guard checks on every chord anyway.
+  const Offsets fine = psi_offsets(10.0, StreamlineMethod::kRk4, 8, 0.0);
+  const Offsets coarse = psi_offsets(10.0, StreamlineMethod::kRk4, 8, 0.0, 40.0);
+  std::printf("steps up to 40 m: normal offset median %.2e m, max %.2e m; %ld nodes against %ld\n",
+              coarse.median(), coarse.max(), coarse.nodes, fine.nodes);
+  EXPECT_EQ(coarse.reached, coarse.total);
+  EXPECT_LT(coarse.median(), 3e-3);
+  EXPECT_LT(coarse.max(), 6e-2);
+  EXPECT_LT(coarse.nodes, fine.nodes * 7 / 10);
 }
 
 TEST(Streamline, Eq30EulerRecursionConvergesAtFirstOrder) {
