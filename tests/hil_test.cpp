@@ -48,10 +48,27 @@ std::vector<Sample> statuses(const std::vector<TraceLine>& trace) {
   return out;
 }
 
+/// A counter of the run summary ("<instance> counters: ... name=value ..."), -1 when absent.
+long long summary_counter(const std::string& out, const std::string& instance, const std::string& name) {
+  std::smatch m;
+  const std::regex re(instance + " counters:[^\\n]*[ ]" + name + "=(-?[0-9]+)");
+  return std::regex_search(out, m, re) ? std::stoll(m[1]) : -1;
+}
+
 TEST(Hil, TheSppFliesTheVehicleOverMavlinkInTheExternalMode) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/hil_waypoint_flight.yaml";
   const std::string trace = temp_path("hil.trace");
-  ASSERT_EQ(run({"launch", file, "--stop-after", "10", "--trace", trace, "-q"}, temp_path("hil.out")), 0) << slurp(temp_path("hil.out"));
+  ASSERT_EQ(run({"launch", file, "--stop-after", "10", "--trace", trace}, temp_path("hil.out")), 0) << slurp(temp_path("hil.out"));
+  // End-to-end latency (telemetry sample -> bridge -> SPP -> bridge -> endpoint), measured on
+  // this machine's clock: reported, with its samples, not bounded here (wall clock).
+  const std::string out = slurp(temp_path("hil.out"));
+  const long long samples = summary_counter(out, "endpoint", "latency_samples"), p50 = summary_counter(out, "endpoint", "latency_p50_ms"),
+                  p99 = summary_counter(out, "endpoint", "latency_p99_ms"), worst = summary_counter(out, "endpoint", "latency_max_ms");
+  std::printf("real-time HIL end-to-end latency: %lld samples, p50 %lld ms, p99 %lld ms, max %lld ms\n", samples, p50, p99, worst);
+  EXPECT_GE(samples, 5) << out;  // one per plan (1 Hz) and per way point advanced
+  EXPECT_GE(p50, 0);
+  EXPECT_LE(p50, p99);
+  EXPECT_LE(p99, worst);
   const auto vehicle = read_trace(trace + ".vehicle");
   const auto payload = read_trace(trace + ".payload");
   const auto st = statuses(vehicle);
@@ -257,7 +274,7 @@ TEST(Hil, InLockstepTheLinkIsBitIdenticalInAnyPlacementAndFliesTheMissionWithout
                                          std::tuple{std::string("hil_waypoint_flight_lockstep"), multi, false},
                                          std::tuple{std::string("hil_waypoint_flight_lockstep"), again, false},
                                          std::tuple{std::string("hil_waypoint_flight_dds"), dds, false}}) {
-    std::vector<std::string> args{"launch", dir + file + ".yaml", "--domain", "62", "--trace", trace, "-q"};
+    std::vector<std::string> args{"launch", dir + file + ".yaml", "--domain", "62", "--trace", trace};
     if (one) args.push_back("--single-process");
     ASSERT_EQ(run(args, trace + ".out"), 0) << slurp(trace + ".out");
   }
@@ -312,6 +329,18 @@ TEST(Hil, InLockstepTheLinkIsBitIdenticalInAnyPlacementAndFliesTheMissionWithout
   EXPECT_LT(worst, 60.0);
   EXPECT_LT(worst_h, 5.0);
   EXPECT_LT(waypoint_gap, 10.0);
+  // End-to-end latency in logical time: the same in every placement; one sample per way point
+  // list decided from a new state. Its hops: the state to the endpoint's 50 Hz cycle, a tick
+  // to the bridge's, a tick to the SPP, the list to the bridge, a tick back to the endpoint.
+  const std::string out_one = slurp(single + ".out"), out_two = slurp(multi + ".out");
+  const long long samples = summary_counter(out_two, "endpoint", "latency_samples"), p50 = summary_counter(out_two, "endpoint", "latency_p50_ms"),
+                  p99 = summary_counter(out_two, "endpoint", "latency_p99_ms"), slowest = summary_counter(out_two, "endpoint", "latency_max_ms");
+  std::printf("lockstep HIL end-to-end latency: %lld samples, p50 %lld ms, p99 %lld ms, max %lld ms\n", samples, p50, p99, slowest);
+  EXPECT_GE(samples, 38);  // the 1 Hz plans of 40 s at least
+  EXPECT_GE(p50, 50);      // five hops of at least a tick, two 50 Hz cycles
+  EXPECT_LE(slowest, 200);
+  for (const char* c : {"latency_samples", "latency_p50_ms", "latency_p99_ms", "latency_max_ms"})
+    EXPECT_EQ(summary_counter(out_one, "endpoint", c), summary_counter(out_two, "endpoint", c)) << c;
 }
 
 }  // namespace

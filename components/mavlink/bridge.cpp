@@ -37,6 +37,7 @@ void Bridge::receive(const Frame& f, double t_s) {
       break;
     case 32:  // LOCAL_POSITION_NED
       telemetry_.position_t_s = t_s;
+      telemetry_.position_boot_ms = static_cast<std::uint32_t>(m.get_uint("time_boot_ms"));
       telemetry_.north = m.get("x"), telemetry_.east = m.get("y"), telemetry_.down = m.get("z");
       telemetry_.v_north = m.get("vx"), telemetry_.v_east = m.get("vy"), telemetry_.v_down = m.get("vz");
       break;
@@ -45,9 +46,10 @@ void Bridge::receive(const Frame& f, double t_s) {
   }
 }
 
-void Bridge::set_target(double north_m, double east_m, double up_m, double t_s) {
+void Bridge::set_target(double north_m, double east_m, double up_m, double t_s, std::uint32_t basis_ms) {
   if (!std::isfinite(north_m) || !std::isfinite(east_m) || !std::isfinite(up_m) || !std::isfinite(t_s)) return;
   target_ = std::array<double, 4>{north_m, east_m, up_m, t_s};
+  target_basis_ms_ = basis_ms;
 }
 
 bool Bridge::external_mode() const {
@@ -60,7 +62,7 @@ Message Bridge::setpoint() const {
   const auto& [north, east, up, t] = *target_;
   if (p_.autopilot == BridgeParams::Autopilot::kPx4) {
     Message m(*find("SET_POSITION_TARGET_LOCAL_NED"));
-    m.set_uint("time_boot_ms", static_cast<std::uint64_t>(std::max(0.0, 1e3 * t)));
+    m.set_uint("time_boot_ms", target_basis_ms_);  // the telemetry it was computed from (0: unknown)
     m.set_uint("target_system", static_cast<std::uint64_t>(p_.target_system));
     m.set_uint("target_component", static_cast<std::uint64_t>(p_.target_component));
     m.set_uint("coordinate_frame", kFrameLocalNed);

@@ -62,6 +62,7 @@ struct Telemetry {
   double attitude_t_s = std::numeric_limits<double>::quiet_NaN();
   double roll = 0, pitch = 0, yaw = 0, p = 0, q = 0, r = 0;
   double position_t_s = std::numeric_limits<double>::quiet_NaN();
+  std::uint32_t position_boot_ms = 0;  ///< the autopilot's sample time of the position (its time_boot_ms)
   double north = 0, east = 0, down = 0, v_north = 0, v_east = 0, v_down = 0;
   std::optional<std::uint32_t> custom_mode;  ///< the autopilot's, from its heartbeat
   std::uint8_t base_mode = 0;
@@ -77,8 +78,10 @@ class Bridge {
 
   /// A frame from the autopilot at time t.
   void receive(const Frame& f, double t_s);
-  /// The payload's position target (north, east, up in the local frame) as of t.
-  void set_target(double north_m, double east_m, double up_m, double t_s);
+  /// The payload's position target (north, east, up in the local frame) as of t, computed from
+  /// the autopilot's telemetry sampled at basis_ms (its time_boot_ms; 0: not known). The
+  /// setpoint carries basis_ms as its time_boot_ms: the autopilot's end-to-end latency.
+  void set_target(double north_m, double east_m, double up_m, double t_s, std::uint32_t basis_ms = 0);
   /// The messages due at t (heartbeat, setpoint, mode request), in order.
   std::vector<Message> due(double t_s);
   /// Frames of them, sequence numbers counted.
@@ -100,6 +103,7 @@ class Bridge {
   BridgeCounts counts_;
   double last_rx_s_ = std::numeric_limits<double>::quiet_NaN();
   std::optional<std::array<double, 4>> target_;  ///< north, east, up, time
+  std::uint32_t target_basis_ms_ = 0;
   double next_heartbeat_s_ = 0.0, next_setpoint_s_ = 0.0, next_mode_request_s_ = 0.0;
   double stream_since_s_ = std::numeric_limits<double>::quiet_NaN();
   std::uint8_t seq_ = 0;

@@ -13,10 +13,13 @@
 #include <ocp/msg/vehicle_traits.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace ocp::mavlink {
 
@@ -54,7 +57,7 @@ class MavlinkBridgeComponent final : public Component {
       const msg::Waypoints& w = *waypoints_.latest();
       const std::size_t i = std::min<std::size_t>(w.current(), w.waypoints().size() - 1);
       const auto& p = w.waypoints()[i].position_m();
-      bridge_->set_target(p[0], p[1], p[2], t);
+      bridge_->set_target(p[0], p[1], p[2], t, basis_ms(w.basis_stamp_ns()));
     }
     publish_state();
     for (const auto& f : bridge_->frames_due(t)) link_->send(f);
@@ -88,6 +91,19 @@ class MavlinkBridgeComponent final : public Component {
     s.p_radps(m.p), s.q_radps(m.q), s.r_radps(m.r);
     s.x_m(m.north), s.y_m(m.east), s.h_m(-m.down);
     state_.publish(s);
+    // Which telemetry this state is (its stamp, set by publish): a planner's way points name the
+    // state they were decided from, the setpoint then names the autopilot's sample time.
+    published_.push_back({s.header().stamp_ns(), m.position_boot_ms});
+    if (published_.size() > 256) published_.pop_front();
+  }
+
+  /// The autopilot's sample time of the state published with this stamp (0: not one of ours,
+  /// or too old).
+  std::uint32_t basis_ms(std::int64_t stamp_ns) const {
+    if (stamp_ns == 0) return 0;
+    for (auto it = published_.rbegin(); it != published_.rend(); ++it)
+      if (it->first == stamp_ns) return it->second;
+    return 0;
   }
 
   ComponentContext ctx_;  // a copy: the constructor's argument does not outlive construction
@@ -99,6 +115,7 @@ class MavlinkBridgeComponent final : public Component {
   Parser parser_;
   bool was_alive_ = false;
   double published_attitude_s_ = std::nan(""), published_position_s_ = std::nan("");
+  std::deque<std::pair<std::int64_t, std::uint32_t>> published_;  // (state stamp, autopilot time_boot_ms)
 };
 
 }  // namespace ocp::mavlink

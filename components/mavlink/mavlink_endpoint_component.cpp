@@ -40,7 +40,9 @@ class MavlinkEndpointComponent final : public Component {
         waypoints_(ctx.output<msg::Waypoints>("waypoints", {.description = "the payload's setpoint as a way point stream (the flight computer's external mode)"})),
         commands_(ctx.output<msg::GroundCommand>("commands", {.description = "loiter on a failsafe, external mode on resumption (the flight computer's ground input)"})),
         failsafes_(ctx.counter("failsafes")), resumptions_(ctx.counter("resumptions")), received_(ctx.counter("received")),
-        bad_crc_(ctx.counter("bad_crc")) {
+        bad_crc_(ctx.counter("bad_crc")), latency_samples_(ctx.counter("latency_samples")),
+        latency_p50_(ctx.counter("latency_p50_ms")), latency_p99_(ctx.counter("latency_p99_ms")),
+        latency_max_(ctx.counter("latency_max_ms")) {
     VehicleLinkParams lp;
     ctx.params("", lp);
     ctx.params("", ep_);
@@ -71,6 +73,7 @@ class MavlinkEndpointComponent final : public Component {
       r.v_north = V * std::cos(s->psi_rad()), r.v_east = V * std::sin(s->psi_rad());  // air-relative: the state has no ground velocity
       r.roll = s->phi_rad(), r.pitch = s->theta_rad(), r.yaw = s->psi_rad();
       r.p = s->p_radps(), r.q = s->q_radps(), r.r = s->r_radps();
+      r.sample_t_s = to_seconds(s->header().stamp_ns());
     }
     for (const auto& f : link_->step(t, r)) datagrams_->send(f);
     for (const VehicleLink::Transition& x : link_->take_transitions()) transition(x);
@@ -84,6 +87,13 @@ class MavlinkEndpointComponent final : public Component {
       waypoints_.publish(w);
     }
     bad_crc_.set(static_cast<std::int64_t>(parser_.counts().bad_crc));
+    const LatencyStats& l = link_->latency();
+    if (static_cast<std::int64_t>(l.count()) != latency_samples_.value()) {
+      latency_samples_.set(static_cast<std::int64_t>(l.count()));
+      latency_p50_.set(l.quantile(0.5));
+      latency_p99_.set(l.quantile(0.99));
+      latency_max_.set(l.max());
+    }
   }
 
   void transition(const VehicleLink::Transition& x) {
@@ -110,6 +120,7 @@ class MavlinkEndpointComponent final : public Component {
   Output<msg::Waypoints> waypoints_;
   Output<msg::GroundCommand> commands_;
   Counter failsafes_, resumptions_, received_, bad_crc_;
+  Counter latency_samples_, latency_p50_, latency_p99_, latency_max_;  // end-to-end, see LatencyStats
   EndpointParams ep_;
   std::optional<VehicleLink> link_;
   std::optional<DatagramLink> datagrams_;

@@ -1,6 +1,9 @@
 // The vehicle side of the autopilot link (vehicle_link.hpp).
 #include "vehicle_link.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace ocp::mavlink {
 
 namespace {
@@ -11,6 +14,26 @@ constexpr std::uint32_t kPx4AutoLoiter = (4u << 16) | (3u << 24);  // main mode 
 constexpr std::uint8_t kResultAccepted = 0, kResultTemporarilyRejected = 1;
 
 }  // namespace
+
+void LatencyStats::add(std::int64_t ms) {
+  if (bins_.empty()) bins_.assign(static_cast<std::size_t>(kBins), 0);
+  const std::int64_t b = std::clamp<std::int64_t>(ms, 0, kBins - 1);
+  ++bins_[static_cast<std::size_t>(b)];
+  max_ = count_ == 0 ? ms : std::max(max_, ms);
+  ++count_;
+}
+
+std::int64_t LatencyStats::quantile(double q) const {
+  if (count_ == 0) return -1;
+  // The smallest bin with at least ceil(q n) samples at or below it (q = 1: the largest).
+  const auto rank = static_cast<std::uint64_t>(std::max(1.0, std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(count_))));
+  std::uint64_t seen = 0;
+  for (std::int64_t b = 0; b < kBins; ++b) {
+    seen += bins_[static_cast<std::size_t>(b)];
+    if (seen >= rank) return b;
+  }
+  return kBins - 1;
+}
 
 const char* to_string(VehicleLink::Mode m) {
   switch (m) {
@@ -42,6 +65,14 @@ void VehicleLink::receive(const Frame& f, double t_s) {
     if (!std::isfinite(n) || !std::isfinite(e) || !std::isfinite(up)) return;
     if (!target_ || t_s - (*target_)[3] > p_.max_setpoint_gap_s) stream_since_s_ = t_s;
     target_ = std::array<double, 4>{n, e, up, t_s};
+    // time_boot_ms: the sample time of our telemetry the setpoint was computed from (0: the
+    // payload did not say). Each basis counts once: the stream repeats a setpoint until the
+    // next one.
+    const std::uint64_t basis = m.get_uint("time_boot_ms");
+    if (basis > last_basis_ms_ && static_cast<double>(basis) <= 1e3 * t_s + 1.0) {
+      last_basis_ms_ = basis;
+      latency_.add(std::llround(1e3 * t_s - static_cast<double>(basis)));
+    }
   } else if (m.id() == 76 && m.get_uint("command") == kCmdDoSetMode) {
     const bool wants_external = static_cast<std::uint32_t>(m.get("param2")) == kPx4MainOffboard;
     const bool streaming = target_ && t_s - (*target_)[3] <= p_.max_setpoint_gap_s && t_s - stream_since_s_ >= p_.min_stream_s;
@@ -79,7 +110,10 @@ std::vector<std::vector<std::uint8_t>> VehicleLink::step(double t_s, const Vehic
     next_heartbeat_s_ = t_s + 1.0 / p_.heartbeat_rate_hz - 1e-9;
   }
   if (t_s >= next_telemetry_s_) {
-    const auto ms = static_cast<std::uint64_t>(std::max(0.0, 1e3 * t_s));
+    // Stamped with the state's sample time (truncated to ms: a latency measured from it is
+    // never below the true one).
+    const double sampled = std::isfinite(state.sample_t_s) ? state.sample_t_s : t_s;
+    const auto ms = static_cast<std::uint64_t>(std::max(0.0, std::floor(1e3 * sampled + 1e-6)));
     Message att(*find("ATTITUDE"));
     att.set_uint("time_boot_ms", ms);
     att.set("roll", state.roll), att.set("pitch", state.pitch), att.set("yaw", state.yaw);

@@ -48,6 +48,25 @@ struct VehicleLinkParams {
 struct VehicleReport {
   double north = 0, east = 0, down = 0, v_north = 0, v_east = 0, v_down = 0;
   double roll = 0, pitch = 0, yaw = 0, p = 0, q = 0, r = 0;
+  double sample_t_s = std::numeric_limits<double>::quiet_NaN();  ///< when it was sampled (NaN: now)
+};
+
+/// End-to-end latency of the payload's loop as the vehicle sees it (whole milliseconds): from
+/// the sample time of the telemetry a setpoint was computed from (the setpoint's time_boot_ms,
+/// which the bridge sets to it) to the setpoint's arrival, once per new basis.
+class LatencyStats {
+ public:
+  void add(std::int64_t ms);
+  std::uint64_t count() const { return count_; }
+  /// The q-quantile (0..1) of every sample so far, -1 before the first.
+  std::int64_t quantile(double q) const;
+  std::int64_t max() const { return count_ > 0 ? max_ : -1; }
+
+ private:
+  static constexpr std::int64_t kBins = 60000;  // 1 ms bins to 60 s; beyond: the last bin
+  std::vector<std::uint64_t> bins_;
+  std::uint64_t count_ = 0;
+  std::int64_t max_ = 0;
 };
 
 class VehicleLink {
@@ -74,6 +93,7 @@ class VehicleLink {
   std::array<double, 3> loiter_center() const { return loiter_; }
   /// Every mode change, in order (taken: the list is emptied).
   std::vector<Transition> take_transitions();
+  const LatencyStats& latency() const { return latency_; }
 
  private:
   void change(Mode to, double t_s, const std::string& why);
@@ -87,6 +107,8 @@ class VehicleLink {
   VehicleReport last_state_;
   std::vector<Message> replies_;
   std::vector<Transition> transitions_;
+  LatencyStats latency_;
+  std::uint64_t last_basis_ms_ = 0;
   double next_heartbeat_s_ = 0.0, next_telemetry_s_ = 0.0;
   std::uint8_t seq_ = 0;
 };

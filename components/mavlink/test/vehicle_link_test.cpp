@@ -8,7 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <functional>
+#include <vector>
 
 namespace ocp::mavlink {
 namespace {
@@ -74,6 +78,58 @@ TEST(MavlinkVehicleLink, ExternalOnRequestFailsafeOnSilenceAndResumptionOnReques
   EXPECT_EQ(l.transitions[3].to, VehicleLink::Mode::kFailsafeLoiter);
   EXPECT_NEAR(l.transitions[3].t_s, 8.0, 0.06);
   EXPECT_EQ(l.to_vehicle.counts().bad_crc + l.to_bridge.counts().bad_crc, 0u);
+}
+
+TEST(MavlinkVehicleLink, TheEndToEndLatencyRunsFromTheTelemetrySampleToTheSetpointOnce) {
+  // The vehicle stamps its telemetry with the state's sample time; the payload decides a target
+  // from the telemetry it got and the bridge sends that telemetry's time_boot_ms with it; the
+  // vehicle counts each basis once, from its sample time to the setpoint's arrival.
+  Bridge bridge{BridgeParams{}};
+  VehicleLink vehicle{VehicleLinkParams{}};
+  Parser to_vehicle, to_bridge;
+  std::uint64_t last_basis = 0;
+  std::vector<long long> expected;
+  for (int i = 0; i < 300; ++i) {  // 3 s at 100 Hz; the state sampled 15 ms before each step
+    const double t = 0.01 * i;
+    // Every 0.5 s the payload decides a target from the newest telemetry: basis its sample time.
+    if (i % 50 == 0 && bridge.telemetry().position_boot_ms > 0) bridge.set_target(500.0, 0.0, 100.0, t, bridge.telemetry().position_boot_ms);
+    else if (i % 5 == 0 && bridge.telemetry().position_boot_ms > 0) bridge.set_target(500.0, 0.0, 100.0, t, 0);  // a refresh with no new basis
+    for (const auto& f : bridge.frames_due(t))
+      for (const Frame& fr : to_vehicle.feed(f)) {
+        // The setpoint's basis is the telemetry sample of the decision (sampled 15 ms before
+        // its step, truncated to the ms); 4 ms on the way.
+        if (fr.message.id() == 84 && fr.message.get_uint("time_boot_ms") > last_basis) {
+          last_basis = fr.message.get_uint("time_boot_ms");
+          expected.push_back(std::llround(1e3 * (t + 0.004)) - static_cast<long long>(last_basis));
+        }
+        vehicle.receive(fr, t + 0.004);
+      }
+    VehicleReport s;
+    s.north = 25.0 * t, s.down = -100.0, s.v_north = 25.0;
+    s.sample_t_s = t - 0.015;
+    for (const auto& f : vehicle.step(t, s))
+      for (const Frame& fr : to_bridge.feed(f)) bridge.receive(fr, t);
+  }
+  const LatencyStats& l = vehicle.latency();
+  ASSERT_EQ(expected.size(), 5u);  // the decisions at 0.5 ... 2.5 s (none before the first telemetry)
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(l.count(), 5u);
+  EXPECT_EQ(l.quantile(0.0), expected.front());
+  EXPECT_EQ(l.quantile(0.5), expected[2]);
+  EXPECT_EQ(l.max(), expected.back());
+  // At least the 15 ms before the step and the 4 ms on the way; at most a telemetry period
+  // (20 ms) and a setpoint period (50 ms) more.
+  EXPECT_GE(expected.front(), 19);
+  EXPECT_LE(expected.back(), 19 + 20 + 50);
+
+  LatencyStats q;
+  EXPECT_EQ(q.quantile(0.5), -1);
+  for (int ms = 1; ms <= 100; ++ms) q.add(ms);
+  q.add(250000);  // beyond the bins: counted in the last, the maximum kept
+  EXPECT_EQ(q.count(), 101u);
+  EXPECT_EQ(q.quantile(0.5), 51);
+  EXPECT_EQ(q.quantile(0.99), 100);
+  EXPECT_EQ(q.max(), 250000);
 }
 
 TEST(MavlinkVehicleLink, ARequestWithoutAStreamIsRejected) {
