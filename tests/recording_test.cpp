@@ -135,6 +135,37 @@ TEST(Recording, ReplayedMeasurementsReproduceTheTrackerBitForBit) {
   EXPECT_EQ(cmp.topics.at("/tracker/target").max_abs_difference, 0.0);
 }
 
+// A recording with a corrupt chunk: the replay publishes what comes before it, then fails, and
+// the run's exit status says so (it used to end "degraded" with status 0).
+TEST(Recording, ACorruptChunkFailsTheReplayAndTheRunsExitStatus) {
+  const std::string bad = tmp("corrupt.mcap");
+  std::filesystem::copy_file(kGolden, bad, std::filesystem::copy_options::overwrite_existing);
+  std::uint64_t at = 0;
+  {
+    const ocp::McapReader r(kGolden);
+    ASSERT_GE(r.chunk_indexes().size(), 3u);
+    const ocp::McapChunkIndex& c = r.chunk_indexes()[r.chunk_indexes().size() / 2];
+    at = c.chunk_start_offset + c.chunk_length / 2;  // inside the chunk's records
+  }
+  {
+    std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(static_cast<std::streamoff>(at));
+    const char b = static_cast<char>(f.get());
+    f.seekp(static_cast<std::streamoff>(at));
+    f.put(static_cast<char>(b ^ 0x5a));
+  }
+  const std::string out = tmp("corrupt_out");
+  const int status = run({"launch", kSrc + "/tests/data/replay_tracker.yaml", "--domain", "33", "--out", out,
+                          "--set", "components.replay.params.file=" + bad},
+                         tmp("corrupt.out"));
+  const std::string text = slurp(tmp("corrupt.out"));
+  EXPECT_EQ(status, 1) << text;
+  EXPECT_NE(text.find("cannot be read past log time"), std::string::npos) << text;
+  // What came before the corrupt chunk was replayed (the tracker ran on it).
+  const ocp::McapReader got(out + "/replay_tracker.mcap");
+  EXPECT_GT(got.statistics().message_count, 10u);
+}
+
 // A deliberately changed parameter (the tracker's process noise, 0.5 -> 0.6 m/s^2) fails the
 // comparison, and the report names the first divergence: topic, time, message, field, values.
 TEST(Recording, AChangedParameterFailsTheComparisonWithAReadableFirstDivergence) {

@@ -26,6 +26,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -163,10 +164,13 @@ class Replayer final : public Component {
         if (it->second.publish(std::vector<std::uint8_t>(m.data, m.data + m.size))) published_.increment();
         else ctx_.report_anomaly("replayer: a message of " + m.channel->topic + " does not decode as its type");
       });
-    } catch (const std::exception& e) {
-      ctx_.report_anomaly(std::string("replayer: reading failed, replay stopped: ") + e.what());
+    } catch (const McapError& e) {
+      // A recording that cannot be read to its end is lost data, not a degraded run: the
+      // component fails (the run's exit status says so) after publishing what came before.
       done_ = true;
-      return;
+      throw std::runtime_error("replayer: the recording cannot be read past log time " +
+                               std::to_string(static_cast<double>(from) * 1e-9) + " s (" +
+                               std::to_string(published_.value()) + " messages replayed before): " + e.what());
     }
     next_ns_ = upto + 1;
     if (upto >= window_end_ || upto >= reader_->statistics().message_end_time) done_ = true;
