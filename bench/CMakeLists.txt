@@ -32,3 +32,8 @@ if(TARGET ocp_aircraft_sim_core)
   target_link_libraries(sim_bench PRIVATE ocp_aircraft_sim_core benchmark::benchmark)
   ocp_set_warnings(sim_bench)
 endif()
+
+# Soak: 50 components, topics at 1 kHz, real time, ten minutes (not CI): docs/performance.md.
+add_executable(soak soak.cpp)
+target_link_libraries(soak PRIVATE ocp_core)
+ocp_set_warnings(soak)
