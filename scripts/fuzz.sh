@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Short libFuzzer runs of the fuzz targets in fuzz/ (clang, -fsanitize=fuzzer,address,undefined):
-#   scripts/fuzz.sh [SECONDS] [TARGET...]   each target (default: all) for SECONDS (default 30)
+#   scripts/fuzz.sh [SECONDS] [TARGET...]   each target (default: all) for SECONDS (default 30;
+#                                           0: only load the corpus and report its coverage)
+# OCP_FUZZ_CORPUS=DIR keeps each target's corpus in DIR/<target> (seeded once, grown by every
+# run) instead of a temporary directory.
 # Targets: mavlink_parser_fuzz (the MAVLink streaming parser), yaml_fuzz (the descriptor loader's
 # YAML layer), mcap_reader_fuzz (the MCAP reader and its recovery scan), idl_cdr_fuzz (the
 # IDL-text CDR decoder behind `ocp echo`). Seed corpora: a valid MAVLink frame, the shipped and
@@ -20,7 +23,8 @@ cxx="${OCP_FUZZ_CXX:-clang++}"
 flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I"$here" -I"$here/ocp_core/include")
 status=0
 for t in "${targets[@]}"; do
-  corpus="$out/${t}_corpus"
+  corpus="${OCP_FUZZ_CORPUS:+$OCP_FUZZ_CORPUS/$t}"
+  corpus="${corpus:-$out/${t}_corpus}"
   mkdir -p "$corpus"
   opts=()
   case "$t" in
@@ -51,11 +55,16 @@ for t in "${targets[@]}"; do
       opts=(-max_len=8192) ;;
     *) echo "fuzz: unknown target $t" >&2; exit 2 ;;
   esac
-  echo "fuzz: $t for ${seconds} s (artifacts in $out)"
-  if ! (cd "$out" && "$out/bin/$t" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 "${opts[@]}" \
-          -print_final_stats=1 -artifact_prefix="$out/${t}-" "$corpus" 2>&1 | tail -n 8); then
+  echo "fuzz: $t for ${seconds} s (corpus $corpus, artifacts in $out)"
+  budget=(-max_total_time="$seconds")
+  [ "$seconds" -gt 0 ] || budget=(-runs=0)
+  if ! (cd "$out" && "$out/bin/$t" "${budget[@]}" -timeout=20 -rss_limit_mb=2048 "${opts[@]}" \
+          -print_final_stats=1 -artifact_prefix="$out/${t}-" "$corpus" > "$out/$t.log" 2>&1); then
     status=1
   fi
+  # The last coverage line (edges, features, corpus units/bytes) and the final statistics.
+  grep -E 'cov: [0-9]+' "$out/$t.log" | tail -n 1 || true
+  tail -n 8 "$out/$t.log"
   if ls "$out/${t}-"crash-* "$out/${t}-"leak-* "$out/${t}-"timeout-* "$out/${t}-"oom-* >/dev/null 2>&1; then
     echo "fuzz: $t: a failing input is in $out" >&2
     status=1
