@@ -24,6 +24,22 @@ endif()
 
 option(OCP_BUILD_TESTS "Build the tests" ON)
 option(OCP_BUILD_BENCH "Build the benchmarks" ON)
+# AddressSanitizer (leaks included) and UndefinedBehaviorSanitizer, halting at the first report:
+# scripts/sanitize.sh builds the suite so and runs it (docs/sanitizers.md).
+option(OCP_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(OCP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# Test time limits (seconds, scaled: a sanitized build runs the missions several times slower).
+if(OCP_SANITIZE)
+  set(OCP_TEST_TIMEOUT_SCALE 6)
+else()
+  set(OCP_TEST_TIMEOUT_SCALE 1)
+endif()
+foreach(t 120 300 600)
+  math(EXPR OCP_TIMEOUT_${t} "${t} * ${OCP_TEST_TIMEOUT_SCALE}")
+endforeach()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(OcpWarnings)

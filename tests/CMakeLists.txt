@@ -7,7 +7,7 @@ function(ocp_add_exe_test name)
     OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${name} ocp)
   ocp_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_120})
 endfunction()
 
 ocp_add_exe_test(cli_test)
@@ -21,7 +21,7 @@ target_compile_definitions(recording_test PRIVATE
   OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(recording_test ocp)
 ocp_set_warnings(recording_test)
-gtest_discover_tests(recording_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(recording_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_120})
 
 # Missions through the real components, in this process (lockstep, real Fast DDS).
 add_executable(mission_test mission_test.cpp)
@@ -29,7 +29,7 @@ target_link_libraries(mission_test PRIVATE ocp_core ocp_flight_computer_core ocp
 ocp_link_components(mission_test)
 target_compile_definitions(mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(mission_test)
-gtest_discover_tests(mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_300})
 
 # The SR-ESMF component's guarantee on the way-point flight, in this process.
 add_executable(esmf_mission_test esmf_mission_test.cpp)
@@ -37,7 +37,7 @@ target_link_libraries(esmf_mission_test PRIVATE ocp_core ocp_sr_esmf_core GTest:
 ocp_link_components(esmf_mission_test)
 target_compile_definitions(esmf_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(esmf_mission_test)
-gtest_discover_tests(esmf_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(esmf_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_300})
 
 # The configure-time layering check fails on a core that links the middleware and on a hidden
 # cross-folder include (and passes otherwise).
@@ -52,7 +52,7 @@ target_link_libraries(popup_mission_test PRIVATE ocp_core GTest::gtest_main)
 ocp_link_components(popup_mission_test)
 target_compile_definitions(popup_mission_test PRIVATE OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ocp_set_warnings(popup_mission_test)
-gtest_discover_tests(popup_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(popup_mission_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_600})
 
 # HIL over MAVLink UDP loopback: the `ocp` executable runs the split missions in real time.
 add_executable(hil_test hil_test.cpp)
@@ -63,4 +63,4 @@ target_compile_definitions(hil_test PRIVATE
   OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(hil_test ocp)
 ocp_set_warnings(hil_test)
-gtest_discover_tests(hil_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(hil_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_120})

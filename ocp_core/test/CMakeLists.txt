@@ -25,4 +25,4 @@ add_dependencies(ocp_core_test mcap_crash_writer)
 ocp_set_warnings(ocp_core_test)
 # A test that calls GTEST_SKIP (the node cross-check without node) shows as skipped in CTest.
 gtest_discover_tests(ocp_core_test DISCOVERY_TIMEOUT 30
-  PROPERTIES TIMEOUT 120 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  PROPERTIES TIMEOUT ${OCP_TIMEOUT_120} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
