@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <stdexcept>
@@ -159,7 +160,7 @@ int main() {
     yaml += "  src" + std::to_string(i) + ": {type: ocp.bench.SoakSource, ports: {out: " + t + "}}\n";
     yaml += "  sink" + std::to_string(i) + ": {type: ocp.bench.SoakSink, ports: {in: " + t + "}}\n";
   }
-  const std::string file = "/tmp/ocp_soak_" + std::to_string(getpid()) + ".yaml";
+  const std::string file = (std::filesystem::temp_directory_path() / ("ocp_soak_" + std::to_string(getpid()) + ".yaml")).string();
   std::ofstream(file) << yaml;
   ocp::Diagnostics d;
   auto tree = ocp::load_descriptor_tree(file, {}, d);
