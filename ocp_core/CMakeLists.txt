@@ -45,8 +45,11 @@ add_library(ocp_core STATIC
   src/launcher.cpp
   src/idl_cdr.cpp
   src/introspect.cpp
-  src/mcap_compare.cpp)
-target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs ocp_mcap fastrtps fastcdr Threads::Threads)
+  src/mcap_compare.cpp
+  src/security.cpp)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(ocp_core PUBLIC ocp_api ocp_msgs ocp_mcap fastrtps fastcdr Threads::Threads
+                      PRIVATE OpenSSL::Crypto)
 ocp_set_warnings(ocp_core)
 # ocp_core/test is added by the top level after components/, so its tests can link them.
 

@@ -1,7 +1,8 @@
 # Integration tests: the `ocp` executable run as a user runs it, in real processes.
+# Further arguments: libraries the test links besides GoogleTest.
 function(ocp_add_exe_test name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     OCP_EXE="$<TARGET_FILE:ocp>"
     OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -14,14 +15,10 @@ ocp_add_exe_test(cli_test)
 ocp_add_exe_test(distributed_test)
 
 # Recording and replay through the executable; links the MCAP reader and the comparison.
-add_executable(recording_test recording_test.cpp)
-target_link_libraries(recording_test PRIVATE ocp_core GTest::gtest_main)
-target_compile_definitions(recording_test PRIVATE
-  OCP_EXE="$<TARGET_FILE:ocp>"
-  OCP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(recording_test ocp)
-ocp_set_warnings(recording_test)
-gtest_discover_tests(recording_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT ${OCP_TIMEOUT_120})
+ocp_add_exe_test(recording_test ocp_core)
+
+# DDS Security: `ocp security init`, secured runs, intruders written with Fast DDS directly.
+ocp_add_exe_test(security_test ocp_core)
 
 # Missions through the real components, in this process (lockstep, real Fast DDS).
 add_executable(mission_test mission_test.cpp)

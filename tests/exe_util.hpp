@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -15,6 +16,14 @@
 #include <vector>
 
 namespace ocp::test {
+
+/// `name` in a directory of this test process's own under the system's temporary directory
+/// (`prefix` + pid), made when needed.
+inline std::string scratch(const std::string& prefix, const std::string& name) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() / (prefix + std::to_string(getpid()));
+  std::filesystem::create_directories(d);
+  return (d / name).string();
+}
 
 inline std::string slurp(const std::string& path) {
   std::ifstream in(path);

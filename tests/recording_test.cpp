@@ -37,11 +37,7 @@ namespace fs = std::filesystem;
 const std::string kSrc = OCP_SOURCE_DIR;
 const std::string kGolden = kSrc + "/tests/data/recordings/tracker_run.mcap";
 
-std::string tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("ocp_rec_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return (d / name).string();
-}
+std::string tmp(const std::string& name) { return ocp::test::scratch("ocp_rec_", name); }
 
 std::string write(const std::string& name, const std::string& text) {
   const std::string p = tmp(name);

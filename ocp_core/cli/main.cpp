@@ -1,10 +1,12 @@
-// The `ocp` command line: launch, validate, list, describe, topics, echo, record, replay, compare.
+// The `ocp` command line: launch, validate, security init, list, describe, topics, echo, record,
+// replay, compare.
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
 #include <ocp/introspect.hpp>
 #include <ocp/launcher.hpp>
 #include <ocp/mcap.hpp>
 #include <ocp/mcap_compare.hpp>
+#include <ocp/security.hpp>
 #include <ocp/type_registry.hpp>
 
 #include <CLI/CLI.hpp>
@@ -46,7 +48,8 @@ void add_load_args(CLI::App* cmd, LoadArgs& a) {
 }
 
 /// Loads and validates; prints every problem and returns nullptr on any.
-std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* out_cfg = nullptr) {
+std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* out_cfg = nullptr,
+                                    bool check_security_files = true) {
   ocp::Diagnostics diags;
   ocp::ConfigNode tree = ocp::load_descriptor_tree(a.file, a.sets, diags);
   std::unique_ptr<ocp::Assembly> assembly;
@@ -54,6 +57,7 @@ std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* ou
     ocp::DeploymentConfig cfg = ocp::parse_deployment(tree, a.file, diags);
     if (a.domain >= 0) cfg.domain = a.domain;
     if (diags.empty()) assembly = ocp::Assembly::build(cfg, diags);
+    if (assembly && check_security_files) ocp::check_security(*assembly, diags);
     if (out_cfg) *out_cfg = cfg;
   }
   if (!diags.empty()) {
@@ -72,6 +76,31 @@ std::unique_ptr<ocp::Assembly> load(const LoadArgs& a, ocp::DeploymentConfig* ou
     }
   }
   return assembly;
+}
+
+/// `ocp security init`: the CA, identities, governance and permissions of a deployment.
+int cmd_security_init(const LoadArgs& a, ocp::SecurityInitOptions so) {
+  ocp::DeploymentConfig cfg;
+  auto assembly = load(a, &cfg, false);
+  if (!assembly) return kExitConfig;
+  if (so.dir.empty()) {
+    if (!cfg.security.enabled) {
+      std::fprintf(stderr, "%s: error: security: expected a section `security: {dir: DIR}` (or --out DIR), found none\n",
+                   a.file.c_str());
+      return kExitConfig;
+    }
+    so.dir = cfg.security.dir;
+  }
+  try {
+    std::fputs(ocp::security_init(*assembly, so).c_str(), stdout);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: security init: %s\n", a.file.c_str(), e.what());
+    return 1;
+  }
+  std::printf("%s: security files in %s\n", a.file.c_str(), so.dir.c_str());
+  if (!cfg.security.enabled)
+    std::printf("add to the descriptor:\nsecurity: {dir: %s}\n", so.dir.c_str());
+  return 0;
 }
 
 int cmd_validate(const LoadArgs& a, bool print) {
@@ -443,12 +472,28 @@ int main(int argc, char** argv) {
   auto* describe = app.add_subcommand("describe", "print a component type's ports, tasks and parameters");
   describe->add_option("type", type, "component type, e.g. ocp.demo.PiController")->required();
 
+  LoadArgs security_args;
+  ocp::SecurityInitOptions security_opts;
+  auto* security = app.add_subcommand("security", "DDS Security for a deployment");
+  security->require_subcommand(1);
+  auto* security_init = security->add_subcommand(
+      "init", "make the CA, identities, governance and permissions (from the wiring) into security.dir");
+  add_load_args(security_init, security_args);
+  security_init->add_option("--out", security_opts.dir, "output directory (default: the descriptor's security.dir)");
+  security_init->add_option("--days", security_opts.valid_days, "validity of certificates and permissions")
+      ->check(CLI::Range(1, 36500));
+  security_init->add_flag("--new-ca", security_opts.new_ca,
+                          "make a new certificate authority even if the directory holds one");
+
   int idomain = 0;
+  std::string tool_security;
   double discover_s = 2.0, sample_s = 1.0;
   auto* topics = app.add_subcommand("topics", "list the topics of running deployments: types, writers, readers, rates");
   topics->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
   topics->add_option("--discover", discover_s, "seconds to listen to discovery")->check(CLI::PositiveNumber);
   topics->add_option("--sample", sample_s, "seconds to count samples for the rates")->check(CLI::PositiveNumber);
+  const char* kToolSecurity = "join a secured deployment as its observer: the directory of `ocp security init`";
+  topics->add_option("--security", tool_security, kToolSecurity);
   std::string echo_topic_name;
   int echo_count = 0;
   double echo_timeout = 5.0;
@@ -457,6 +502,7 @@ int main(int argc, char** argv) {
   echo->add_option("--domain", idomain, "DDS domain id")->check(CLI::Range(0, 232));
   echo->add_option("-n,--count", echo_count, "stop after this many samples (0: until Ctrl-C)");
   echo->add_option("--timeout", echo_timeout, "seconds to wait for a writer")->check(CLI::PositiveNumber);
+  echo->add_option("--security", tool_security, kToolSecurity);
 
   ocp::RecordOptions rec;
   auto* record = app.add_subcommand("record", "record topics of a running deployment into an MCAP file");
@@ -467,6 +513,7 @@ int main(int argc, char** argv) {
   record->add_option("--idle", rec.idle_s, "stop after this many seconds without a sample")->check(CLI::NonNegativeNumber);
   record->add_option("--discover", rec.discover_s, "seconds to listen to discovery first")->check(CLI::PositiveNumber);
   record->add_flag("--zstd", rec.zstd, "zstd chunk compression");
+  record->add_option("--security", rec.security_dir, kToolSecurity);
 
   ReplayArgs rep;
   auto* replay = app.add_subcommand("replay", "publish the topics of an MCAP recording");
@@ -497,11 +544,12 @@ int main(int argc, char** argv) {
   if (*container)
     return cmd_container(container_args, process, run_id, participant_id, trace, out, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
+  if (*security_init) return cmd_security_init(security_args, security_opts);
   if (*list) return cmd_list();
-  if (*topics) return ocp::print_topics(idomain, discover_s, sample_s);
+  if (*topics) return ocp::print_topics(idomain, discover_s, sample_s, tool_security);
   if (*echo) {
     std::signal(SIGINT, on_signal);
-    return ocp::echo_topic(idomain, echo_topic_name, echo_count, echo_timeout, &g_interrupted);
+    return ocp::echo_topic(idomain, echo_topic_name, echo_count, echo_timeout, &g_interrupted, tool_security);
   }
   if (*describe) return cmd_describe(type);
   if (*record) {

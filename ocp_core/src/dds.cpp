@@ -81,6 +81,21 @@ dds::DomainParticipantQos participant_qos(const DdsOptions& opts) {
   // ocp echo) hears every participant within a second.
   b.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
   q.wire_protocol().participant_id = opts.participant_id;
+  if (opts.security.enabled()) {
+    // Fast DDS's built-in plugins; the governance document says what they protect.
+    auto& props = q.properties().properties();
+    auto file = [](const std::string& path) { return "file://" + path; };
+    props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", file(opts.security.ca));
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(opts.security.certificate));
+    props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(opts.security.private_key));
+    props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
+                       file(opts.security.permissions_ca.empty() ? opts.security.ca : opts.security.permissions_ca));
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file(opts.security.governance));
+    props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file(opts.security.permissions));
+    props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   return q;
 }
 

@@ -4,6 +4,7 @@
 #include "container_impl.hpp"
 
 #include <ocp/dds.hpp>
+#include <ocp/security.hpp>
 #include <ocp/detail/dds_backends.hpp>
 #include <ocp/type_registry.hpp>
 
@@ -135,6 +136,7 @@ void Container::Impl::create_participant() {
   dopts.participant_name = cfg.name + "/" + opts.process;
   dopts.participant_id = opts.participant_id;
   apply_dds_config(cfg.dds, dopts);
+  apply_security(cfg, opts.distributed ? opts.process : kAllIdentity, dopts);
   participant = dds::DomainParticipantFactory::get_instance()->create_participant(
       cfg.domain, participant_qos(dopts));
   if (participant == nullptr)

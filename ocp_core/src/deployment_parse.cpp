@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <optional>
 
@@ -18,7 +19,8 @@ namespace deployment_internal {
 const std::vector<std::string> kTopKeys = {"deployment", "description", "extends", "domain",
                                            "seed",       "clock",       "stop",    "health",
                                            "dds",        "processes",   "components",
-                                           "control_topic", "record", "supervision"};
+                                           "control_topic", "record", "supervision",
+                                           "security"};
 
 std::string join(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
@@ -210,6 +212,35 @@ void parse_dds(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
         if (!detail::is_ipv4(item.text(), true))
           d.add(item.loc(), std::string("dds.") + key, "an IPv4 address (127.0.0.1)", item.describe());
     }
+  }
+}
+
+/// security: {dir, protection}. `dir` is relative to the file that names it.
+void parse_security(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
+  const auto* n = tree.find("security");
+  if (n == nullptr || !expect_map(*n, "security", d)) return;
+  check_keys(*n, "security", {"dir", "protection"}, d);
+  cfg.security.enabled = true;
+  cfg.security.loc = n->loc();
+  try {
+    const auto* v = n->find("dir");
+    if (v == nullptr) {
+      d.add(n->loc(), "security.dir", "the directory `ocp security init` writes (certificates and permissions)",
+            "nothing");
+    } else {
+      cfg.security.dir_loc = v->loc();
+      const std::string dir = detail::convert_param<std::string>(*v, "security.dir", {});
+      std::filesystem::path p(dir);
+      if (p.is_relative() && v->loc().file)
+        p = std::filesystem::path(*v->loc().file).parent_path() / p;
+      cfg.security.dir = p.lexically_normal().string();
+      if (dir.empty()) d.add(v->loc(), "security.dir", "a directory name", "an empty string");
+    }
+    if (const auto* p = n->find("protection"))
+      cfg.security.protection = detail::convert_param<std::string>(
+          *p, "security.protection", ParamSpec<std::string>{.choices = {"encrypt", "sign", "none"}});
+  } catch (const ConfigError& e) {
+    d.add(e.diagnostic());
   }
 }
 
@@ -485,6 +516,7 @@ DeploymentConfig parse_deployment(const ConfigNode& tree, const std::string& fil
   parse_stop(tree, cfg, d);
   parse_health(tree, cfg, d);
   parse_dds(tree, cfg, d);
+  parse_security(tree, cfg, d);
   parse_control_topic(tree, cfg, d);
   parse_components(tree, cfg, d);
   parse_processes(tree, cfg, d);

@@ -1,6 +1,7 @@
 #include <ocp/introspect.hpp>
 
 #include <ocp/dds.hpp>
+#include <ocp/security.hpp>
 #include <ocp/idl_cdr.hpp>
 #include <ocp/mcap.hpp>
 #include <ocp/serialized_port.hpp>
@@ -95,8 +96,9 @@ struct Session {
   dds::DomainParticipant* participant = nullptr;
   dds::Subscriber* subscriber = nullptr;
 
-  explicit Session(int domain) {
+  Session(int domain, const std::string& security_dir) {
     DdsOptions o;
+    if (!security_dir.empty()) apply_observer_security(security_dir, o);
     o.participant_name = "ocp-introspect";
     // An id of its own: two participants on one id share its shared-memory discovery port,
     // and attaching a tool must never disturb a run. Fast DDS's automatic choice collided with
@@ -141,8 +143,8 @@ std::string process_list(Discovery& d, const std::multiset<std::string>& prefixe
 
 }  // namespace
 
-int print_topics(int domain, double discover_s, double sample_s) {
-  Session s(domain);
+int print_topics(int domain, double discover_s, double sample_s, const std::string& security_dir) {
+  Session s(domain, security_dir);
   // Listen for discover_s, and on (up to three times as long) until something shows up.
   std::this_thread::sleep_for(std::chrono::duration<double>(discover_s));
   for (int i = 0; i < 200 && s.listener.topics().empty(); ++i)
@@ -182,8 +184,8 @@ int print_topics(int domain, double discover_s, double sample_s) {
 }
 
 int echo_topic(int domain, const std::string& topic, int count, double timeout_s,
-               const std::atomic<bool>* interrupted) {
-  Session s(domain);
+               const std::atomic<bool>* interrupted, const std::string& security_dir) {
+  Session s(domain, security_dir);
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
   std::string type;
   while (type.empty()) {
@@ -238,7 +240,7 @@ int echo_topic(int domain, const std::string& topic, int count, double timeout_s
 }
 
 int record_topics(int domain, const RecordOptions& opts, const std::atomic<bool>* interrupted) {
-  Session s(domain);
+  Session s(domain, opts.security_dir);
   std::this_thread::sleep_for(std::chrono::duration<double>(opts.discover_s));
   struct Recorded {
     dds::DataReader* reader;

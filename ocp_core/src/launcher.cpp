@@ -12,6 +12,7 @@
 #include <ocp/launcher.hpp>
 
 #include <ocp/dds.hpp>
+#include <ocp/security.hpp>
 #include <ocp/msg/clock_traits.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -241,9 +242,11 @@ struct Master {
   dds::DataReader* ack_reader = nullptr;
   std::uint64_t seq = 0;
 
-  Master(int domain, const std::string& name, const std::string& partition, const DdsConfig& cfg) {
+  Master(int domain, const std::string& partition, const DeploymentConfig& cfg) {
+    const std::string& name = cfg.name;
     DdsOptions o;
-    apply_dds_config(cfg, o);
+    apply_dds_config(cfg.dds, o);
+    apply_security(cfg, kLauncherIdentity, o);
     o.participant_name = name + "/launcher";
     o.participant_id = 0;
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(
@@ -384,7 +387,7 @@ int launch_distributed(const DeploymentConfig& cfg, const LaunchOptions& opts) {
   }
 
   const std::set<std::string> segments_before = shm_segments();
-  auto master_ptr = std::make_unique<Master>(domain, cfg.name, run_id, cfg.dds);
+  auto master_ptr = std::make_unique<Master>(domain, run_id, cfg);
   Master& master = *master_ptr;
   std::vector<Child> children;
   children.reserve(cfg.processes.size());

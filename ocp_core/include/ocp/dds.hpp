@@ -34,6 +34,17 @@ struct DdsOptions {
   /// discovery port, which breaks discovery one way (seen here: a ready message never
   /// arrived, in about one start of three).
   std::int32_t participant_id = -1;
+  /// DDS Security (ocp/security.hpp): file paths of this participant's identity, its
+  /// permissions and the deployment's CA and governance. All empty: security off.
+  struct Security {
+    std::string ca;           ///< identity CA certificate (PEM); the permissions CA too unless set
+    std::string permissions_ca;
+    std::string certificate;  ///< this participant's identity certificate (PEM)
+    std::string private_key;  ///< its private key (PEM)
+    std::string governance;   ///< signed governance document (S/MIME)
+    std::string permissions;  ///< signed permissions document (S/MIME)
+    bool enabled() const { return !certificate.empty(); }
+  } security;
 };
 
 eprosima::fastdds::dds::DomainParticipantQos participant_qos(const DdsOptions& opts);

@@ -36,6 +36,16 @@ struct DdsConfig {
   double match_timeout_s = 10.0;
 };
 
+/// The descriptor's `security:` section: DDS Security (authentication, access control and
+/// encryption) for every participant of the run, from the files `ocp security init` makes.
+struct SecurityConfig {
+  bool enabled = false;
+  std::string dir;                     ///< resolved against the file that names it
+  std::string protection = "encrypt";  ///< encrypt, sign or none (authentication and access only)
+  SourceLoc loc;                       ///< the `security:` key
+  SourceLoc dir_loc;
+};
+
 struct TaskConfig {
   std::string name;
   double rate_hz = 0.0;
@@ -75,6 +85,7 @@ struct DeploymentConfig {
   StopConfig stop;
   double health_rate_hz = 1.0;
   DdsConfig dds;
+  SecurityConfig security;
   /// Ground commands (idl/ground.idl) on this topic start and stop components: kCmdStopComponent
   /// and kCmdStartComponent whose target is the instance name. "" : no control topic.
   std::string control_topic;
