@@ -3,6 +3,8 @@
 // second of the 3-process demo, and real-time rates and jitter of the demo.
 //
 // Latency: a ping-pong with a forked echo process; one-way latency = round trip / 2.
+// Each also with DDS Security (`ocp security init`, the protection kind as an argument): the
+// overhead of authentication, access control and AES-GCM-GMAC.
 #include <ocp/container.hpp>
 #include <ocp/dds.hpp>
 #include <ocp/deployment.hpp>
@@ -27,6 +29,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <stdexcept>
 #include <thread>
@@ -44,8 +49,17 @@ struct Endpoint {
   dds::DataReader* reader = nullptr;
   dds::WaitSet waitset;
 
-  Endpoint(int domain, const std::string& out_topic, const std::string& in_topic) {
+  Endpoint(int domain, const std::string& out_topic, const std::string& in_topic,
+           const std::string& security_dir = "", const std::string& identity = "") {
     ocp::DdsOptions o;
+    if (!security_dir.empty()) {
+      const std::string d = security_dir + "/" + identity;
+      o.security.ca = security_dir + "/ca.pem";
+      o.security.governance = security_dir + "/governance.p7s";
+      o.security.certificate = d + "/cert.pem";
+      o.security.private_key = d + "/key.pem";
+      o.security.permissions = d + "/permissions.p7s";
+    }
     participant = dds::DomainParticipantFactory::get_instance()->create_participant(domain, ocp::participant_qos(o));
     dds::TypeSupport ts(new ocp::TypeSupport<BenchSample>::PubSubType());
     ts.register_type(participant, ocp::TypeSupport<BenchSample>::kName);
@@ -77,9 +91,46 @@ struct Endpoint {
   }
 };
 
+/// A descriptor secured with the protection kind ("" : none, no files), its security files
+/// made by `ocp security init`; `body` is the rest of the descriptor.
+struct Secured {
+  std::string descriptor;
+  std::string dir;
+  void remove() const {
+    std::error_code ec;
+    if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    if (!descriptor.empty()) std::filesystem::remove(descriptor, ec);
+  }
+};
+Secured security_files(const std::string& name, const std::string& protection, const std::string& body) {
+  if (protection.empty()) return {};
+  const std::string base = (std::filesystem::temp_directory_path() /
+                            ("ocp_bench_security_" + std::to_string(getpid()) + "_" + name + "_" + protection))
+                               .string();
+  Secured s{base + ".yaml", base};
+  std::ofstream(s.descriptor) << body << "\nsecurity: {dir: " << s.dir << ", protection: " << protection << "}\n";
+  const std::string cmd = std::string(OCP_EXE) + " security init " + s.descriptor + " > /dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("ocp security init failed: " + cmd);
+  return s;
+}
+
+/// The ping-pong's two participants as a deployment's processes, for their permissions: process
+/// ping writes /bench/ping and reads /bench/pong, process pong the reverse (the demo's
+/// components stand in; permissions name topics, not types).
+const char* kPingPongWiring =
+    "deployment: bench_pingpong\n"
+    "processes: {ping: [setpoint, controller], pong: [plant]}\n"
+    "components:\n"
+    "  setpoint: {type: ocp.demo.SetPoint, tasks: {step: {rate_hz: 10}}, ports: {setpoint: /bench/setpoint}}\n"
+    "  controller:\n"
+    "    type: ocp.demo.PiController\n"
+    "    tasks: {step: {rate_hz: 50}}\n"
+    "    ports: {setpoint: /bench/setpoint, measurement: /bench/pong, command: /bench/ping}\n"
+    "  plant: {type: ocp.demo.FirstOrderPlant, tasks: {step: {rate_hz: 100}}, ports: {command: /bench/ping, measurement: /bench/pong}}\n";
+
 /// The echo side: raw (take + write) or through ocp ports (drain + publish).
-void echo_main(int domain, bool ports) {
-  Endpoint e(domain, "/bench/pong", "/bench/ping");
+void echo_main(int domain, bool ports, const std::string& security_dir) {
+  Endpoint e(domain, "/bench/pong", "/bench/ping", security_dir, "pong");
   e.wait_matched();
   ocp::detail::PortClock clock;
   std::atomic<std::uint64_t> written{0};
@@ -92,7 +143,9 @@ void echo_main(int domain, bool ports) {
   while (true) {
     bool got = false;
     if (ports) {
-      clock.now_ns = INT64_MAX;  // everything received is visible
+      // Everything received is visible (far enough from the largest time that the port's
+      // check against samples stamped in the future cannot overflow).
+      clock.now_ns = INT64_MAX / 2;
       if (in.drain_up_to(1) > 0) {
         s = in.latest()->value;
         got = true;
@@ -117,20 +170,29 @@ void echo_main(int domain, bool ports) {
   }
 }
 
+const char* protection_of(std::int64_t arg) {
+  return arg == 0 ? "" : arg == 1 ? "none" : arg == 2 ? "sign" : "encrypt";
+}
+
+/// range(0): ocp ports (1) or raw Fast DDS (0); range(1): security off (0) or the protection
+/// kind none (1, authentication and access control), sign (2), encrypt (3).
 void CrossProcessLatency(benchmark::State& state) {
   const bool ports = state.range(0) != 0;
+  const std::string protection = protection_of(state.range(1));
+  const Secured secured = security_files("pingpong", protection, kPingPongWiring);
+  const std::string& security_dir = secured.dir;
   const int domain = ports ? 65 : 64;
   // A fresh process (fork + exec): Fast DDS's singletons and threads do not survive a fork.
   const pid_t child = fork();
   if (child == 0) {
     const std::string d = std::to_string(domain);
-    execl("/proc/self/exe", "distributed_bench", "--echo", d.c_str(), ports ? "1" : "0", nullptr);
+    execl("/proc/self/exe", "distributed_bench", "--echo", d.c_str(), ports ? "1" : "0", security_dir.c_str(), nullptr);
     _exit(127);
   }
   std::vector<double> one_way_us;
   bool child_done = false;
   {
-    Endpoint e(domain, "/bench/ping", "/bench/pong");
+    Endpoint e(domain, "/bench/ping", "/bench/pong", security_dir, "ping");
     e.wait_matched();
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the echo side matched too
     ocp::detail::PortClock clock;
@@ -184,14 +246,21 @@ void CrossProcessLatency(benchmark::State& state) {
     state.counters["p50_us"] = one_way_us[one_way_us.size() / 2];
     state.counters["p99_us"] = one_way_us[one_way_us.size() * 99 / 100];
   }
-  state.SetLabel(ports ? "ocp ports, reliable" : "raw Fast DDS, reliable");
+  secured.remove();
+  state.SetLabel(std::string(ports ? "ocp ports, reliable" : "raw Fast DDS, reliable") +
+                 (protection.empty() ? "" : ", security " + protection));
 }
 
-/// `ocp launch` of the 3-process demo; ticks/s from its summary line.
+/// `ocp launch` of the 3-process demo; ticks/s from its summary line. range(0): security as in
+/// CrossProcessLatency's range(1).
 void LockstepThreeProcesses(benchmark::State& state) {
+  const std::string protection = protection_of(state.range(0));
+  const std::string demo = std::string(OCP_SOURCE_DIR) + "/deployments/demo_feedback.yaml";
+  const Secured secured = security_files("demo", protection, "extends: " + demo);
+  state.SetLabel(protection.empty() ? "security off" : "security " + protection);
   for (auto _ : state) {
-    const std::string cmd = std::string(OCP_EXE) + " launch " + OCP_SOURCE_DIR +
-                            "/deployments/demo_feedback.yaml --domain 66 --stop-after 50 -q 2>&1";
+    const std::string cmd = std::string(OCP_EXE) + " launch " + (secured.descriptor.empty() ? demo : secured.descriptor) +
+                            " --domain 66 --stop-after 50 -q 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     std::string out;
     char buf[4096];
@@ -208,6 +277,7 @@ void LockstepThreeProcesses(benchmark::State& state) {
     state.counters["ticks_per_s"] = ticks / wall;
     state.counters["us_per_tick"] = wall * 1e6 / ticks;
   }
+  secured.remove();
 }
 
 /// The demo in real time for 10 s, one process: measured rate of each task against its
@@ -238,15 +308,19 @@ void RealtimeDemo(benchmark::State& state) {
   }
 }
 
-BENCHMARK(CrossProcessLatency)->Arg(0)->Arg(1)->UseManualTime()->Iterations(3000)->Unit(benchmark::kMicrosecond);
-BENCHMARK(LockstepThreeProcesses)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(CrossProcessLatency)
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
+    ->UseManualTime()
+    ->Iterations(3000)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(LockstepThreeProcesses)->DenseRange(0, 3)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
 BENCHMARK(RealtimeDemo)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 4 && std::string(argv[1]) == "--echo") {
-    echo_main(std::atoi(argv[2]), std::string(argv[3]) == "1");
+  if (argc == 5 && std::string(argv[1]) == "--echo") {
+    echo_main(std::atoi(argv[2]), std::string(argv[3]) == "1", argv[4]);
     return 0;
   }
   benchmark::Initialize(&argc, argv);
