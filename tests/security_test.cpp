@@ -159,7 +159,7 @@ TEST(Security, MissingStaleOrTamperedFilesStopTheStartAtTheSecurityKey) {
   EXPECT_EQ(slurp(entities), "");  // nothing was started
 }
 
-TEST(Security, ASecuredRunInThreeProcessesRecordsWhatTheUnsecuredRunRecords) {
+TEST(Security, ASecuredRunInThreeProcessesOrOneRecordsWhatTheUnsecuredRunRecords) {
   const std::string record = "record: {topics: [\"*\"], exclude: [/ocp/health], file: all.mcap, process: ground}\n";
   const std::string file = secured("recorded.yaml", tmp("recorded_files"), record);
   const std::string plain = write("plain.yaml", "extends: " + kSrc + "/tests/data/ground_and_target.yaml\n" + record);
@@ -168,9 +168,14 @@ TEST(Security, ASecuredRunInThreeProcessesRecordsWhatTheUnsecuredRunRecords) {
       << slurp(tmp("r1.out"));
   ASSERT_EQ(run({"launch", plain, "--domain", "91", "--out", tmp("plain_run"), "-q", "--single-process"}, tmp("r2.out")), 0)
       << slurp(tmp("r2.out"));
+  // And in one process: the single-process identity (every component's topics).
+  ASSERT_EQ(run({"launch", file, "--domain", "91", "--out", tmp("secured_single"), "-q", "--single-process"}, tmp("r3.out")), 0)
+      << slurp(tmp("r3.out"));
   const std::string a = tmp("secured_run") + "/all.mcap", b = tmp("plain_run") + "/all.mcap";
   const ocp::CompareResult cmp = ocp::compare_recordings(a, b);
   EXPECT_TRUE(cmp.equal) << cmp.report();
+  const ocp::CompareResult single = ocp::compare_recordings(tmp("secured_single") + "/all.mcap", b);
+  EXPECT_TRUE(single.equal) << single.report();
   ocp::McapReader r(a);
   std::uint64_t states = 0;
   r.read({.topics = {"/sim/state"}}, [&](const ocp::McapMessageView&) { ++states; });
