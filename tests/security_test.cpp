@@ -359,6 +359,10 @@ TEST(Security, IntrudersWithoutACertificateOrPermissionNeitherReadNorInject) {
   EXPECT_EQ(r.injected_commands, 0u);
   EXPECT_EQ(r.injected_surfaces, 0u);
   EXPECT_EQ(r.output.find("stopped by ground command"), std::string::npos) << r.output;
+  // Each process's health names the refusals.
+  for (const char* p : {"[aircraft] health warning: DDS Security refused", "[avionics] health warning: DDS Security refused",
+                        "[ground] health warning: DDS Security refused"})
+    EXPECT_NE(r.output.find(p), std::string::npos) << p << "\n" << r.output;
 }
 
 }  // namespace

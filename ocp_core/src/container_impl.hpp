@@ -17,6 +17,7 @@
 
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -54,6 +55,16 @@ struct Container::Impl {
   RunOptions opts;
   std::unique_ptr<TraceSink> trace;
   std::vector<std::unique_ptr<TraceTap>> taps;
+  /// Counts the remote participants DDS Security refused (authentication or permissions).
+  struct SecurityListener : dds::DomainParticipantListener {
+    std::atomic<std::uint64_t> refused{0};
+    void onParticipantAuthentication(dds::DomainParticipant*,
+                                     eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+      if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT)
+        refused.fetch_add(1, std::memory_order_relaxed);
+    }
+  };
+  std::unique_ptr<SecurityListener> security_listener;  // outlives the participant
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;

@@ -137,8 +137,9 @@ void Container::Impl::create_participant() {
   dopts.participant_id = opts.participant_id;
   apply_dds_config(cfg.dds, dopts);
   apply_security(cfg, opts.distributed ? opts.process : kAllIdentity, dopts);
+  if (dopts.security.enabled()) security_listener = std::make_unique<SecurityListener>();
   participant = dds::DomainParticipantFactory::get_instance()->create_participant(
-      cfg.domain, participant_qos(dopts));
+      cfg.domain, participant_qos(dopts), security_listener.get(), dds::StatusMask::none());
   if (participant == nullptr)
     throw std::runtime_error("cannot create a DomainParticipant on domain " +
                              std::to_string(cfg.domain));

@@ -64,6 +64,11 @@ void Container::Impl::publish_health(TimeNs now) {
 
 void Container::Impl::finish(RunSummary& sum, std::uint64_t k, TimeNs period,
                              Clock::time_point wall0) {
+  if (security_listener != nullptr) {
+    if (const std::uint64_t n = security_listener->refused.load(); n > 0)
+      sum.warnings.push_back("DDS Security refused " + std::to_string(n) + " participant" + (n == 1 ? "" : "s") +
+                             " (no valid identity or permissions of this deployment)");
+  }
   sum.ticks = k;
   sum.logical_ns = static_cast<TimeNs>(k) * period;
   sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
