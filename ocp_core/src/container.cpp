@@ -11,6 +11,7 @@ namespace ocp {
 void Container::Impl::start_components() {
   for (auto& inst : assembly.instances()) {
     inst.slot->request_stop = [this](const std::string& why) {
+      std::lock_guard<std::mutex> l(stop_request_lock);
       if (stop_request.empty()) stop_request = why;
     };
     try {

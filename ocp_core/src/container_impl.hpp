@@ -31,6 +31,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -86,7 +87,14 @@ struct Container::Impl {
   // The framework's health output, one sample per component at health.rate_hz.
   detail::PortClock health_clock;
   std::unique_ptr<detail::OutputPort<msg::Health>> health_port;
+  /// Who asked to stop first ("" : nobody). Set from tasks, which in real time run on several
+  /// threads; read through stop_requester().
   std::string stop_request;
+  mutable std::mutex stop_request_lock;
+  std::string stop_requester() const {
+    std::lock_guard<std::mutex> l(stop_request_lock);
+    return stop_request;
+  }
   // Topics that cross processes and that this process writes: their counts go into each ack.
   struct RemoteTopic {
     std::uint32_t id;

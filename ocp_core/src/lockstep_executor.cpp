@@ -85,8 +85,8 @@ RunSummary Container::Impl::run_lockstep() {
       opts.progress(k, t);
       next_progress = Clock::now() + std::chrono::milliseconds(200);
     }
-    if (!stop_request.empty()) {
-      sum.stop_reason = "stop requested by " + stop_request;
+    if (const std::string who = stop_requester(); !who.empty()) {
+      sum.stop_reason = "stop requested by " + who;
       ++k;
       break;
     }
@@ -106,7 +106,7 @@ void Container::Impl::send_ack(std::uint64_t tick, std::uint32_t ran) {
   a.tick(tick);
   a.process_id(detail::fnv1a32(opts.process));
   a.tasks_run(ran);
-  a.stop_requested(!stop_request.empty());
+  a.stop_requested(!stop_requester().empty());
   bool failed = false;
   for (const auto& inst : assembly.instances()) failed = failed || inst.slot->failed;
   a.failed(failed);

@@ -142,7 +142,11 @@ void Container::Impl::RealtimeRun::run_rate_group(TimeNs period, int prio,
     const TimeNs now = logical_now();
     if (now > next) {
       const std::int64_t skip = (now - next) / period + 1;
-      for (auto& [i, task] : tasks) task->stats.overruns += static_cast<std::uint64_t>(skip);
+      // Under each component's lock: the health thread reads the statistics under it.
+      for (auto& [i, task] : tasks) {
+        std::lock_guard<std::mutex> l(*locks[i]);
+        task->stats.overruns += static_cast<std::uint64_t>(skip);
+      }
       n += skip;
     }
   }
@@ -218,8 +222,8 @@ TimeNs Container::Impl::run_realtime_from(TimeNs epoch_ns,
   while (true) {
     reached = run.logical_now();
     if (should_stop(reached)) break;
-    if (!stop_request.empty()) {
-      sum.stop_reason = "stop requested by " + stop_request;
+    if (const std::string who = stop_requester(); !who.empty()) {
+      sum.stop_reason = "stop requested by " + who;
       break;
     }
     if (opts.progress) opts.progress(0, reached);
