@@ -125,6 +125,11 @@ TEST(Security, InitMakesFilesOpensslVerifiesWithPermissionsFromTheWiring) {
   ASSERT_EQ(run({"security", "init", file}, tmp("init2.out")), 0) << slurp(tmp("init2.out"));
   EXPECT_EQ(slurp(dir + "/ca.pem"), ca);
   EXPECT_NE(slurp(dir + "/ground/cert.pem"), cert);
+  // Without the authority's key beside its certificate: refused, nothing overwritten.
+  fs::rename(dir + "/ca_key.pem", tmp("ca_key_elsewhere.pem"));
+  EXPECT_EQ(run({"security", "init", file}, tmp("init3.out")), 1);
+  EXPECT_NE(slurp(tmp("init3.out")).find("has no ca_key.pem beside it"), std::string::npos) << slurp(tmp("init3.out"));
+  EXPECT_EQ(slurp(dir + "/ca.pem"), ca);
 }
 
 TEST(Security, MissingStaleOrTamperedFilesStopTheStartAtTheSecurityKey) {

@@ -16,10 +16,14 @@
 #include <openssl/x509.h>
 #include <openssl/x509v3.h>
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -117,14 +121,23 @@ Cert make_cert(EVP_PKEY* key, const std::string& cn, X509* issuer, EVP_PKEY* iss
   return x;
 }
 
+/// Writes `text` to `p`; a secret (a private key) is readable by its owner only from the start.
 void write_file(const fs::path& p, const std::string& text, bool secret = false) {
   fs::create_directories(p.parent_path());
-  std::ofstream f(p, std::ios::binary | std::ios::trunc);
-  if (!f) throw std::runtime_error("cannot write " + p.string());
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error("cannot write " + p.string());
-  if (secret) ::chmod(p.c_str(), 0600);
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, secret ? 0600 : 0644);
+  if (fd < 0) throw std::runtime_error("cannot write " + p.string() + ": " + std::strerror(errno));
+  if (secret) ::fchmod(fd, 0600);  // an existing file keeps its mode through O_CREAT
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ::close(fd);
+      throw std::runtime_error("cannot write " + p.string() + ": " + std::strerror(errno));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) throw std::runtime_error("cannot write " + p.string() + ": " + std::strerror(errno));
 }
 
 std::string read_file(const fs::path& p) {
@@ -372,7 +385,11 @@ std::string security_init(const Assembly& a, const SecurityInitOptions& opts) {
   std::ostringstream report;
   Key ca_key;
   Cert ca;
-  if (!opts.new_ca && fs::exists(dir / "ca.pem") && fs::exists(dir / "ca_key.pem")) {
+  if (!opts.new_ca && fs::exists(dir / "ca.pem") && !fs::exists(dir / "ca_key.pem"))
+    throw std::runtime_error((dir / "ca.pem").string() +
+                             " has no ca_key.pem beside it: put the authority's key there to sign with it, "
+                             "or pass --new-ca for a new authority");
+  if (!opts.new_ca && fs::exists(dir / "ca.pem")) {
     ca = read_cert(dir / "ca.pem");
     ca_key = read_key(dir / "ca_key.pem");
     report << "kept the certificate authority in " << (dir / "ca.pem").string() << "\n";
