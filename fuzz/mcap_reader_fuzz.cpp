@@ -12,10 +12,23 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
+namespace {
+
+// The file each input is written to; removed when the fuzzer exits.
+struct InputFile {
+  std::string path = (std::filesystem::temp_directory_path() /
+                      ("ocp_mcap_fuzz_" + std::to_string(::getpid()) + ".mcap")).string();
+  ~InputFile() { std::remove(path.c_str()); }
+};
+
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::string path = "/tmp/ocp_mcap_fuzz_" + std::to_string(::getpid()) + ".mcap";
+  static const InputFile input;
+  const std::string& path = input.path;
   if (std::FILE* f = std::fopen(path.c_str(), "wb")) {
     if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();
     std::fclose(f);

@@ -35,11 +35,7 @@ using Clock = std::chrono::steady_clock;
 
 const std::string kDemo = std::string(OCP_SOURCE_DIR) + "/deployments/demo_feedback.yaml";
 
-std::string tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("ocp_dist_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return (d / name).string();
-}
+std::string tmp(const std::string& name) { return ocp::test::scratch("ocp_dist_", name); }
 
 
 std::set<std::string> segments() {

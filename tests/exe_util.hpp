@@ -15,14 +15,14 @@
 #include <thread>
 #include <vector>
 
+#include "../ocp_core/test/scratch.hpp"
+
 namespace ocp::test {
 
 /// `name` in a directory of this test process's own under the system's temporary directory
 /// (`prefix` + pid), made when needed.
 inline std::string scratch(const std::string& prefix, const std::string& name) {
-  const std::filesystem::path d = std::filesystem::temp_directory_path() / (prefix + std::to_string(getpid()));
-  std::filesystem::create_directories(d);
-  return (d / name).string();
+  return (scratch_dir(prefix) / name).string();
 }
 
 inline std::string slurp(const std::string& path) {

@@ -245,6 +245,9 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, const std::string& o
   std::printf("%s: %" PRIu64 " ticks, %.3f s logical in %.3f s wall (%.1fx real time); %s\n",
               cfg.name.c_str(), sum.ticks, logical_s, sum.wall_s,
               sum.wall_s > 0 ? logical_s / sum.wall_s : 0.0, sum.stop_reason.c_str());
+  if (sum.threads > 1)
+    std::printf("lockstep threads: %d; %" PRIu64 " of %" PRIu64 " ticks shared among them\n", sum.threads,
+                sum.shared_ticks, sum.ticks);
   if (!quiet) std::fputs(container.health_table().c_str(), stdout);
   if (sum.warnings.empty()) {
     std::printf("health: no warnings\n");
@@ -394,11 +397,16 @@ int cmd_replay(const ReplayArgs& r) {
   const std::string path = (std::filesystem::temp_directory_path() /
                             ("ocp_replay_" + std::to_string(::getpid()) + ".yaml")).string();
   std::ofstream(path) << y;
+  struct RemoveAtEnd {
+    std::string path;
+    ~RemoveAtEnd() {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  } const remove_at_end{path};
   LoadArgs a;
   a.file = path;
-  const int rc = cmd_launch(a, "", "", 0.0, r.quiet, true, 0.0);
-  std::filesystem::remove(path);
-  return rc;
+  return cmd_launch(a, "", "", 0.0, r.quiet, true, 0.0);
 }
 
 int cmd_compare(const std::string& a, const std::string& b, const std::string& tolerances) {

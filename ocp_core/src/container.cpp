@@ -13,6 +13,7 @@ void Container::Impl::start_components() {
     inst.slot->request_stop = [this](const std::string& why) {
       std::lock_guard<std::mutex> l(stop_request_lock);
       if (stop_request.empty()) stop_request = why;
+      stop_requested.store(true, std::memory_order_release);
     };
     try {
       inst.component->start();

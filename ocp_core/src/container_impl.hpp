@@ -8,9 +8,12 @@
 //   realtime_executor.cpp  real time: rate-group threads, message and health threads
 //   health.cpp             the health output, task reports, counters, the run's summary
 //   lockstep_tick.cpp      one component's share of a lockstep tick (detail::run_due_tasks)
+//   tick_pool.hpp          the threads a lockstep tick is shared among (clock.threads > 1)
 #pragma once
 
 #include <ocp/container.hpp>
+
+#include "tick_pool.hpp"
 
 #include <ocp/msg/clock_traits.hpp>
 #include <ocp/msg/health_traits.hpp>
@@ -87,9 +90,11 @@ struct Container::Impl {
   // The framework's health output, one sample per component at health.rate_hz.
   detail::PortClock health_clock;
   std::unique_ptr<detail::OutputPort<msg::Health>> health_port;
-  /// Who asked to stop first ("" : nobody). Set from tasks, which in real time run on several
-  /// threads; read through stop_requester().
+  /// Who asked to stop first ("" : nobody). Set from tasks, which in real time (and in
+  /// lockstep with clock.threads > 1) run on several threads; read through stop_requester().
+  /// stop_requested says whether there is one, without the lock (read every tick).
   std::string stop_request;
+  std::atomic<bool> stop_requested{false};
   mutable std::mutex stop_request_lock;
   std::string stop_requester() const {
     std::lock_guard<std::mutex> l(stop_request_lock);
@@ -108,6 +113,9 @@ struct Container::Impl {
   detail::PortClock clock_port_clock;
   std::unique_ptr<detail::OutputPort<msg::ClockAck>> ack_port;
   std::atomic<std::uint64_t> ack_written{0};
+  // Lockstep with clock.threads > 1: the threads that share the components due at a tick.
+  std::unique_ptr<detail::TickPool> tick_pool;
+  std::uint64_t shared_ticks = 0;
 
   // dds_binding.cpp
   Impl(Assembly& a, RunOptions o);
@@ -124,12 +132,16 @@ struct Container::Impl {
   int process_count() const;
   void wait_matched();
   void deliver(std::uint64_t tick);
+  void defer_trace(bool on);
 
   // container.cpp
   void start_components();
 
   // lockstep_executor.cpp
   std::uint32_t run_tick(std::uint64_t k, TimeNs t, std::uint64_t health_div);
+  std::uint32_t run_due_on_pool(std::uint64_t k, TimeNs t);
+  void start_tick_pool();
+  int lockstep_threads() const;
   void wait_for_previous_tick(const msg::ClockTick& tick);
   std::uint64_t health_divisor() const;
   RunSummary run_lockstep();

@@ -29,9 +29,13 @@ constexpr const char* kAckTopic = "/ocp/clock/ack";
 
 /// Every published sample as one line: topic, then the CDR bytes in hex (header included). The
 /// payload is what Fast DDS puts on the wire, so two traces are equal iff the data were.
+/// Each writer belongs to a lane, its component's place in the descriptor. While deferred (a
+/// lockstep tick shared among threads) lines wait in their lane, one thread per lane, and are
+/// written lane by lane when the tick ends, as one thread would have written them.
 class Container::Impl::TraceSink {
  public:
-  explicit TraceSink(const std::string& path) : f_(std::fopen(path.c_str(), "w")) {
+  TraceSink(const std::string& path, std::size_t lanes)
+      : f_(std::fopen(path.c_str(), "w")), pending_(lanes) {
     if (f_ == nullptr) throw std::runtime_error("cannot write the trace file " + path);
   }
   ~TraceSink() {
@@ -41,13 +45,14 @@ class Container::Impl::TraceSink {
   TraceSink& operator=(const TraceSink&) = delete;
   /// One line per sample, written whole under a lock: in real time the rate groups' threads
   /// publish concurrently, and interleaved writes would cut lines.
-  void write(const std::string& topic, dds::TopicDataType* type, const void* sample) {
+  void write(std::size_t lane, const std::string& topic, dds::TopicDataType* type, const void* sample) {
     eprosima::fastrtps::rtps::SerializedPayload_t payload(
         type->getSerializedSizeProvider(const_cast<void*>(sample))());
     if (!type->serialize(const_cast<void*>(sample), &payload)) return;
     static const char* hex = "0123456789abcdef";
-    std::string line;
-    line.reserve(topic.size() + 2 + 2 * static_cast<std::size_t>(payload.length));
+    std::string& line = deferred_ ? pending_[lane] : line_;
+    if (!deferred_) line.clear();
+    line.reserve(line.size() + topic.size() + 2 + 2 * static_cast<std::size_t>(payload.length));
     line += topic;
     line += ' ';
     for (std::uint32_t i = 0; i < payload.length; ++i) {
@@ -55,24 +60,40 @@ class Container::Impl::TraceSink {
       line += hex[payload.data[i] & 15];
     }
     line += '\n';
+    if (deferred_) return;
     const std::lock_guard<std::mutex> lock(mutex_);
     std::fwrite(line.data(), 1, line.size(), f_);
+  }
+  /// Called between ticks only (no task running). Ending a deferral writes the lanes in order.
+  void defer(bool on) {
+    deferred_ = on;
+    if (on) return;
+    for (auto& p : pending_) {
+      std::fwrite(p.data(), 1, p.size(), f_);
+      p.clear();
+    }
   }
 
  private:
   FILE* f_;
   std::mutex mutex_;
+  bool deferred_ = false;
+  std::vector<std::string> pending_;  // per lane
+  static thread_local std::string line_;
 };
 
-/// The trace tap of one writer: its topic's name and type support.
+thread_local std::string Container::Impl::TraceSink::line_;
+
+/// The trace tap of one writer: its lane, its topic's name and type support.
 class Container::Impl::TraceTap final : public detail::WriteTap {
  public:
-  TraceTap(TraceSink* sink, std::string topic, dds::TopicDataType* type)
-      : sink_(sink), topic_(std::move(topic)), type_(type) {}
-  void on_write(const void* sample) override { sink_->write(topic_, type_, sample); }
+  TraceTap(TraceSink* sink, std::size_t lane, std::string topic, dds::TopicDataType* type)
+      : sink_(sink), lane_(lane), topic_(std::move(topic)), type_(type) {}
+  void on_write(const void* sample) override { sink_->write(lane_, topic_, type_, sample); }
 
  private:
   TraceSink* sink_;
+  std::size_t lane_;
   std::string topic_;
   dds::TopicDataType* type_;
 };
@@ -117,7 +138,8 @@ Container::Impl::TopicState& Container::Impl::topic_state(const std::string& nam
 }
 
 void Container::Impl::connect() {
-  if (!opts.trace_path.empty()) trace = std::make_unique<TraceSink>(opts.trace_path);
+  if (!opts.trace_path.empty())
+    trace = std::make_unique<TraceSink>(opts.trace_path, assembly.instances().size());
   for (auto& inst : assembly.instances()) inst.slot->output_dir = opts.output_dir;
   create_participant();
   for (auto& inst : assembly.instances()) {
@@ -159,6 +181,12 @@ void Container::Impl::create_participant() {
 /// A writer per bound output port of the slot, with its trace tap when tracing.
 void Container::Impl::bind_outputs(detail::ComponentSlot& slot) {
   const auto& topic_infos = assembly.topics();
+  const auto& instances = assembly.instances();
+  const auto lane_of = [&](const detail::ComponentSlot& sl) {
+    const auto it = std::find_if(instances.begin(), instances.end(),
+                                 [&](const auto& inst) { return inst.slot.get() == &sl; });
+    return static_cast<std::size_t>(it - instances.begin());
+  };
   for (auto& out : slot.outputs) {
     const auto& info = out->info();
     if (info.topic.empty()) continue;
@@ -169,7 +197,7 @@ void Container::Impl::bind_outputs(detail::ComponentSlot& slot) {
     writers.push_back(w);
     detail::WriteTap* tap = nullptr;
     if (trace) {
-      taps.push_back(std::make_unique<TraceTap>(trace.get(), info.topic, ts.type));
+      taps.push_back(std::make_unique<TraceTap>(trace.get(), lane_of(slot), info.topic, ts.type));
       tap = taps.back().get();
     }
     out->bind(std::make_unique<detail::DdsWriterBackend>(w, &ts.written, tap));
@@ -295,6 +323,11 @@ void Container::Impl::wait_matched() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+}
+
+/// A tick shared among threads holds its trace lines back, and writes them in descriptor order.
+void Container::Impl::defer_trace(bool on) {
+  if (trace) trace->defer(on);
 }
 
 /// The end of a tick: every sample written during it is in its readers' buffers.

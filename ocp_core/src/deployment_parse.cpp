@@ -128,10 +128,24 @@ void parse_identity(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& 
   }
 }
 
-/// clock: {mode, tick_hz, speed}.
+/// clock: {mode, tick_hz, speed, threads}.
 void parse_clock(const ConfigNode& tree, DeploymentConfig& cfg, Diagnostics& d) {
   if (const auto* n = tree.find("clock"); n && expect_map(*n, "clock", d)) {
-    check_keys(*n, "clock", {"mode", "tick_hz", "speed"}, d);
+    check_keys(*n, "clock", {"mode", "tick_hz", "speed", "threads"}, d);
+    if (const auto* th = n->find("threads")) {
+      constexpr const char* kExpected = "auto or a whole number from 1 to 64";
+      if (th->is_scalar() && th->text() == "auto") {
+        cfg.clock.threads = 0;
+      } else {
+        std::optional<double> v;
+        try {
+          if (th->is_scalar()) v = detail::convert_param<double>(*th, "clock.threads", ParamSpec<double>{});
+        } catch (const ConfigError&) {
+        }
+        if (v && *v >= 1 && *v <= 64 && std::floor(*v) == *v) cfg.clock.threads = static_cast<int>(*v);
+        else d.add(th->loc(), "clock.threads", kExpected, th->describe());
+      }
+    }
     if (const auto* m = n->find("mode")) {
       if (m->is_scalar() && m->text() == "lockstep") {
         cfg.clock.mode = ClockConfig::Mode::kLockstep;

@@ -71,6 +71,10 @@ void Container::Impl::finish(RunSummary& sum, std::uint64_t k, TimeNs period,
   }
   sum.ticks = k;
   sum.logical_ns = static_cast<TimeNs>(k) * period;
+  if (assembly.config().clock.mode == ClockConfig::Mode::kLockstep) {
+    sum.threads = lockstep_threads();
+    sum.shared_ticks = shared_ticks;
+  }
   sum.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   for (auto& inst : assembly.instances()) {
     try {

@@ -2,12 +2,20 @@
 // every sample written during it is delivered before the next. In one process (run_lockstep) or
 // as the follower of a multi-process run, paced by the clock master's ticks and answering each
 // with an acknowledgement that carries this process's written counts (the tick/ack protocol).
+//
+// With clock.threads > 1 the components due at a tick are shared among that many threads. The
+// outputs do not change: a task sees only samples stamped before the tick (written at earlier
+// ticks, delivered between ticks), inputs sort by (stamp, seq, source), a component's own tasks
+// run in order on one thread, and the trace holds each component's lines in descriptor order.
 #include "container_impl.hpp"
 
 #include <ocp/detail/lockstep.hpp>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include <sched.h>
+
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -15,11 +23,74 @@
 
 namespace ocp {
 
+namespace {
+
+/// A tick is shared among threads only when the work beside its longest component is at least
+/// this long (by the components' last runs): below it, handing over costs more than it saves.
+constexpr TimeNs kWorthSharingNs = 100'000;
+
+/// What the tasks of `slot` due at tick k took at their last runs (0: nothing due).
+TimeNs due_cost(detail::ComponentSlot& slot, std::uint64_t k, TimeNs t, bool* due) {
+  *due = false;
+  if (slot.failed) return 0;
+  slot.clock.now_ns = t;  // what run_due_tasks sets first: message triggers count up to t
+  TimeNs cost = 0;
+  for (const auto& task : slot.tasks) {
+    const bool task_due = task->kind == detail::TaskKind::kPeriodic ? (k % task->divisor == 0)
+                                                                    : task->trigger->unseen() > 0;
+    if (!task_due) continue;
+    *due = true;
+    const auto& s = task->stats;
+    cost += s.count > 0 ? s.window[(s.count - 1) % detail::TaskStats::kWindow] : 0;
+  }
+  return cost;
+}
+
+}  // namespace
+
 /// Runs every task due at tick k, then health when due. Returns the number of tasks run.
 std::uint32_t Container::Impl::run_tick(std::uint64_t k, TimeNs t, std::uint64_t health_div) {
   std::uint32_t ran = 0;
-  for (auto& inst : assembly.instances()) ran += detail::run_due_tasks(*inst.slot, k, t);
+  if (tick_pool) {
+    ran = run_due_on_pool(k, t);
+  } else {
+    for (auto& inst : assembly.instances()) ran += detail::run_due_tasks(*inst.slot, k, t);
+  }
   if (k % health_div == 0) publish_health(t);
+  return ran;
+}
+
+/// The components due at tick k, longest first, on the pool's threads when worth it.
+std::uint32_t Container::Impl::run_due_on_pool(std::uint64_t k, TimeNs t) {
+  auto& instances = assembly.instances();
+  struct Due {
+    detail::ComponentSlot* slot;
+    TimeNs cost;
+    std::uint32_t ran;
+  };
+  std::vector<Due> due;
+  due.reserve(instances.size());
+  TimeNs total = 0, longest = 0;
+  for (auto& inst : instances) {
+    bool any = false;
+    const TimeNs c = due_cost(*inst.slot, k, t, &any);
+    if (!any && !inst.slot->poll_control) continue;
+    due.push_back({inst.slot.get(), c, 0});
+    total += c;
+    longest = std::max(longest, c);
+  }
+  std::uint32_t ran = 0;
+  if (due.size() < 2 || total - longest < kWorthSharingNs) {
+    for (auto& d : due) ran += detail::run_due_tasks(*d.slot, k, t);
+    return ran;
+  }
+  std::stable_sort(due.begin(), due.end(), [](const Due& a, const Due& b) { return a.cost > b.cost; });
+  ++shared_ticks;
+  defer_trace(true);
+  tick_pool->run(static_cast<std::uint32_t>(due.size()),
+                 [&](std::uint32_t i) { due[i].ran = detail::run_due_tasks(*due[i].slot, k, t); });
+  defer_trace(false);  // writes each component's lines, in descriptor order
+  for (const auto& d : due) ran += d.ran;
   return ran;
 }
 
@@ -53,6 +124,25 @@ void Container::Impl::wait_for_previous_tick(const msg::ClockTick& tick) {
   }
 }
 
+/// clock.threads, "auto" resolved to the processors this process may run on, and never more
+/// than there are components.
+int Container::Impl::lockstep_threads() const {
+  int threads = assembly.config().clock.threads;
+  if (threads == 0) {
+    cpu_set_t cpus;
+    CPU_ZERO(&cpus);
+    threads = sched_getaffinity(0, sizeof cpus, &cpus) == 0
+                  ? CPU_COUNT(&cpus)
+                  : static_cast<int>(std::thread::hardware_concurrency());
+  }
+  return std::clamp(threads, 1, std::max(1, static_cast<int>(assembly.instances().size())));
+}
+
+void Container::Impl::start_tick_pool() {
+  const int threads = lockstep_threads();
+  if (threads > 1) tick_pool = std::make_unique<detail::TickPool>(threads);
+}
+
 std::uint64_t Container::Impl::health_divisor() const {
   const auto& cfg = assembly.config();
   return std::max<std::uint64_t>(
@@ -69,6 +159,7 @@ RunSummary Container::Impl::run_lockstep() {
                  : UINT64_MAX;
   const std::uint64_t health_div = health_divisor();
   start_components();
+  start_tick_pool();
 
   const auto wall0 = Clock::now();
   auto next_progress = wall0;
@@ -85,8 +176,8 @@ RunSummary Container::Impl::run_lockstep() {
       opts.progress(k, t);
       next_progress = Clock::now() + std::chrono::milliseconds(200);
     }
-    if (const std::string who = stop_requester(); !who.empty()) {
-      sum.stop_reason = "stop requested by " + who;
+    if (stop_requested.load(std::memory_order_acquire)) {
+      sum.stop_reason = "stop requested by " + stop_requester();
       ++k;
       break;
     }
@@ -106,7 +197,7 @@ void Container::Impl::send_ack(std::uint64_t tick, std::uint32_t ran) {
   a.tick(tick);
   a.process_id(detail::fnv1a32(opts.process));
   a.tasks_run(ran);
-  a.stop_requested(!stop_requester().empty());
+  a.stop_requested(stop_requested.load(std::memory_order_acquire));
   bool failed = false;
   for (const auto& inst : assembly.instances()) failed = failed || inst.slot->failed;
   a.failed(failed);
@@ -124,6 +215,7 @@ RunSummary Container::Impl::run_follower() {
   const auto period = static_cast<TimeNs>(assembly.tick_period_ns());
   const std::uint64_t health_div = health_divisor();
   start_components();
+  start_tick_pool();
   // "Ready" goes out again every 50 ms until the first tick arrives: a sample written before
   // the master's reader has matched this writer (from the reader's side) is never delivered
   // to it (a volatile reader starts at the writer's first heartbeat), and this process cannot

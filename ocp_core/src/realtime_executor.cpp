@@ -222,7 +222,8 @@ TimeNs Container::Impl::run_realtime_from(TimeNs epoch_ns,
   while (true) {
     reached = run.logical_now();
     if (should_stop(reached)) break;
-    if (const std::string who = stop_requester(); !who.empty()) {
+    if (stop_requested.load(std::memory_order_acquire)) {
+      const std::string who = stop_requester();
       sum.stop_reason = "stop requested by " + who;
       break;
     }

@@ -6,6 +6,8 @@
 #include <ocp/deployment.hpp>
 #include <ocp/type_registry.hpp>
 
+#include "scratch.hpp"
+
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <unistd.h>
@@ -22,9 +24,7 @@
 namespace ocp::test {
 
 inline std::string temp_path(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("ocp_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
+  return (scratch_dir("ocp_test_") / name).string();
 }
 
 inline std::string write_file(const std::string& name, const std::string& text) {

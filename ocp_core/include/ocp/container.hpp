@@ -42,6 +42,8 @@ struct RunSummary {
   std::string stop_reason;
   std::vector<std::string> warnings;  ///< health problems worth a line each
   bool failed = false;                ///< a component failed (its task threw)
+  int threads = 1;                    ///< lockstep: threads the ticks were shared among
+  std::uint64_t shared_ticks = 0;     ///< lockstep: ticks whose components ran on several threads
 };
 
 /// One task's figures at the end of a run (what the health topic carried last, and more).

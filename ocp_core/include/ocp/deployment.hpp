@@ -21,6 +21,10 @@ struct ClockConfig {
   Mode mode = Mode::kLockstep;
   double tick_hz = 100.0;
   double speed = 0.0;  ///< real-time factor; 0 = as fast as possible ("max")
+  /// Lockstep: threads per process that share the components due at a tick (the outputs do
+  /// not depend on it); 0 = one per processor this process may run on ("auto", the default).
+  /// Real time: not used (one thread per rate group).
+  int threads = 0;
 };
 
 struct StopConfig {
