@@ -30,7 +30,8 @@ cd "$build"
 if [ "$kind" = thread ] && [ $# -eq 0 ]; then
   # The suites with threads of their own or processes that have them: the real-time executor
   # (rate groups), the launcher (supervision, output), the clock protocol, the MAVLink links,
-  # the recorder, the secured runs; the ports and the lockstep executor beside them.
-  set -- -R '^(Distributed|Recording|Security|Hil|Mavlink|TargetPursuit\.OverMavlink|Cli|Lockstep|InputPort)'
+  # the recorder, the secured runs; the ports and the lockstep executor beside them, and a
+  # mission whose ticks the lockstep executor shares among threads (clock.threads).
+  set -- -R '^(Distributed|Recording|Security|Hil|Mavlink|TargetPursuit\.OverMavlink|Cli|Lockstep|InputPort|PopupAvoidance\.SharingTicks)'
 fi
 ctest --output-on-failure -j "${OCP_JOBS:-$(nproc)}" --timeout 1800 "$@"

@@ -28,6 +28,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <numbers>
 #include <set>
 #include <string>
@@ -241,6 +242,44 @@ TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrac
   std::printf("[ popup ] %d/%d avoided (aircraft and the whole position set); least clearance %.2f m, of the set %.2f m; peak aileron %.3f rad "
               "(%.0f %% of the limit); longest recovery %.1f s\n",
               avoided, n, worst, worst_set, peak, 100.0 * peak / aileron_limit_rad(), worst_recovery);
+}
+
+// clock.threads: the components due at a tick shared among 2 or 3 threads publish exactly what
+// one thread publishes, over the pop-up and the avoidance (NMPC, SR-ESMF and SPP due at the
+// same ticks). The NMPC status's solve time is wall time and left out of the comparison.
+TEST(PopupAvoidance, SharingTicksAmongThreadsChangesNoOutput) {
+  const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance.yaml";
+  const auto outputs = [&](int threads) {
+    const RunResult r = run_deployment(file, 43, {"stop.after_s=35", "clock.threads=" + std::to_string(threads)},
+                                       "threads" + std::to_string(threads) + ".txt");
+    EXPECT_EQ(r.summary.threads, threads);
+    if (threads > 1) EXPECT_GT(r.summary.shared_ticks, 300u) << threads << " threads";
+    else EXPECT_EQ(r.summary.shared_ticks, 0u);
+    auto topics = by_topic(r.trace);
+    auto& order = topics["(the trace's order of topics)"];  // held per component, written in descriptor order
+    for (const auto& l : r.trace) order.emplace_back(l.topic.begin(), l.topic.end());
+    for (auto& cdr : topics["/nmpc/status"]) {
+      msg::NmpcStatus st = decode<msg::NmpcStatus>(TraceLine{"/nmpc/status", cdr});
+      char fields[256];
+      std::snprintf(fields, sizeof fields, "%u %u %u %a %a %a %u %u %a %a", st.result(), st.flags(), st.fallback(),
+                    st.cost(), st.max_violation(), st.contraction_ratio(), st.evaluations(), st.active_constraints(),
+                    st.min_clearance_m(), st.obstacle_margin_m());
+      cdr.assign(fields, fields + std::strlen(fields));
+    }
+    return topics;
+  };
+  const auto one = outputs(1);
+  ASSERT_GT(one.count("/nmpc/status"), 0u);
+  ASSERT_GT(one.at("/nmpc/status").size(), 600u);
+  ASSERT_GT(one.count("/esmf/set"), 0u);
+  for (const int threads : {2, 3}) {
+    const auto many = outputs(threads);
+    ASSERT_EQ(many.size(), one.size()) << threads << " threads";
+    for (const auto& [topic, samples] : one) {
+      ASSERT_EQ(many.count(topic), 1u) << topic;
+      EXPECT_TRUE(many.at(topic) == samples) << topic << " differs with " << threads << " threads";
+    }
+  }
 }
 
 // The way-point variant (deployments/popup_avoidance_waypoints.yaml, experiment 5): the NMPC's
