@@ -77,7 +77,8 @@ endif()
 # The shared contract: every idl/*.idl becomes the library ocp_msgs.
 ocp_add_idl(ocp_msgs
   DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/idl
-  FILES header.idl signal.idl vehicle.idl estimation.idl planning.idl ground.idl health.idl clock.idl target.idl control.idl link.idl)
+  FILES header.idl signal.idl vehicle.idl estimation.idl planning.idl ground.idl health.idl clock.idl target.idl control.idl link.idl
+        evaluation.idl)
 
 add_subdirectory(ocp_core)
 # The middleware-free simulator libraries first: component adapters link them.

@@ -16,7 +16,7 @@ stop: {after_s: 75}
 
 processes:
   aircraft: [sim]
-  avionics: [autopilot, ground]
+  avionics: [autopilot, ground, popup]
   payload: [esmf, spp, nmpc]
 
 components:
@@ -102,3 +102,15 @@ components:
       command: /nmpc/command
       predicted: /nmpc/predicted
       status: /nmpc/status
+  popup:
+    type: ocp.eval.Popup   # the mission's measures (docs/evaluation.md): <out>/popup.summary.yaml
+    tasks: {evaluate: {rate_hz: 10}}
+    params:
+      track: {north_m: 0, east_m: 0, heading_deg: 0}
+    ports:
+      state: /sim/state
+      obstacles: /ground/obstacles
+      set: /esmf/set
+      command: /ap/surfaces
+      nmpc_status: /nmpc/status
+      measures: /eval/popup

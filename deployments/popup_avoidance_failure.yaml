@@ -14,7 +14,7 @@ control_topic: /ground/commands
 
 processes:
   aircraft: [sim]
-  avionics: [autopilot, ground]
+  avionics: [autopilot, ground, popup]
   payload: [esmf, spf, spp, nmpc]
 
 components:

@@ -121,16 +121,24 @@ TEST(Distributed, SrEsmfMissionInThreeProcessesIsBitIdenticalToOneProcess) {
 // The pop-up mission (SR-ESMF, SPP, NMPC on NLopt with its per-solve evaluation cap): every
 // topic the same bytes in three processes and in one, through the pop-up at 20 s and 10 s of
 // the avoidance. The NMPC's status is left out: its solve time is a wall-clock measurement, as
-// the health topic's timings are; the rest of it is compared field by field.
+// the health topic's timings are; the rest of it is compared field by field. The evaluator's
+// summary file (ocp.eval.Popup, in the avionics process) is the same text in both.
 TEST(Distributed, PopupMissionInThreeProcessesIsBitIdenticalToOneProcess) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/popup_avoidance.yaml";
   const std::string single = tmp("popup_single.trace");
   const std::string multi = tmp("popup_multi.trace");
-  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--single-process", "--trace", single, "-q"},
+  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--single-process", "--trace", single, "-q",
+                 "--out", tmp("popup_single_out")},
                 tmp("popup_single.out")), 0)
       << slurp(tmp("popup_single.out"));
-  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--trace", multi, "-q"}, tmp("popup_multi.out")), 0)
+  ASSERT_EQ(run({"launch", file, "--domain", "57", "--stop-after", "30", "--trace", multi, "-q", "--out", tmp("popup_multi_out")},
+                tmp("popup_multi.out")), 0)
       << slurp(tmp("popup_multi.out"));
+  const std::string summary = slurp(tmp("popup_single_out") + "/popup.summary.yaml");
+  EXPECT_NE(summary.find("\nobstacle_seen: 1\n"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\nmin_clearance_m: "), std::string::npos) << summary;
+  EXPECT_EQ(slurp(tmp("popup_multi_out") + "/popup.summary.yaml"), summary);
+  ASSERT_GT(topics_of({single}).count("/eval/popup"), 0u);
   auto a = topics_of({single});
   auto b = topics_of({multi + ".aircraft", multi + ".avionics", multi + ".payload"});
   ASSERT_EQ(a.count("/nmpc/command"), 1u);

@@ -29,6 +29,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <numbers>
 #include <set>
 #include <string>
@@ -91,7 +94,8 @@ PopupRun popup_run(const RunResult& r) {
       truth.emplace_back(to_seconds(s.header().stamp_ns()), x);
     } else if (l.topic == "/ap/surfaces") {  // what the plant is commanded (the NMPC's, passed through, or the flight computer's)
       const auto c = decode<msg::ControlSurfaces>(l);
-      if (run.obstacle_seen) run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
+      if (run.obstacle_seen && to_seconds(c.header().stamp_ns()) >= run.popup_s)
+        run.peak_aileron_rad = std::max(run.peak_aileron_rad, std::abs(c.aileron_rad()));
     } else if (l.topic == "/spf/estimate") {
       const auto e = decode<msg::StateEstimate>(l);
       if (!run.obstacle_seen && e.mean().size() >= 34) run.c_l_delta_a_at_popup = e.mean()[12 + 13];
@@ -202,6 +206,65 @@ PopupRun popup_run(const RunResult& r) {
   return run;
 }
 
+// The evaluator ocp.eval.Popup's summary (<out>/popup.summary.yaml) against popup_run above,
+// an independent computation from the trace. The evaluator sees what was delivered before the
+// run's last tick, so the trace is cut there.
+std::map<std::string, double> read_summary(const std::string& path) {
+  std::map<std::string, double> m;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto colon = line.find(": ");
+    if (line.empty() || line[0] == '#' || colon == std::string::npos) continue;
+    const std::string v = line.substr(colon + 2);
+    m[line.substr(0, colon)] = v == ".nan" ? std::nan("") : std::stod(v);
+  }
+  return m;
+}
+
+TimeNs stamp_of(const TraceLine& l) {
+  std::int64_t s = 0;
+  for (int i = 7; i >= 0; --i) s = (s << 8) | l.cdr[static_cast<std::size_t>(4 + i)];
+  return s;
+}
+
+void expect_evaluator_equals_trace(const RunResult& r, const std::string& out_dir) {
+  RunResult cut;
+  const TimeNs last_tick = r.summary.logical_ns - 10'000'000;  // 100 Hz
+  for (const auto& l : r.trace)
+    if (stamp_of(l) < last_tick) cut.trace.push_back(l);
+  const PopupRun p = popup_run(cut);
+  const auto m = read_summary(out_dir + "/popup.summary.yaml");
+  ASSERT_FALSE(m.empty()) << out_dir;
+  const auto same = [&](const char* name, double expected) {
+    ASSERT_EQ(m.count(name), 1u) << name;
+    if (std::isnan(expected)) EXPECT_TRUE(std::isnan(m.at(name))) << name;
+    else EXPECT_NEAR(m.at(name), expected, 1e-9 * std::max(1.0, std::abs(expected))) << name;
+  };
+  same("obstacle_seen", p.obstacle_seen ? 1.0 : 0.0);
+  same("popup_s", p.popup_s);
+  same("min_clearance_m", p.min_clearance_m);
+  same("min_box_clearance_m", p.min_box_clearance_m);
+  same("min_ellipse_clearance_m", p.min_any_set_clearance_m);
+  same("max_offset_m", p.max_offset_m);
+  same("recovery_s", p.recovery_s < 0.0 ? std::nan("") : p.recovery_s);
+  same("peak_aileron_rad", p.peak_aileron_rad);
+  same("peak_aileron_of_limit", p.peak_aileron_rad / aileron_limit_rad());
+  same("sets", p.sets);
+  same("sets_holding", p.sets_holding);
+  same("sets_flagged", p.sets_flagged);
+  same("unflagged", p.unflagged);
+  same("unflagged_holding", p.unflagged_holding);
+  same("boxes", p.boxes);
+  same("boxes_holding", p.boxes_holding);
+  same("max_box_half_width_m", p.max_box_half_width_m);
+  same("nmpc_status", p.statuses);
+  same("nmpc_feasible", p.feasible);
+  same("nmpc_fallbacks", p.fallback);
+  same("nmpc_budget_hits", p.budget);
+  same("nmpc_contraction_violations", p.contraction_violated);
+}
+
 void print(const char* name, int seed, const PopupRun& p) {
   std::printf("%s seed %d: clearance %.2f m (position box %.2f m, box holding %d/%d, half-width median %.2f m, largest %.2f m; ellipse at the fixes %.2f m, any ellipse %.2f m), "
               "sets holding %d/%d (flagged %d), peak aileron %.3f rad (%.0f %% of limit), "
@@ -222,9 +285,12 @@ TEST(PopupAvoidance, EverySeedClearsTheObstacleWithTheWholeSetAndRecoversTheTrac
   for (int seed = first; seed < first + n; ++seed) {
     std::vector<std::string> sets{"seed=" + std::to_string(seed)};
     if (const char* extra = std::getenv("OCP_POPUP_SET")) sets.push_back(extra);  // exploring
-    const RunResult r = run_deployment(file, 31, sets, "popup.txt");
+    const std::string out = temp_path("popup_out_" + std::to_string(seed));
+    std::filesystem::create_directories(out);
+    const RunResult r = run_deployment(file, 31, sets, "popup.txt", out);
     const PopupRun p = popup_run(r);
     print("popup_avoidance", seed, p);
+    expect_evaluator_equals_trace(r, out);
     ASSERT_TRUE(p.obstacle_seen);
     EXPECT_GT(p.min_clearance_m, 0.0) << "seed " << seed;
     EXPECT_GT(p.boxes, 0) << "seed " << seed;
@@ -310,8 +376,11 @@ TEST(PopupAvoidance, WayPointsThroughTheFlightComputerAvoidAtFiveHeadingsToTheWi
                                     std::string("components.esmf.params.wind_ned_mps=") + wind,
                                     std::string("components.nmpc.params.wind_ned_mps=") + wind};
       if (const char* extra = std::getenv("OCP_POPUP_SET")) sets.push_back(extra);  // exploring
-      const RunResult r = run_deployment(file, 33, sets, "popup_waypoints.txt");
+      const std::string out = temp_path("popup_waypoints_out");
+      std::filesystem::create_directories(out);
+      const RunResult r = run_deployment(file, 33, sets, "popup_waypoints.txt", out);
       const PopupRun p = popup_run(r);
+      expect_evaluator_equals_trace(r, out);
       char name[64];
       std::snprintf(name, sizeof name, "way points, wind from %.0f deg,", from_deg);
       print(name, seed, p);

@@ -1,5 +1,7 @@
 // The `ocp` command line: launch, validate, security init, list, describe, topics, echo, record,
 // replay, compare.
+#include "campaign.hpp"
+
 #include <ocp/container.hpp>
 #include <ocp/deployment.hpp>
 #include <ocp/introspect.hpp>
@@ -409,6 +411,24 @@ int cmd_replay(const ReplayArgs& r) {
   return cmd_launch(a, "", "", 0.0, r.quiet, true, 0.0);
 }
 
+int cmd_campaign(const std::string& file, const ocp::campaign::Options& opts_in) {
+  ocp::Diagnostics d;
+  const ocp::campaign::Campaign c = ocp::campaign::load(file, d);
+  if (!d.empty()) {
+    std::fputs(d.str().c_str(), stderr);
+    std::fprintf(stderr, "%zu error%s in %s; nothing was started\n", d.size(), d.size() == 1 ? "" : "s", file.c_str());
+    return kExitConfig;
+  }
+  ocp::campaign::Options opts = opts_in;
+  std::error_code ec;
+  opts.ocp_exe = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (ec) {
+    std::fprintf(stderr, "ocp campaign: cannot find the ocp executable: %s\n", ec.message().c_str());
+    return 1;
+  }
+  return ocp::campaign::run(c, opts);
+}
+
 int cmd_compare(const std::string& a, const std::string& b, const std::string& tolerances) {
   try {
     const ocp::CompareTolerances t = tolerances.empty() ? ocp::CompareTolerances{} : ocp::CompareTolerances::load(tolerances);
@@ -543,6 +563,15 @@ int main(int argc, char** argv) {
   compare->add_option("b", cmp_b, "recording B")->required();
   compare->add_option("-t,--tolerances", cmp_tol, "YAML file of per-topic, per-field tolerances");
 
+  std::string campaign_file;
+  ocp::campaign::Options campaign_opts;
+  auto* campaign = app.add_subcommand("campaign", "run a campaign: a matrix of runs judged by criteria over the evaluators' summaries");
+  campaign->add_option("file", campaign_file, "campaign file (YAML, docs/evaluation.md)")->required();
+  campaign->add_option("-j,--jobs", campaign_opts.jobs, "runs at a time (default: the processors this process may use)")
+      ->check(CLI::Range(1, 256));
+  campaign->add_option("--out", campaign_opts.out, "output directory (default: <campaign>.campaign here)");
+  campaign->add_flag("--rerun", campaign_opts.rerun, "run finished runs again (default: they are kept)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -552,6 +581,7 @@ int main(int argc, char** argv) {
   if (*container)
     return cmd_container(container_args, process, run_id, participant_id, trace, out, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
+  if (*campaign) return cmd_campaign(campaign_file, campaign_opts);
   if (*security_init) return cmd_security_init(security_args, security_opts);
   if (*list) return cmd_list();
   if (*topics) return ocp::print_topics(idomain, discover_s, sample_s, tool_security);

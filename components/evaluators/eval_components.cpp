@@ -1,0 +1,114 @@
+// The evaluators, components that measure a run while it runs (docs/evaluation.md):
+// ocp.eval.Popup, the pop-up missions' measures (popup_evaluator.hpp). Each reads the truth and
+// what the algorithms publish, publishes its measures on a topic and, at the end, writes them
+// to <instance>.summary.yaml in the run's output directory. README.md has ports and parameters.
+#include "popup_evaluator.hpp"
+#include "summary.hpp"
+
+#include "components/aircraft_io/aircraft_io.hpp"
+
+#include <ocp/component.hpp>
+#include <ocp/msg/control_traits.hpp>
+#include <ocp/msg/estimation_traits.hpp>
+#include <ocp/msg/evaluation_traits.hpp>
+#include <ocp/msg/planning_traits.hpp>
+#include <ocp/msg/vehicle_traits.hpp>
+
+#include <exception>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ocp::eval {
+
+namespace {
+
+msg::Measures to_message(const std::string& evaluator, const std::vector<std::pair<std::string, double>>& list) {
+  msg::Measures m;
+  m.evaluator(evaluator);
+  for (const auto& [name, value] : list) {
+    m.names().push_back(name);
+    m.values().push_back(value);
+  }
+  return m;
+}
+
+}  // namespace
+
+class PopupComponent final : public Component {
+ public:
+  static constexpr const char* kType = "ocp.eval.Popup";
+
+  explicit PopupComponent(ComponentContext& ctx)
+      : ctx_(ctx),
+        state_(ctx.input<msg::VehicleState>("state", {.policy = InputPolicy::kQueue, .depth = 1024, .description = "the true vehicle state at every simulated step (the simulator's)"})),
+        obstacles_(ctx.input<msg::Obstacles>("obstacles", {.policy = InputPolicy::kQueue, .depth = 256, .description = "the obstacle map (the ground station's); the first non-empty one is the pop-up"})),
+        set_(ctx.input<msg::EllipsoidalSet>("set", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the SR-ESMF's sets, judged against the truth at their state times"})),
+        command_(ctx.input<msg::ControlSurfaces>("command", {.policy = InputPolicy::kQueue, .depth = 1024, .required = false, .description = "the surfaces commanded to the plant (the flight computer's output): the peak aileron"})),
+        status_(ctx.input<msg::NmpcStatus>("nmpc_status", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the NMPC's status per cycle"})),
+        measures_(ctx.output<msg::Measures>("measures", {.description = "the measures so far (names and values, NaN: not measured yet)"})) {
+    PopupEvaluatorParams p;
+    ctx.params("", p);
+    evaluator_.emplace(p);
+    ctx.periodic("evaluate", this, &PopupComponent::evaluate, {.default_rate_hz = 10.0, .description = "takes what arrived, updates and publishes the measures"});
+  }
+
+  void stop() override {
+    evaluate_inputs();  // what arrived after the last task
+    const std::string path = ctx_.output_path("summary.yaml");
+    if (path.empty()) return;
+    try {
+      write_summary(path, kType, ctx_.deployment_name(), evaluator_->measures().list());
+    } catch (const std::exception& e) {
+      ctx_.log().error("{}", e.what());
+    }
+  }
+
+ private:
+  void evaluate(const Tick&) {
+    evaluate_inputs();
+    msg::Measures m = to_message(kType, evaluator_->measures().list());
+    measures_.publish(m);
+  }
+
+  void evaluate_inputs() {
+    for (const auto& o : obstacles_.take()) {
+      std::vector<Cylinder> list;
+      for (const auto& c : o.obstacles())
+        list.push_back({c.center_m()[0], c.center_m()[1], c.velocity_mps()[0], c.velocity_mps()[1], c.radius_m()});
+      evaluator_->add_obstacles(o.header().stamp_ns(), std::move(list));
+    }
+    for (const auto& s : state_.take()) evaluator_->add_truth(s.header().stamp_ns(), aircraft_io::to_state(s));
+    for (const auto& m : set_.take()) {
+      if (m.model() != msg::kModelAircraft || m.center().size() != aircraft::kNumStates) continue;
+      AircraftState c;
+      for (int i = 0; i < aircraft::kNumStates; ++i) c(i) = m.center()[static_cast<std::size_t>(i)];
+      AircraftSqrtShape L = AircraftSqrtShape::Zero();
+      std::size_t k = 0;
+      for (int i = 0; i < aircraft::kNumStates; ++i)
+        for (int j = 0; j <= i && k < m.sqrt_shape().size(); ++j) L(i, j) = m.sqrt_shape()[k++];
+      evaluator_->add_set(m.state_time_ns(), m.status(), (m.status() & msg::kSetInvalid) != 0, c, L,
+                          {m.position_box_center_m()[0], m.position_box_center_m()[1]},
+                          {m.position_box_half_width_m()[0], m.position_box_half_width_m()[1]});
+    }
+    for (const auto& c : command_.take()) evaluator_->add_aileron_command(c.header().stamp_ns(), c.aileron_rad());
+    for (const auto& s : status_.take())
+      evaluator_->add_nmpc_status((s.flags() & msg::kNmpcFeasible) != 0, (s.flags() & msg::kNmpcFallback) != 0,
+                                  (s.flags() & msg::kNmpcBudget) != 0, (s.flags() & msg::kNmpcContractionMet) != 0);
+  }
+
+  ComponentContext ctx_;
+  Input<msg::VehicleState> state_;
+  Input<msg::Obstacles> obstacles_;
+  Input<msg::EllipsoidalSet> set_;
+  Input<msg::ControlSurfaces> command_;
+  Input<msg::NmpcStatus> status_;
+  Output<msg::Measures> measures_;
+  std::optional<PopupEvaluator> evaluator_;
+};
+
+}  // namespace ocp::eval
+
+OCP_REGISTER_COMPONENT(ocp::eval::PopupComponent::kType, ocp::eval::PopupComponent,
+                       "the pop-up missions' measures (experiments 4 and 5): clearance of the aircraft and of "
+                       "its SR-ESMF set, containment, peak aileron, track recovery, NMPC status counts");
