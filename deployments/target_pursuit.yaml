@@ -18,7 +18,7 @@ stop: {after_s: 300}   # at the latest; the target stops the run after the secon
 
 processes:
   aircraft: [sim, target]
-  avionics: [autopilot]
+  avionics: [autopilot, pursuit]
   payload: [tracker, spp]
 
 components:
@@ -64,3 +64,7 @@ components:
       waypoints: /spp/waypoints
       surfaces: /ap/surfaces
       status: /ap/status
+  pursuit:
+    type: ocp.eval.Pursuit   # the mission's measures (docs/evaluation.md): <out>/pursuit.summary.yaml
+    tasks: {evaluate: {rate_hz: 10}}
+    ports: {uav: /sim/state, target: /target/truth, track: /tracker/target, measures: /eval/pursuit}

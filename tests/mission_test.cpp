@@ -807,6 +807,31 @@ TEST(TargetPursuit, OverMavlinkTheVehicleMakesBothRendezvous) {
   }
 }
 
+// The evaluator ocp.eval.Pursuit's summary (<out>/pursuit.summary.yaml) against pursuit_run
+// above, an independent computation from the trace (cut where the evaluator's input ended).
+void expect_evaluator_equals_trace(const RunResult& r, const std::string& out_dir) {
+  const PursuitRun p = pursuit_run(without_last_tick(r, 10'000'000));  // 100 Hz
+  const auto m = read_summary(out_dir + "/pursuit.summary.yaml");
+  ASSERT_FALSE(m.empty()) << out_dir;
+  const auto same = [&](const std::string& name, double expected) {
+    ASSERT_EQ(m.count(name), 1u) << name;
+    if (std::isnan(expected)) EXPECT_TRUE(std::isnan(m.at(name))) << name;
+    else EXPECT_NEAR(m.at(name), expected, 1e-9 * std::max(1.0, std::abs(expected))) << name;
+  };
+  same("passes", static_cast<double>(p.passes.size()));
+  same("track_samples", p.nees_count);
+  same("nees_mean", p.nees_count > 0 ? p.nees_sum / p.nees_count : std::nan(""));
+  same("rms_track_error_m", p.rms_error_m);
+  for (std::size_t k = 0; k < p.passes.size(); ++k) {
+    const std::string n = "pass" + std::to_string(k + 1) + "_";
+    same(n + "t_s", p.passes[k].t_s);
+    same(n + "miss_m", p.passes[k].miss_m);
+    same(n + "track_error_m", p.passes[k].track_error_m);
+    same(n + "sigma_radial_m", p.passes[k].sigma_radial_m);
+    same(n + "aim_error_m", p.passes[k].aim_error_m);
+  }
+}
+
 TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
   const std::string file = std::string(OCP_SOURCE_DIR) + "/deployments/target_pursuit.yaml";
   int good_sigma = 0, good_rms = 0, good_track = 0, good_major = 0;
@@ -817,11 +842,14 @@ TEST(TargetPursuit, TwoRendezvousPerSeedWithinTheTrackErrorOverTwentySeeds) {
     // Geometry per seed: the target 1500 m ahead, 50 .. 240 m to the side, course 170 .. 189 deg.
     const double east = 50.0 + 10.0 * ((seed * 7) % 20);
     const double course = 170.0 + static_cast<double>((seed * 3) % 20);
+    const std::string out = temp_path("pursuit_out_" + std::to_string(seed));
+    std::filesystem::create_directories(out);
     const RunResult r = run_deployment(file, 27, {"seed=" + std::to_string(seed),
                                                   "components.target.params.initial.east_m=" + std::to_string(east),
                                                   "components.target.params.initial.course_deg=" + std::to_string(course)},
-                                       "pursuit_" + std::to_string(seed) + ".txt");
+                                       "pursuit_" + std::to_string(seed) + ".txt", out);
     const PursuitRun run = pursuit_run(r);
+    expect_evaluator_equals_trace(r, out);
     EXPECT_GE(run.passes.size(), 2u) << "seed " << seed;
     bool in_sigma = run.passes.size() >= 2, in_rms = in_sigma, track_in = in_sigma, in_major = in_sigma;
     std::string line;

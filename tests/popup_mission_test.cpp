@@ -209,31 +209,8 @@ PopupRun popup_run(const RunResult& r) {
 // The evaluator ocp.eval.Popup's summary (<out>/popup.summary.yaml) against popup_run above,
 // an independent computation from the trace. The evaluator sees what was delivered before the
 // run's last tick, so the trace is cut there.
-std::map<std::string, double> read_summary(const std::string& path) {
-  std::map<std::string, double> m;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto colon = line.find(": ");
-    if (line.empty() || line[0] == '#' || colon == std::string::npos) continue;
-    const std::string v = line.substr(colon + 2);
-    m[line.substr(0, colon)] = v == ".nan" ? std::nan("") : std::stod(v);
-  }
-  return m;
-}
-
-TimeNs stamp_of(const TraceLine& l) {
-  std::int64_t s = 0;
-  for (int i = 7; i >= 0; --i) s = (s << 8) | l.cdr[static_cast<std::size_t>(4 + i)];
-  return s;
-}
-
 void expect_evaluator_equals_trace(const RunResult& r, const std::string& out_dir) {
-  RunResult cut;
-  const TimeNs last_tick = r.summary.logical_ns - 10'000'000;  // 100 Hz
-  for (const auto& l : r.trace)
-    if (stamp_of(l) < last_tick) cut.trace.push_back(l);
-  const PopupRun p = popup_run(cut);
+  const PopupRun p = popup_run(without_last_tick(r, 10'000'000));  // 100 Hz
   const auto m = read_summary(out_dir + "/popup.summary.yaml");
   ASSERT_FALSE(m.empty()) << out_dir;
   const auto same = [&](const char* name, double expected) {

@@ -1,8 +1,10 @@
 // The evaluators, components that measure a run while it runs (docs/evaluation.md):
-// ocp.eval.Popup, the pop-up missions' measures (popup_evaluator.hpp). Each reads the truth and
+// ocp.eval.Popup, the pop-up missions' measures (popup_evaluator.hpp), and ocp.eval.Pursuit,
+// the pursuit mission's (pursuit_evaluator.hpp). Each reads the truth and
 // what the algorithms publish, publishes its measures on a topic and, at the end, writes them
 // to <instance>.summary.yaml in the run's output directory. README.md has ports and parameters.
 #include "popup_evaluator.hpp"
+#include "pursuit_evaluator.hpp"
 #include "summary.hpp"
 
 #include "components/aircraft_io/aircraft_io.hpp"
@@ -12,6 +14,7 @@
 #include <ocp/msg/estimation_traits.hpp>
 #include <ocp/msg/evaluation_traits.hpp>
 #include <ocp/msg/planning_traits.hpp>
+#include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
 #include <exception>
@@ -35,43 +38,67 @@ msg::Measures to_message(const std::string& evaluator, const std::vector<std::pa
 
 }  // namespace
 
-class PopupComponent final : public Component {
+/// What every evaluator does with its measures: publish them at its task's rate and, at the
+/// end of the run, take what was delivered after its last task, finish and write the summary.
+class EvaluatorComponent : public Component {
  public:
-  static constexpr const char* kType = "ocp.eval.Popup";
-
-  explicit PopupComponent(ComponentContext& ctx)
-      : ctx_(ctx),
-        state_(ctx.input<msg::VehicleState>("state", {.policy = InputPolicy::kQueue, .depth = 1024, .description = "the true vehicle state at every simulated step (the simulator's)"})),
-        obstacles_(ctx.input<msg::Obstacles>("obstacles", {.policy = InputPolicy::kQueue, .depth = 256, .description = "the obstacle map (the ground station's); the first non-empty one is the pop-up"})),
-        set_(ctx.input<msg::EllipsoidalSet>("set", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the SR-ESMF's sets, judged against the truth at their state times"})),
-        command_(ctx.input<msg::ControlSurfaces>("command", {.policy = InputPolicy::kQueue, .depth = 1024, .required = false, .description = "the surfaces commanded to the plant (the flight computer's output): the peak aileron"})),
-        status_(ctx.input<msg::NmpcStatus>("nmpc_status", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the NMPC's status per cycle"})),
-        measures_(ctx.output<msg::Measures>("measures", {.description = "the measures so far (names and values, NaN: not measured yet)"})) {
-    PopupEvaluatorParams p;
-    ctx.params("", p);
-    evaluator_.emplace(p);
-    ctx.periodic("evaluate", this, &PopupComponent::evaluate, {.default_rate_hz = 10.0, .description = "takes what arrived, updates and publishes the measures"});
-  }
-
   void stop() override {
-    evaluate_inputs();  // what arrived after the last task
+    take_inputs();
+    finish();
     const std::string path = ctx_.output_path("summary.yaml");
     if (path.empty()) return;
     try {
-      write_summary(path, kType, ctx_.deployment_name(), evaluator_->measures().list());
+      write_summary(path, type_, ctx_.deployment_name(), measures());
     } catch (const std::exception& e) {
       ctx_.log().error("{}", e.what());
     }
   }
 
+ protected:
+  EvaluatorComponent(ComponentContext& ctx, const char* type)
+      : ctx_(ctx), type_(type),
+        measures_(ctx.output<msg::Measures>("measures", {.description = "the measures so far (names and values, NaN: not measured yet)"})) {}
+  void declare_task(ComponentContext& ctx) {
+    ctx.periodic("evaluate", this, &EvaluatorComponent::evaluate, {.default_rate_hz = 10.0, .description = "takes what arrived, updates and publishes the measures"});
+  }
+  virtual void take_inputs() = 0;
+  virtual void finish() {}
+  virtual std::vector<std::pair<std::string, double>> measures() const = 0;
+
+  ComponentContext ctx_;
+
  private:
   void evaluate(const Tick&) {
-    evaluate_inputs();
-    msg::Measures m = to_message(kType, evaluator_->measures().list());
+    take_inputs();
+    msg::Measures m = to_message(type_, measures());
     measures_.publish(m);
   }
 
-  void evaluate_inputs() {
+  const char* type_;
+  Output<msg::Measures> measures_;
+};
+
+class PopupComponent final : public EvaluatorComponent {
+ public:
+  static constexpr const char* kType = "ocp.eval.Popup";
+
+  explicit PopupComponent(ComponentContext& ctx)
+      : EvaluatorComponent(ctx, kType),
+        state_(ctx.input<msg::VehicleState>("state", {.policy = InputPolicy::kQueue, .depth = 1024, .description = "the true vehicle state at every simulated step (the simulator's)"})),
+        obstacles_(ctx.input<msg::Obstacles>("obstacles", {.policy = InputPolicy::kQueue, .depth = 256, .description = "the obstacle map (the ground station's); the first non-empty one is the pop-up"})),
+        set_(ctx.input<msg::EllipsoidalSet>("set", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the SR-ESMF's sets, judged against the truth at their state times"})),
+        command_(ctx.input<msg::ControlSurfaces>("command", {.policy = InputPolicy::kQueue, .depth = 1024, .required = false, .description = "the surfaces commanded to the plant (the flight computer's output): the peak aileron"})),
+        status_(ctx.input<msg::NmpcStatus>("nmpc_status", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the NMPC's status per cycle"})) {
+    PopupEvaluatorParams p;
+    ctx.params("", p);
+    evaluator_.emplace(p);
+    declare_task(ctx);
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>> measures() const override { return evaluator_->measures().list(); }
+
+  void take_inputs() override {
     for (const auto& o : obstacles_.take()) {
       std::vector<Cylinder> list;
       for (const auto& c : o.obstacles())
@@ -97,17 +124,57 @@ class PopupComponent final : public Component {
                                   (s.flags() & msg::kNmpcBudget) != 0, (s.flags() & msg::kNmpcContractionMet) != 0);
   }
 
-  ComponentContext ctx_;
   Input<msg::VehicleState> state_;
   Input<msg::Obstacles> obstacles_;
   Input<msg::EllipsoidalSet> set_;
   Input<msg::ControlSurfaces> command_;
   Input<msg::NmpcStatus> status_;
-  Output<msg::Measures> measures_;
   std::optional<PopupEvaluator> evaluator_;
 };
 
+class PursuitComponent final : public EvaluatorComponent {
+ public:
+  static constexpr const char* kType = "ocp.eval.Pursuit";
+
+  explicit PursuitComponent(ComponentContext& ctx)
+      : EvaluatorComponent(ctx, kType),
+        uav_(ctx.input<msg::VehicleState>("uav", {.policy = InputPolicy::kQueue, .depth = 1024, .description = "the true UAV state at every simulated step (the simulator's)"})),
+        target_(ctx.input<msg::TargetState>("target", {.policy = InputPolicy::kQueue, .depth = 256, .description = "the target's true state (the target simulator's)"})),
+        track_(ctx.input<msg::TargetEstimate>("track", {.policy = InputPolicy::kQueue, .depth = 256, .required = false, .description = "the tracker's estimate of the target"})) {
+    PursuitEvaluatorParams p;
+    ctx.params("", p);
+    evaluator_.emplace(p);
+    declare_task(ctx);
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>> measures() const override { return evaluator_->measures().list(); }
+  void finish() override { evaluator_->finish(); }
+
+  void take_inputs() override {
+    for (const auto& s : target_.take())
+      evaluator_->add_target(s.header().stamp_ns(), {s.position_m()[0], s.position_m()[1]}, {s.velocity_mps()[0], s.velocity_mps()[1]});
+    for (const auto& e : track_.take()) {
+      const auto& L = e.sqrt_covariance();  // packed lower 4x4: S00, S10, S11, ...
+      Eigen::Matrix2d S;
+      S << L[0], 0.0, L[1], L[2];
+      evaluator_->add_track(e.header().stamp_ns(), {e.position_m()[0], e.position_m()[1]},
+                            {e.velocity_mps()[0], e.velocity_mps()[1]}, S * S.transpose());
+    }
+    for (const auto& s : uav_.take()) evaluator_->add_uav(s.header().stamp_ns(), {s.x_m(), s.y_m()});
+  }
+
+  Input<msg::VehicleState> uav_;
+  Input<msg::TargetState> target_;
+  Input<msg::TargetEstimate> track_;
+  std::optional<PursuitEvaluator> evaluator_;
+};
+
 }  // namespace ocp::eval
+
+OCP_REGISTER_COMPONENT(ocp::eval::PursuitComponent::kType, ocp::eval::PursuitComponent,
+                       "the pursuit mission's measures (experiment 3): closest approach per pass, the track's "
+                       "error and 1-sigma at each pass, its RMS error and NEES over the run");
 
 OCP_REGISTER_COMPONENT(ocp::eval::PopupComponent::kType, ocp::eval::PopupComponent,
                        "the pop-up missions' measures (experiments 4 and 5): clearance of the aircraft and of "

@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -79,6 +80,27 @@ inline std::map<std::string, std::vector<std::vector<unsigned char>>> by_topic(
   return m;
 }
 
+/// The header stamp of a traced sample (every message begins with its Header; little-endian CDR).
+inline std::int64_t stamp_of(const TraceLine& l) {
+  std::int64_t s = 0;
+  for (int i = 7; i >= 0; --i) s = (s << 8) | l.cdr[static_cast<std::size_t>(4 + i)];
+  return s;
+}
+
+/// An evaluator's summary file (<out>/<instance>.summary.yaml): measure -> value (.nan: NaN).
+inline std::map<std::string, double> read_summary(const std::string& path) {
+  std::map<std::string, double> m;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto colon = line.find(": ");
+    if (line.empty() || line[0] == '#' || colon == std::string::npos) continue;
+    const std::string v = line.substr(colon + 2);
+    m[line.substr(0, colon)] = v == ".nan" ? std::nan("") : std::stod(v);
+  }
+  return m;
+}
+
 struct RunResult {
   RunSummary summary;
   std::vector<TraceLine> trace;
@@ -112,6 +134,17 @@ inline RunResult run_deployment(const std::string& file, int domain,
   }
   if (!opts.trace_path.empty()) r.trace = read_trace(opts.trace_path);
   return r;
+}
+
+/// The run's trace without the samples of its last tick: what an evaluator had delivered when
+/// the run ended (a sample is visible from the tick after the one that wrote it).
+inline RunResult without_last_tick(const RunResult& r, std::int64_t tick_ns) {
+  RunResult cut;
+  cut.summary = r.summary;
+  const std::int64_t last = r.summary.logical_ns - tick_ns;
+  for (const auto& l : r.trace)
+    if (stamp_of(l) < last) cut.trace.push_back(l);
+  return cut;
 }
 
 }  // namespace ocp::test
