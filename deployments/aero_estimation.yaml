@@ -9,7 +9,7 @@ deployment: aero_estimation
 description: experiment 1, SR-SPF aero estimation on the bow-tie flight
 processes:
   aircraft: [sim]
-  avionics: [autopilot]
+  avionics: [autopilot, aero]
   payload: [spf, two_step]
 components:
   sim:
@@ -65,3 +65,7 @@ components:
       process: {flow_angle_radps: 0.15}   # turbulence's alpha and beta (components/sr_spf/AERO.md)
       # coefficient_per_sqrt_s 0.3 and smoother_lag_s 1 (the defaults): step 1 smoothed
     ports: {sensors: /sim/sensors, surfaces: /ap/surfaces, estimate: /two_step/estimate}
+  aero:
+    type: ocp.eval.Derivatives   # the derivatives against the truth (docs/evaluation.md): <out>/aero.summary.yaml, aero.derivatives.md
+    tasks: {evaluate: {rate_hz: 1}}
+    ports: {estimate: /spf/estimate, measures: /eval/derivatives}

@@ -11,3 +11,15 @@ components:
   spf:
     params:
       input_fault: {at_s: 152, aileron_scale: 0.5}
+  aero:
+    params:
+      truth: {C_l_delta_a: 0.822}   # judged at the end: the halved signal makes 0.411 / 0.5 the model's value
+  failure:
+    type: ocp.eval.Settling      # how soon C_l_delta_a settles (docs/evaluation.md): <out>/failure.summary.yaml
+    tasks: {evaluate: {rate_hz: 1}}
+    params: {derivative: C_l_delta_a, channel: aileron, failure_at_s: 152, expected: 0.822}
+    ports: {estimate: /spf/estimate, command: /ap/surfaces, measures: /eval/failure}
+processes:
+  aircraft: [sim]
+  avionics: [autopilot, aero, failure]
+  payload: [spf, two_step]

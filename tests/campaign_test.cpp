@@ -96,15 +96,22 @@ TEST(Campaign, AKilledCampaignResumesWithoutRunningFinishedRunsAgain) {
   std::map<std::string, fs::file_time_type> stamps;
   for (const auto& e : fs::directory_iterator(dir + "/runs"))
     if (fs::exists(e.path() / "status")) stamps[e.path().filename().string()] = fs::last_write_time(e.path() / "status");
-  // The run that was going died with the campaign (its children get a parent-death signal).
-  // ([s]: the pattern does not match the shell that runs pgrep.)
+  // The run that was going died with the campaign (its children get a parent-death signal):
+  // gone soon, and interrupted, not run to its end.
   bool outlived = true;
-  for (int i = 0; i < 10 && outlived; ++i) {  // 0.5 s; the run itself would take over a second more
+  for (int i = 0; i < 200 && outlived; ++i) {  // ([s]: the pattern does not match the shell that runs pgrep)
     outlived = std::system("pgrep -f 'ocp_campaign_.*/resumed/run[s]/' >/dev/null") == 0;
     if (outlived) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_FALSE(outlived) << "a run outlived the campaign";
-
+  int interrupted = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/runs")) {
+    if (fs::exists(e.path() / "status")) continue;
+    const std::string o = slurp((e.path() / "output.txt").string());
+    EXPECT_EQ(o.find("stop.after_s reached"), std::string::npos) << e.path() << " ran to its end:\n" << o;
+    ++interrupted;
+  }
+  EXPECT_LE(interrupted, 1);  // none if it was killed between two runs
   const std::string out2 = tmp("resumed2.out");
   ASSERT_EQ(run({"campaign", file, "-j", "2", "--out", dir}, out2), 0) << slurp(out2);
   const std::string o = slurp(out2);

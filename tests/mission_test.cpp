@@ -363,11 +363,43 @@ int inside_two_sigma(const std::map<std::string, std::pair<double, double>>& t,
   return n;
 }
 
+// The evaluator ocp.eval.Derivatives's summary (<out>/aero.summary.yaml) against the last
+// estimate the trace holds before the run's last tick, computed here: each derivative's value
+// and 2-sigma bound, and how many hold the truth.
+void expect_derivatives_evaluator_equals_trace(const RunResult& r, const std::string& out_dir,
+                                               const std::map<std::string, double>& truth) {
+  const RunResult cut = without_last_tick(r, 10'000'000);
+  const TraceLine* last = nullptr;
+  for (const auto& l : cut.trace)
+    if (l.topic == "/spf/estimate") last = &l;
+  ASSERT_NE(last, nullptr);
+  const auto e = decode<msg::StateEstimate>(*last);
+  ASSERT_GE(e.mean().size(), 34u);  // 37 with the wind states
+  const auto m = read_summary(out_dir + "/aero.summary.yaml");
+  ASSERT_FALSE(m.empty()) << out_dir;
+  int inside = 0;
+  for (int i = 0; i < 22; ++i) {
+    const std::size_t row = static_cast<std::size_t>(12 + i);
+    double p = 0.0;
+    for (std::size_t j = 0; j <= row; ++j) p += std::pow(e.sqrt_covariance()[row * (row + 1) / 2 + j], 2);
+    const std::string key = spf::table2_keys()[static_cast<std::size_t>(i)];
+    const double two_sigma = 2.0 * std::sqrt(p);
+    EXPECT_NEAR(m.at(key), e.mean()[row], 1e-12 * std::max(1.0, std::abs(e.mean()[row]))) << key;
+    EXPECT_NEAR(m.at(key + "_two_sigma"), two_sigma, 1e-12 * std::max(1.0, two_sigma)) << key;
+    EXPECT_EQ(m.at(key + "_truth"), truth.at(key)) << key;
+    inside += std::abs(e.mean()[row] - truth.at(key)) <= two_sigma;
+  }
+  EXPECT_EQ(m.at("inside_2sigma"), inside);
+  EXPECT_EQ(m.at("derivatives"), 22.0);
+  EXPECT_NE(read_file(out_dir + "/aero.derivatives.md").find("| truth | inside 2 sigma |"), std::string::npos);
+}
+
 // Experiment 1: the truth of each of the 22 derivatives inside the estimate's 2-sigma bound for
 // at least 20 of them, from deliberately wrong initial guesses; the two-step fit also reported.
 TEST(AeroEstimation, TwentyOfTwentyTwoDerivativesInsideTwoSigma) {
   const std::string d = out_dir("aero1");
-  run_deployment(kAero, 23, {}, "", d);
+  const RunResult run = run_deployment(kAero, 23, {}, "aero1.txt", d);
+  expect_derivatives_evaluator_equals_trace(run, d, kTable2);
   const auto t = read_table(d + "/spf.derivatives.md");
   ASSERT_EQ(t.size(), 22u);
   std::string outside;
@@ -448,8 +480,14 @@ TEST(AeroEstimation, AnotherTruthAwayFromTheGuessesMovesTheEstimates) {
   const std::map<std::string, double> truth{{"C_l_p", -0.75}, {"C_m_alpha", -0.75}, {"C_n_r", -0.035}};
   const std::map<std::string, double> guess{{"C_l_p", -0.45}, {"C_m_alpha", -1.3}, {"C_n_r", -0.024}};  // aero_estimation.yaml
   std::vector<std::string> sets;
-  for (const auto& [key, value] : truth) sets.push_back("components.sim.params.aircraft." + key + "=" + std::to_string(value));
-  run_deployment(kAero, 24, sets, "", d);
+  std::map<std::string, double> all_truth = kTable2;
+  for (const auto& [key, value] : truth) {
+    sets.push_back("components.sim.params.aircraft." + key + "=" + std::to_string(value));
+    sets.push_back("components.aero.params.truth." + key + "=" + std::to_string(value));  // the evaluator is told
+    all_truth[key] = std::stod(std::to_string(value));
+  }
+  const RunResult run = run_deployment(kAero, 24, sets, "aero2.txt", d);
+  expect_derivatives_evaluator_equals_trace(run, d, all_truth);
   const auto t = read_table(d + "/spf.derivatives.md");
   ASSERT_EQ(t.size(), 22u);
   for (const auto& [key, value] : truth) {
@@ -615,6 +653,41 @@ FaultRun fly_fault(bool true_loss, double k, double at_s, int domain) {
   }
   r.fraction_in_band = after > 0 ? static_cast<double>(in_band) / after : 0.0;
   return r;
+}
+
+// The evaluator ocp.eval.Settling (deployments/aileron_failure.yaml's `failure`) against the
+// same definition computed here from the trace: the first aileron command of at least 0.05 rad
+// after the failure, the estimates from 3 s after it, their share within 10 % of 0.822.
+TEST(FaultEstimation, TheSettlingEvaluatorAgreesWithTheTrace) {
+  const std::string d = out_dir("settling");
+  const RunResult r = without_last_tick(run_deployment(kFailure, 39, {"stop.after_s=200"}, "settling.txt", d), 10'000'000);
+  double activity = -1.0;
+  long long after = 0, in_band = 0;
+  double first_error = -1.0;
+  for (const auto& l : r.trace) {
+    if (l.topic == "/ap/surfaces" && activity < 0.0) {
+      const auto c = decode<msg::ControlSurfaces>(l);
+      const double t = to_seconds(c.header().stamp_ns());
+      if (t > 152.0 && std::abs(c.aileron_rad()) >= 0.05) activity = t;
+    } else if (l.topic == "/spf/estimate" && activity >= 0.0) {
+      const auto e = decode<msg::StateEstimate>(l);
+      if (to_seconds(e.header().stamp_ns()) < activity + 3.0 || e.mean().size() < 34) continue;
+      const double err = std::abs(e.mean()[12 + 13] - 0.822) / 0.822;
+      if (after == 0) first_error = err;
+      ++after;
+      in_band += err <= 0.10;
+    }
+  }
+  ASSERT_GT(activity, 152.0);
+  ASSERT_GT(after, 100);
+  const auto m = read_summary(d + "/failure.summary.yaml");
+  ASSERT_FALSE(m.empty());
+  EXPECT_DOUBLE_EQ(m.at("activity_s"), activity);
+  EXPECT_EQ(m.at("estimates_after"), static_cast<double>(after));
+  EXPECT_DOUBLE_EQ(m.at("error_at_settle"), first_error);
+  EXPECT_DOUBLE_EQ(m.at("fraction_in_band"), static_cast<double>(in_band) / static_cast<double>(after));
+  std::printf("settling: activity %.2f s, error 3 s after %.3f, in band %.3f\n", activity, first_error,
+              static_cast<double>(in_band) / static_cast<double>(after));
 }
 
 TEST(FaultEstimation, AnAileronFailureAtAnyTimeIsLearntAtTheFirstAileronActivityAfterIt) {

@@ -207,6 +207,34 @@ TEST(Recording, ReplayReplacesTheSimulatorForTheEstimator) {
   EXPECT_GE(cmp.topics.at("/spf/estimate").compared, 390u);  // 20 s at 20 Hz
 }
 
+// An evaluator on a replay: the pursuit evaluator (ocp.eval.Pursuit) fed from a recording of the
+// truth and the track, with the simulators, the tracker, the planner and the autopilot taken
+// out, writes the measures the live run's evaluator wrote.
+TEST(Recording, AnEvaluatorOnAReplayWritesTheMeasuresOfTheLiveRun) {
+  const std::string base = kSrc + "/deployments/target_pursuit.yaml";
+  const std::string topics = "[/sim/state, /target/truth, /tracker/target]";
+  const std::string rec = write("pursuit_record.yaml", "extends: " + base + "\nstop: {after_s: 60}\n"
+                                "record: {topics: " + topics + ", file: pursuit.mcap}\n");
+  const std::string out1 = tmp("pursuit1");
+  ASSERT_EQ(run({"launch", rec, "--domain", "56", "--out", out1, "-q", "--single-process"}, tmp("pursuit1.out")), 0)
+      << slurp(tmp("pursuit1.out"));
+  const std::string rep = write("pursuit_replay.yaml",
+      "extends: " + base + "\ndeployment: pursuit_replay\nstop: {after_s: 60}\nprocesses: null\n"
+      "components:\n  sim: null\n  target: null\n  tracker: null\n  spp: null\n  autopilot: null\n"
+      "  replay:\n    type: ocp.recorder.Replayer\n    tasks: {replay: {rate_hz: 100}}\n"
+      "    params: {file: " + out1 + "/pursuit.mcap, topics: " + topics + "}\n");
+  const std::string out2 = tmp("pursuit2");
+  ASSERT_EQ(run({"launch", rep, "--domain", "56", "--out", out2, "-q"}, tmp("pursuit2.out")), 0) << slurp(tmp("pursuit2.out"));
+  const auto measures = [](const std::string& path) {  // the file without its first line (it names the deployment)
+    const std::string text = slurp(path);
+    return text.substr(std::min(text.size(), text.find('\n') + 1));
+  };
+  const std::string live = measures(out1 + "/pursuit.summary.yaml");
+  EXPECT_NE(live.find("passes: 1\n"), std::string::npos) << live;  // the first rendezvous, about 40 s in
+  EXPECT_NE(live.find("pass1_miss_m: "), std::string::npos) << live;
+  EXPECT_EQ(measures(out2 + "/pursuit.summary.yaml"), live);
+}
+
 // align: first_message: the window's first selected message goes out at run time
 // time_shift_s, the rest keep their spacing (log time L at run time L - L_first + shift).
 TEST(Recording, AlignFirstMessageStartsTheSelectedTopicAtTheShift) {

@@ -1,10 +1,14 @@
 // The evaluators, components that measure a run while it runs (docs/evaluation.md):
-// ocp.eval.Popup, the pop-up missions' measures (popup_evaluator.hpp), and ocp.eval.Pursuit,
-// the pursuit mission's (pursuit_evaluator.hpp). Each reads the truth and
+// ocp.eval.Popup, the pop-up missions' measures (popup_evaluator.hpp), ocp.eval.Pursuit, the
+// pursuit mission's (pursuit_evaluator.hpp), and ocp.eval.Derivatives, the aerodynamic model
+// estimation's (derivatives_evaluator.hpp), and ocp.eval.Settling, the failure estimation's
+// (settling_evaluator.hpp). Each reads the truth and
 // what the algorithms publish, publishes its measures on a topic and, at the end, writes them
 // to <instance>.summary.yaml in the run's output directory. README.md has ports and parameters.
+#include "derivatives_evaluator.hpp"
 #include "popup_evaluator.hpp"
 #include "pursuit_evaluator.hpp"
+#include "settling_evaluator.hpp"
 #include "summary.hpp"
 
 #include "components/aircraft_io/aircraft_io.hpp"
@@ -17,7 +21,9 @@
 #include <ocp/msg/target_traits.hpp>
 #include <ocp/msg/vehicle_traits.hpp>
 
+#include <algorithm>
 #include <exception>
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -170,7 +176,96 @@ class PursuitComponent final : public EvaluatorComponent {
   std::optional<PursuitEvaluator> evaluator_;
 };
 
+class DerivativesComponent final : public EvaluatorComponent {
+ public:
+  static constexpr const char* kType = "ocp.eval.Derivatives";
+
+  explicit DerivativesComponent(ComponentContext& ctx)
+      : EvaluatorComponent(ctx, kType),
+        estimate_(ctx.input<msg::StateEstimate>("estimate", {.policy = InputPolicy::kQueue, .depth = 64, .description = "the SR-SPF's estimate of the 12 states and the 22 derivatives (model kModelAircraftAero)"})) {
+    DerivativesEvaluatorParams p;
+    ctx.params("", p);
+    evaluator_.emplace(p);
+    declare_task(ctx);
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>> measures() const override { return evaluator_->list(); }
+
+  /// The table with the truth beside each estimate: <instance>.derivatives.md, and the log.
+  void finish() override {
+    const std::string table = evaluator_->table();
+    const std::string path = ctx_.output_path("derivatives.md");
+    if (path.empty()) {
+      ctx_.log().info("derivatives against the truth at the end of the run:\n{}", table);
+      return;
+    }
+    std::ofstream(path) << table;
+    ctx_.log().info("derivatives against the truth at the end of the run: {}", path);
+  }
+
+  void take_inputs() override {
+    for (const auto& e : estimate_.take())
+      if (e.model() == msg::kModelAircraftAero)
+        evaluator_->add_estimate(to_seconds(e.header().stamp_ns()), e.mean(), e.sqrt_covariance());
+  }
+
+  Input<msg::StateEstimate> estimate_;
+  std::optional<DerivativesEvaluator> evaluator_;
+};
+
+class SettlingComponent final : public EvaluatorComponent {
+ public:
+  static constexpr const char* kType = "ocp.eval.Settling";
+
+  explicit SettlingComponent(ComponentContext& ctx)
+      : EvaluatorComponent(ctx, kType),
+        estimate_(ctx.input<msg::StateEstimate>("estimate", {.policy = InputPolicy::kQueue, .depth = 64, .description = "the SR-SPF's estimate of the 12 states and the 22 derivatives (model kModelAircraftAero)"})),
+        command_(ctx.input<msg::ControlSurfaces>("command", {.policy = InputPolicy::kQueue, .depth = 256, .description = "the surfaces commanded to the plant: the failed channel's first activity after the failure"})) {
+    SettlingEvaluatorParams p;
+    ctx.params("", p);
+    const auto& keys = spf::table2_keys();
+    const auto it = std::find(keys.begin(), keys.end(), p.derivative);
+    if (it == keys.end()) {
+      ctx.config_error("derivative", "one of Table 2's derivatives (C_l_delta_a, C_m_delta_e, ...)", "'" + p.derivative + "'");
+      return;
+    }
+    index_ = spf::derivative_state(static_cast<int>(it - keys.begin()));
+    channel_ = p.channel;
+    evaluator_.emplace(p);
+    declare_task(ctx);
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>> measures() const override { return evaluator_->list(); }
+
+  void take_inputs() override {
+    if (!evaluator_) return;
+    for (const auto& c : command_.take())
+      evaluator_->add_command(c.header().stamp_ns(), channel_ == "aileron" ? c.aileron_rad()
+                                                      : channel_ == "elevator" ? c.elevator_rad()
+                                                                               : c.rudder_rad());
+    for (const auto& e : estimate_.take())
+      if (e.model() == msg::kModelAircraftAero && e.mean().size() > static_cast<std::size_t>(index_))
+        evaluator_->add_estimate(e.header().stamp_ns(), e.mean()[static_cast<std::size_t>(index_)]);
+  }
+
+  Input<msg::StateEstimate> estimate_;
+  Input<msg::ControlSurfaces> command_;
+  std::optional<SettlingEvaluator> evaluator_;
+  int index_ = 0;
+  std::string channel_;
+};
+
 }  // namespace ocp::eval
+
+OCP_REGISTER_COMPONENT(ocp::eval::SettlingComponent::kType, ocp::eval::SettlingComponent,
+                       "the failure estimation's measures (experiment 2): one derivative's error a settling time "
+                       "after the failed channel's first activity, and its share in the band after that");
+
+OCP_REGISTER_COMPONENT(ocp::eval::DerivativesComponent::kType, ocp::eval::DerivativesComponent,
+                       "the aerodynamic model estimation's measures (experiment 1): each derivative's estimate, "
+                       "2-sigma bound and normalized error against the truth, how many hold it inside 2 sigma");
 
 OCP_REGISTER_COMPONENT(ocp::eval::PursuitComponent::kType, ocp::eval::PursuitComponent,
                        "the pursuit mission's measures (experiment 3): closest approach per pass, the track's "

@@ -40,10 +40,16 @@ bool is_name(const std::string& s) {
   });
 }
 
-/// instance.measure: two lower_snake_case names.
+/// A measure's name: a letter, then letters, digits and underscores (C_l_delta_a_two_sigma).
+bool is_measure_name(const std::string& s) {
+  if (s.empty() || std::isalpha(static_cast<unsigned char>(s[0])) == 0) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
+}
+
+/// instance.measure: a lower_snake_case instance name and a measure's name.
 bool is_measure(const std::string& s) {
   const auto dot = s.find('.');
-  return dot != std::string::npos && is_name(s.substr(0, dot)) && is_name(s.substr(dot + 1));
+  return dot != std::string::npos && is_name(s.substr(0, dot)) && is_measure_name(s.substr(dot + 1));
 }
 
 bool to_number(const std::string& s, double* v) {
