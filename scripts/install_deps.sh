@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   cmake g++ ccache make
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  libeigen3-dev libnlopt-cxx-dev libyaml-cpp-dev libboost-dev
+  libeigen3-dev libnlopt-cxx-dev libyaml-cpp-dev libboost-dev nlohmann-json3-dev
   libcli11-dev libspdlog-dev libzstd-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev

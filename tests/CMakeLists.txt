@@ -14,6 +14,7 @@ endfunction()
 ocp_add_exe_test(cli_test)
 ocp_add_exe_test(distributed_test)
 ocp_add_exe_test(campaign_test)
+ocp_add_exe_test(foxglove_test)
 
 # Recording and replay through the executable; links the MCAP reader and the comparison.
 ocp_add_exe_test(recording_test ocp_core)
