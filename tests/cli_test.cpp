@@ -212,6 +212,23 @@ TEST(Cli, LaunchRunsTheDemoAndPrintsASummary) {
   EXPECT_NE(r.output.find("health warnings:\n  controller.step: 2 stale inputs"), std::string::npos) << r.output;
 }
 
+// --foxglove PORT adds the live view: in this process, and in the first of the descriptor's
+// processes; a descriptor that already names a component foxglove is refused.
+TEST(Cli, FoxgloveAddsTheLiveViewInOneProcessOrInTheFirstOfMany) {
+  const Result one = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 1 --single-process --foxglove 0", OCP_SOURCE_DIR);
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_NE(one.output.find("foxglove: ws://127.0.0.1:"), std::string::npos) << one.output;
+  EXPECT_NE(one.output.find("serves 4 topics"), std::string::npos) << one.output;  // three and /ocp/health
+  const Result many = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 1 --foxglove 0", OCP_SOURCE_DIR);
+  ASSERT_EQ(many.status, 0) << many.output;
+  EXPECT_NE(many.output.find("[reference] "), std::string::npos) << many.output;
+  EXPECT_NE(many.output.find("foxglove: ws://127.0.0.1:"), std::string::npos) << many.output;
+  const Result twice = run("launch deployments/demo_feedback.yaml --domain 42 --stop-after 1 --single-process --foxglove 0 "
+                           "--set 'components.foxglove={type: ocp.demo.SetPoint}' --set 'processes.reference=[setpoint, foxglove]'", OCP_SOURCE_DIR);
+  EXPECT_EQ(twice.status, 2) << twice.output;
+  EXPECT_NE(twice.output.find("--foxglove: the deployment already has a component named foxglove"), std::string::npos) << twice.output;
+}
+
 TEST(Cli, SetOverridesAreValidatedLikeTheFile) {
   const Result r = run("validate deployments/demo_feedback.yaml --set controller.params.kp=-1", OCP_SOURCE_DIR);
   EXPECT_EQ(r.status, 2);

@@ -173,6 +173,29 @@ int cmd_container(const LoadArgs& a, const std::string& process, const std::stri
   return sum.failed ? 1 : 0;
 }
 
+/// --foxglove PORT: an ocp.io.Foxglove instance `foxglove` added by --set, placed in the first
+/// process when the descriptor has processes:. False (with the reason printed) when the
+/// descriptor already has a component of that name.
+bool add_foxglove(LoadArgs& a, int port) {
+  ocp::Diagnostics d;
+  const ocp::ConfigNode tree = ocp::load_descriptor_tree(a.file, a.sets, d);
+  const ocp::DeploymentConfig cfg = d.empty() ? ocp::parse_deployment(tree, a.file, d) : ocp::DeploymentConfig{};
+  if (!d.empty()) return true;  // the load proper reports it
+  for (const auto& c : cfg.components)
+    if (c.name == "foxglove") {
+      std::fprintf(stderr, "--foxglove: the deployment already has a component named foxglove; add ocp.io.Foxglove under "
+                           "another name with --set instead\n");
+      return false;
+    }
+  a.sets.push_back("components.foxglove={type: ocp.io.Foxglove, params: {port: " + std::to_string(port) + "}}");
+  if (!cfg.processes.empty()) {
+    std::string list;
+    for (const auto& n : cfg.processes.front().second) list += n + ", ";
+    a.sets.push_back("processes." + cfg.processes.front().first + "=[" + list + "foxglove]");
+  }
+  return true;
+}
+
 int cmd_launch(const LoadArgs& a, const std::string& trace, const std::string& out,
                double stop_after, bool quiet, bool single_process, double match_timeout) {
   if (!out.empty()) {
@@ -247,7 +270,7 @@ int cmd_launch(const LoadArgs& a, const std::string& trace, const std::string& o
   std::printf("%s: %" PRIu64 " ticks, %.3f s logical in %.3f s wall (%.1fx real time); %s\n",
               cfg.name.c_str(), sum.ticks, logical_s, sum.wall_s,
               sum.wall_s > 0 ? logical_s / sum.wall_s : 0.0, sum.stop_reason.c_str());
-  if (sum.threads > 1)
+  if (sum.threads > 1 && sum.shared_ticks > 0)  // a run with no tick worth sharing reads as before
     std::printf("lockstep threads: %d; %" PRIu64 " of %" PRIu64 " ticks shared among them\n", sum.threads,
                 sum.shared_ticks, sum.ticks);
   if (!quiet) std::fputs(container.health_table().c_str(), stdout);
@@ -471,6 +494,11 @@ int main(int argc, char** argv) {
   bool single = false;
   launch->add_flag("--single-process", single,
                    "run every component in this process, whatever processes: says");
+  int foxglove_port = -1;
+  launch->add_option("--foxglove", foxglove_port,
+                     "serve every topic live to Foxglove on ws://127.0.0.1:PORT (0: any free port, logged); "
+                     "adds an ocp.io.Foxglove instance named foxglove (to the first process, with processes:)")
+      ->check(CLI::Range(0, 65535));
 
   LoadArgs container_args;
   std::string process, run_id;
@@ -577,7 +605,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : kExitConfig;
   }
-  if (*launch) return cmd_launch(launch_args, trace, out, stop_after, quiet, single, match_timeout);
+  if (*launch) {
+    if (foxglove_port >= 0 && !add_foxglove(launch_args, foxglove_port)) return kExitConfig;
+    return cmd_launch(launch_args, trace, out, stop_after, quiet, single, match_timeout);
+  }
   if (*container)
     return cmd_container(container_args, process, run_id, participant_id, trace, out, match_timeout, quiet);
   if (*validate) return cmd_validate(validate_args, print);
