@@ -7,5 +7,5 @@ ocp_add_core(ocp_evaluators_core
         test/settling_evaluator_test.cpp)
 
 ocp_add_component(ocp_evaluators
-  ADAPTER eval_components.cpp
+  ADAPTER evaluators_component.cpp
   LIBS ocp_evaluators_core ocp_aircraft_io)

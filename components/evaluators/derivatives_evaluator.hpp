@@ -3,7 +3,7 @@
 // derivatives against the truth the simulator flies: each estimate, its 2-sigma bound and its
 // normalized error (estimate - truth) / sigma, how many hold the truth inside 2 sigma, and the
 // RMS and largest normalized error over the derivatives the flight excites. Middleware-free:
-// the component ocp.eval.Derivatives (eval_components.cpp) feeds it.
+// the component ocp.eval.Derivatives (evaluators_component.cpp) feeds it.
 #pragma once
 
 #include "components/sr_spf/aero_model.hpp"

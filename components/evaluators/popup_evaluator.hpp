@@ -5,7 +5,7 @@
 // times (containment, flags) and the clearance of each set's position box and ellipse; the peak
 // aileron command against its limit; the largest offset from the original track and the time
 // from the pop-up until the track is recovered; the NMPC's status counts. Middleware-free: the
-// component ocp.eval.Popup (eval_components.cpp) feeds it.
+// component ocp.eval.Popup (evaluators_component.cpp) feeds it.
 #pragma once
 
 #include "sim/aircraft/aircraft_model.hpp"

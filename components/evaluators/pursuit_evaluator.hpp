@@ -5,7 +5,7 @@
 // pass, the track's error (the estimate published last before the pass, predicted to it),
 // its own 1-sigma claim sqrt(trace P_pos) and the guidance's share; over the run, the track's
 // RMS position error and its position NEES against the truth at the same stamps.
-// Middleware-free: the component ocp.eval.Pursuit (eval_components.cpp) feeds it.
+// Middleware-free: the component ocp.eval.Pursuit (evaluators_component.cpp) feeds it.
 #pragma once
 
 #include "popup_evaluator.hpp"  // TimeNs, to_seconds

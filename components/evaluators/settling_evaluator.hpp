@@ -3,7 +3,7 @@
 // value. The clock starts at the first activity of the failed channel after the failure (an
 // estimator can learn nothing of an aileron that does not move): the relative error a settling
 // time after it, and the share of the estimates after that inside the band. Middleware-free:
-// the component ocp.eval.Settling (eval_components.cpp) feeds it.
+// the component ocp.eval.Settling (evaluators_component.cpp) feeds it.
 #pragma once
 
 #include "popup_evaluator.hpp"  // TimeNs, to_seconds

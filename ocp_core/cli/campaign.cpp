@@ -438,14 +438,14 @@ int run(const Campaign& c, const Options& o) {
       if (!o.rerun) read_status(r);
       runs.push_back(std::move(r));
     }
-  std::vector<Run*> todo;
+  std::vector<Run*> pending;
   for (Run& r : runs)
-    if (!r.finished) todo.push_back(&r);
+    if (!r.finished) pending.push_back(&r);
   const int jobs = std::min(std::max(1, o.jobs > 0 ? o.jobs : processors()), 233 - c.domain);
   const bool tty = isatty(STDOUT_FILENO) != 0;
-  const std::size_t skipped = runs.size() - todo.size();
+  const std::size_t skipped = runs.size() - pending.size();
   std::printf("campaign %s: %zu runs (%zu variants x %zu seeds) of %s; %zu finished before, %zu to run, %d at a time\n",
-              c.name.c_str(), runs.size(), c.variants.size(), c.seeds.size(), c.deployment.c_str(), skipped, todo.size(), jobs);
+              c.name.c_str(), runs.size(), c.variants.size(), c.seeds.size(), c.deployment.c_str(), skipped, pending.size(), jobs);
   std::fflush(stdout);
 
   struct Slot {
@@ -467,21 +467,21 @@ int run(const Campaign& c, const Options& o) {
     std::string eta = "-";
     if (done > 0) {
       const double per_run = run_time_sum / static_cast<double>(done);
-      const double left = per_run * static_cast<double>(todo.size() - done) / jobs;
+      const double left = per_run * static_cast<double>(pending.size() - done) / jobs;
       char b[32];
       std::snprintf(b, sizeof b, "%d:%02d", static_cast<int>(left) / 60, static_cast<int>(left) % 60);
       eta = b;
     }
     const int width = 30;
-    const int filled = todo.empty() ? width : static_cast<int>(width * done / todo.size());
+    const int filled = pending.empty() ? width : static_cast<int>(width * done / pending.size());
     std::printf("\r[%s%s] %zu/%zu runs, %zu running, %zu failed, ETA %s   ", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, todo.size(), running, failed, eta.c_str());
+                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, pending.size(), running, failed, eta.c_str());
     std::fflush(stdout);
   };
-  while (done < todo.size() && !g_stop) {
+  while (done < pending.size() && !g_stop) {
     for (std::size_t i = 0; i < slots.size(); ++i) {
-      if (slots[i].pid != 0 || next >= todo.size()) continue;
-      Run& r = *todo[next++];
+      if (slots[i].pid != 0 || next >= pending.size()) continue;
+      Run& r = *pending[next++];
       std::error_code ec;
       fs::remove_all(r.dir, ec);
       fs::create_directories(r.dir);
@@ -507,7 +507,7 @@ int run(const Campaign& c, const Options& o) {
       const bool pass = judge(c, r).pass;
       failed += !pass;
       if (!tty) {
-        std::printf("[%zu/%zu] %s: exit %d, %.2f s, %s\n", done, todo.size(), r.id.c_str(), r.exit_status, r.wall_s, pass ? "pass" : "FAIL");
+        std::printf("[%zu/%zu] %s: exit %d, %.2f s, %s\n", done, pending.size(), r.id.c_str(), r.exit_status, r.wall_s, pass ? "pass" : "FAIL");
         std::fflush(stdout);
       }
       s = Slot{};
